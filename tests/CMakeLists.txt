@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test file per concept; each becomes its own executable so a failure names the concept.
+function(untangle_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main untangle_warnings)
+  target_compile_definitions(${name} PRIVATE
+    UNTANGLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+untangle_test(skeleton_test untangle_core)
+untangle_test(pose_test untangle_core)
+untangle_test(clip_test untangle_core)
+untangle_test(joint_limits_test untangle_core)
+untangle_test(humanoid_test untangle_core)
