@@ -11,15 +11,28 @@ endif()
 option(UNTANGLE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(UNTANGLE_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(UNTANGLE_WERROR "Treat warnings in our code as errors" OFF)
+option(UNTANGLE_BUILD_FUZZ "Build the libFuzzer loader target (clang)" OFF)
+option(UNTANGLE_TINYGLTF_FROM_HEADER "Compile tinygltf from its header (sanitizer builds)" OFF)
+option(UNTANGLE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(UNTANGLE_BUILD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for every library the target uses
+endif()
+if(UNTANGLE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Warnings apply to our targets only (third-party headers are included as SYSTEM).
 add_library(untangle_warnings INTERFACE)
+# -Wno-restrict: GCC 12 reports std::string concatenation falsely (GCC bug 105329).
 target_compile_options(untangle_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
-  $<$<BOOL:${UNTANGLE_WERROR}>:-Werror>)
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict> $<$<BOOL:${UNTANGLE_WERROR}>:-Werror>)
 
 find_package(glm REQUIRED)
 
 add_subdirectory(core)
+add_subdirectory(io)
+add_subdirectory(cli)
 
 if(UNTANGLE_BUILD_TESTS)
   enable_testing()
@@ -27,4 +40,7 @@ if(UNTANGLE_BUILD_TESTS)
 endif()
 if(UNTANGLE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(UNTANGLE_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -3,7 +3,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 
-.PHONY: setup build test bench clean
+.PHONY: setup build test bench fuzz clean
 
 setup:
 	@./scripts/setup.sh
@@ -19,6 +19,17 @@ test: build
 # The benchmarks, as bench/README.md reports them.
 bench: build
 	@$(BUILD)/bench/sampling_bench --benchmark_min_time=0.5
+
+# The loader fuzzer: clang with ASan + UBSan, seeded from ../shared/models, FUZZ_SECONDS long.
+FUZZ_SECONDS ?= 600
+fuzz: setup
+	@cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+	  -DUNTANGLE_BUILD_FUZZ=ON -DUNTANGLE_SANITIZE=ON -DUNTANGLE_TINYGLTF_FROM_HEADER=ON \
+	  -DUNTANGLE_BUILD_TESTS=OFF -DUNTANGLE_BUILD_BENCH=OFF >/dev/null
+	@cmake --build build-fuzz -j $(JOBS) --target gltf_load_fuzzer
+	@mkdir -p build-fuzz/corpus && find ../shared/models models -name '*.gl*' -exec cp {} build-fuzz/corpus/ \;
+	@cd build-fuzz && ./fuzz/gltf_load_fuzzer -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=4096 \
+	  -timeout=20 corpus 2>&1 | tail -n 25
 
 clean:
 	@rm -rf $(BUILD)

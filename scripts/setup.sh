@@ -15,13 +15,27 @@ if [[ "${UNTANGLE_WITH_PEERS:-0}" == 1 ]]; then
   packages+=(libfcl-dev)
 fi
 
+# The Khronos glTF-Validator for the tests, from the npm registry, when Node.js is there.
+install_validator() {
+  local here
+  here="$(cd "$(dirname "$0")/.." && pwd)"
+  if command -v npm >/dev/null 2>&1 && [[ ! -d "$here/.tools/node_modules/gltf-validator" ]]; then
+    echo "setup: installing gltf-validator (npm) into .tools/"
+    npm install --silent --no-audit --no-fund --prefix "$here/.tools" gltf-validator@2.0.0-dev.3.10 >/dev/null 2>&1 ||
+      echo "setup: gltf-validator not installed; the validator tests will skip"
+  fi
+}
+
 missing=()
 for p in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
     missing+=("$p")
   fi
 done
-[[ ${#missing[@]} -eq 0 ]] && exit 0
+if [[ ${#missing[@]} -eq 0 ]]; then
+  install_validator
+  exit 0
+fi
 
 sudo=""
 [[ $(id -u) -ne 0 ]] && sudo="sudo"
@@ -29,3 +43,4 @@ echo "setup: installing ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
 $sudo apt-get update -qq
 $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+install_validator

@@ -7,7 +7,9 @@ function(untangle_test name)
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main untangle_warnings)
   target_compile_definitions(${name} PRIVATE
     UNTANGLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+    UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    UNTANGLE_CLI="$<TARGET_FILE:untangle>")
+  add_dependencies(${name} untangle)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -16,3 +18,9 @@ untangle_test(pose_test untangle_core)
 untangle_test(clip_test untangle_core)
 untangle_test(joint_limits_test untangle_core)
 untangle_test(humanoid_test untangle_core)
+
+find_package(nlohmann_json 3 REQUIRED)
+untangle_test(gltf_models_test untangle_io)
+untangle_test(gltf_roundtrip_test untangle_io nlohmann_json::nlohmann_json)
+untangle_test(gltf_bad_input_test untangle_io nlohmann_json::nlohmann_json)
+untangle_test(humanoid_files_test untangle_io)

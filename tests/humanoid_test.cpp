@@ -84,7 +84,7 @@ TEST(Humanoid, AboutOnePointSevenFiveMetresTall) {
   std::vector<Mat4> world(19);
   computeWorld(h.skeleton, Pose::rest(h.skeleton), world);
   double lo = 1e9, hi = -1e9;
-  for (const RigidMesh& part : h.rigidMeshes)
+  for (const MeshInstance& part : h.meshes)
     for (const glm::vec3& p : part.mesh.positions) {
       const double y = transformPoint(world[static_cast<size_t>(part.node)], Vec3(p)).y;
       lo = std::min(lo, y);
@@ -97,7 +97,7 @@ TEST(Humanoid, AboutOnePointSevenFiveMetresTall) {
 TEST(Humanoid, MeshesAreClosedAndOutwardOriented) {
   for (int segments : {6, 12, 34}) {
     const Character h = makeHumanoid(segments);
-    for (const RigidMesh& part : h.rigidMeshes) {
+    for (const MeshInstance& part : h.meshes) {
       const EdgeReport edges = analyzeEdges(part.mesh);
       EXPECT_TRUE(edges.closedAndOriented()) << h.skeleton.node(part.node).name << " at " << segments;
       EXPECT_GT(signedVolume(part.mesh), 0.0) << h.skeleton.node(part.node).name;
@@ -118,9 +118,9 @@ TEST(Humanoid, ResolutionSpansTwoThousandToTwoMillionTriangles) {
 
 TEST(Humanoid, SameInputSameMesh) {
   const Character a = makeHumanoid(20), b = makeHumanoid(20);
-  for (size_t i = 0; i < a.rigidMeshes.size(); ++i) {
-    EXPECT_EQ(a.rigidMeshes[i].mesh.positions, b.rigidMeshes[i].mesh.positions);
-    EXPECT_EQ(a.rigidMeshes[i].mesh.indices, b.rigidMeshes[i].mesh.indices);
+  for (size_t i = 0; i < a.meshes.size(); ++i) {
+    EXPECT_EQ(a.meshes[i].mesh.positions, b.meshes[i].mesh.positions);
+    EXPECT_EQ(a.meshes[i].mesh.indices, b.meshes[i].mesh.indices);
   }
 }
 

@@ -1,22 +1,57 @@
 #include "untangle/core/character.h"
 
+#include <algorithm>
+
 namespace untangle {
 
+void assignSkinnedTriangles(MeshInstance& inst) {
+  std::vector<double> sum(inst.joints.size());
+  inst.triangleLimb.clear();
+  for (size_t t = 0; t + 2 < inst.mesh.indices.size(); t += 3) {
+    std::fill(sum.begin(), sum.end(), 0.0);
+    for (size_t k = 0; k < 3; ++k) {
+      const uint32_t v = inst.mesh.indices[t + k];
+      for (uint32_t i = inst.influenceStart[v]; i < inst.influenceStart[v + 1]; ++i)
+        sum[inst.influenceJoint[i]] += inst.influenceWeight[i];
+    }
+    // max_element returns the first maximum: ties go to the lower joint index.
+    const auto best = static_cast<size_t>(std::max_element(sum.begin(), sum.end()) - sum.begin());
+    inst.triangleLimb.push_back(inst.joints[best]);
+  }
+}
+
+std::vector<int> Character::trianglesPerNode() const {
+  std::vector<int> count(static_cast<size_t>(skeleton.nodeCount()), 0);
+  for (const MeshInstance& instance : meshes)
+    for (int limb : instance.triangleLimb) ++count[static_cast<size_t>(limb)];
+  return count;
+}
+
 std::vector<bool> Character::limbFlags() const {
-  std::vector<bool> flags(static_cast<size_t>(skeleton.nodeCount()), false);
-  for (const RigidMesh& part : rigidMeshes)
-    if (part.mesh.triangleCount() > 0) flags[static_cast<size_t>(part.node)] = true;
+  const std::vector<int> count = trianglesPerNode();
+  std::vector<bool> flags(count.size());
+  for (size_t i = 0; i < count.size(); ++i) flags[i] = count[i] > 0;
   return flags;
 }
 
-LimbTree Character::limbTree() const {
-  return LimbTree(skeleton, limbFlags());
-}
+LimbTree Character::limbTree() const { return LimbTree(skeleton, limbFlags()); }
 
 int Character::triangleCount() const {
   int n = 0;
-  for (const RigidMesh& part : rigidMeshes) n += part.mesh.triangleCount();
+  for (const MeshInstance& instance : meshes) n += instance.mesh.triangleCount();
   return n;
+}
+
+std::string Character::limbName(int node) const {
+  const int index = sourceIndex.empty() ? node : sourceIndex[static_cast<size_t>(node)];
+  const std::string& nodeName = skeleton.node(node).name;
+  const std::string suffix = "#" + std::to_string(index);
+  if (nodeName.empty()) return suffix;
+  const std::vector<bool> flags = limbFlags();
+  for (int other = 0; other < skeleton.nodeCount(); ++other)
+    if (other != node && flags[static_cast<size_t>(other)] && skeleton.node(other).name == nodeName)
+      return nodeName + suffix;
+  return nodeName;
 }
 
 }  // namespace untangle

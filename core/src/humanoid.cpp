@@ -1,9 +1,12 @@
 #include "untangle/core/humanoid.h"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <string>
 #include <vector>
+
+#include "untangle/core/pose.h"
 
 namespace untangle {
 namespace {
@@ -145,9 +148,63 @@ Character makeHumanoid(int segments) {
     character.limits.push_back(spec.free ? JointLimits::free()
                                : spec.dofs.empty() ? JointLimits::fixed()
                                                    : JointLimits::dofs(spec.dofs));
-    character.rigidMeshes.push_back({index, ellipsoidMesh(spec.shape, segments)});
+    MeshInstance limb;
+    limb.node = index;
+    limb.label = spec.name;
+    limb.mesh = ellipsoidMesh(spec.shape, segments);
+    limb.triangleLimb.assign(static_cast<size_t>(limb.mesh.triangleCount()), index);
+    character.meshes.push_back(std::move(limb));
   }
   character.skeleton = Skeleton(std::move(nodes));
+  return character;
+}
+
+Character makeSkinnedHumanoid(int segments) {
+  Character rigid = makeHumanoid(segments);
+  const Skeleton& skeleton = rigid.skeleton;
+  std::vector<Mat4> world(static_cast<size_t>(skeleton.nodeCount()));
+  computeWorld(skeleton, Pose::rest(skeleton), world);
+  constexpr double kBlend = 0.08;  // metres from a joint centre over which weights blend
+
+  MeshInstance skin;
+  skin.label = "humanoid_skin";
+  for (int j = 0; j < skeleton.nodeCount(); ++j) {
+    skin.joints.push_back(j);
+    skin.inverseBind.push_back(glm::inverse(world[static_cast<size_t>(j)]));
+  }
+  skin.influenceStart.push_back(0);
+  for (const MeshInstance& limb : rigid.meshes) {
+    const int own = limb.node;
+    const uint32_t base = static_cast<uint32_t>(skin.mesh.positions.size());
+    // Joints this limb blends towards: its own joint (shared with the parent) and its children's.
+    std::vector<std::pair<int, Vec3>> neighbours;  // (limb on the other side, joint centre)
+    const int parent = skeleton.parent(own);
+    if (parent >= 0 && rigid.limits[static_cast<size_t>(own)].dofCount() > 0)
+      neighbours.emplace_back(parent, Vec3(world[static_cast<size_t>(own)][3]));
+    for (int c = 0; c < skeleton.nodeCount(); ++c)
+      if (skeleton.parent(c) == own && rigid.limits[static_cast<size_t>(c)].dofCount() > 0)
+        neighbours.emplace_back(c, Vec3(world[static_cast<size_t>(c)][3]));
+    for (const glm::vec3& local : limb.mesh.positions) {
+      const Vec3 p = transformPoint(world[static_cast<size_t>(own)], Vec3(local));
+      skin.mesh.positions.emplace_back(p);
+      double ownWeight = 1.0;
+      for (const auto& [other, centre] : neighbours) {
+        const double w = 0.5 * std::max(0.0, 1.0 - glm::length(p - centre) / kBlend);
+        if (w <= 0.0) continue;
+        skin.influenceJoint.push_back(static_cast<uint16_t>(other));
+        skin.influenceWeight.push_back(static_cast<float>(w));
+        ownWeight -= w;
+      }
+      skin.influenceJoint.push_back(static_cast<uint16_t>(own));
+      skin.influenceWeight.push_back(static_cast<float>(ownWeight));
+      skin.influenceStart.push_back(static_cast<uint32_t>(skin.influenceJoint.size()));
+    }
+    for (uint32_t i : limb.mesh.indices) skin.mesh.indices.push_back(base + i);
+  }
+  assignSkinnedTriangles(skin);
+  Character character = std::move(rigid);
+  character.name = "humanoid-skinned";
+  character.meshes.assign(1, std::move(skin));
   return character;
 }
 

@@ -10,22 +10,53 @@
 
 namespace untangle {
 
-/// A mesh that moves rigidly with one node: world position = world(node) · stored position.
-struct RigidMesh {
-  int node = -1;
-  TriangleMesh mesh;
+/// One mesh as instantiated by one node (all its triangle primitives concatenated). A glTF mesh
+/// used by two nodes gives two instances. Rigid instances move with `node`:
+/// world = world(node) · stored. Skinned instances follow their joints (linear blend skinning,
+/// glTF rules: v = Σ wᵢ · world(jointᵢ) · inverseBindᵢ · stored; the node's own transform is
+/// ignored). Morph targets add position deltas before skinning.
+struct MeshInstance {
+  int node = -1;      ///< skeleton index of the node that instantiates the mesh
+  std::string label;  ///< where it came from, for messages, e.g. "meshes[0] on nodes[3]"
+  int sourceMesh = -1;       ///< index of the glTF mesh (−1 when built in code)
+  int droppedTriangles = 0;  ///< triangles with a repeated index or zero stored area (rule 3)
+  TriangleMesh mesh;  ///< stored (bind-pose) positions; degenerate triangles already dropped
+  std::vector<int> triangleLimb;  ///< the limb (skeleton node) owning each triangle
+
+  std::vector<std::vector<glm::vec3>> morphTargets;  ///< POSITION deltas, vertexCount each
+  std::vector<double> morphWeights;                  ///< default weights, one per target
+
+  std::vector<int> joints;        ///< skin joints as skeleton nodes; empty for a rigid instance
+  std::vector<Mat4> inverseBind;  ///< one per joint (identity when the file has none)
+  std::vector<uint32_t> influenceStart;  ///< vertexCount + 1 offsets into the arrays below
+  std::vector<uint16_t> influenceJoint;  ///< index into `joints`
+  std::vector<float> influenceWeight;    ///< normalized: they sum to 1 per vertex
+
+  bool skinned() const { return !joints.empty(); }
 };
+
+/// Fills `instance.triangleLimb` for a skinned instance (COLLISION_POLICY.md rule 4): each
+/// triangle belongs to the joint with the largest sum of its three vertices' weights, ties going to
+/// the lower index in `joints`.
+void assignSkinnedTriangles(MeshInstance& instance);
 
 struct Character {
   std::string name;
   Skeleton skeleton;
   std::vector<JointLimits> limits;  ///< one per node; JointLimits::free() where none are known
-  std::vector<RigidMesh> rigidMeshes;
+  std::vector<MeshInstance> meshes;
 
-  /// Nodes that carry triangles (the limbs), as flags indexed by node.
+  /// Nodes that own at least one triangle (the limbs), as flags indexed by node.
   std::vector<bool> limbFlags() const;
   LimbTree limbTree() const;
   int triangleCount() const;
+  /// Triangles owned by each node.
+  std::vector<int> trianglesPerNode() const;
+  /// The name a limb is reported by (COLLISION_POLICY.md rule 4): the node name, `#index` for an
+  /// unnamed node, `name#index` when two limbs share a name. `index` is the node's index in the
+  /// source file when known (`sourceIndex`), else its skeleton index.
+  std::string limbName(int node) const;
+  std::vector<int> sourceIndex;  ///< skeleton node → index in the source file (may be empty)
 };
 
 }  // namespace untangle

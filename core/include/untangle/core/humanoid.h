@@ -21,6 +21,12 @@ namespace untangle {
 /// about 20k at 34, 200k at 104, 2M at 326.
 Character makeHumanoid(int segments = 34);
 
+/// The same figure as one skinned mesh: the 19 ellipsoids in their rest (bind) pose, each vertex
+/// weighted to its own limb and, within 8 cm of a joint, blended linearly towards the limb on the
+/// other side of that joint (at most half-half at the joint's centre). Inverse bind matrices are
+/// the inverses of the rest world transforms. The instance's `node` is −1 (no node carries it).
+Character makeSkinnedHumanoid(int segments = 34);
+
 /// The smallest even segment count giving at least `triangles` triangles.
 int humanoidSegmentsFor(long long triangles);
 

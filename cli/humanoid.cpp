@@ -1,0 +1,38 @@
+// `untangle humanoid`: writes the paper's humanoid (rigid or skinned) as a glTF file.
+#include <iostream>
+
+#include "commands.h"
+#include "untangle/core/humanoid.h"
+#include "untangle/io/gltf.h"
+
+namespace untangle::cli {
+
+void addHumanoid(CLI::App& app, int& exitCode) {
+  auto* cmd = app.add_subcommand("humanoid", "Write the built-in humanoid (19 limbs, 15 joints) as .glb or .gltf");
+  struct Options {
+    int resolution = 34;
+    long long triangles = 0;
+    bool skinned = false;
+    std::string out;
+  };
+  auto options = std::make_shared<Options>();
+  cmd->add_option("--resolution", options->resolution, "segments around each limb (even, >= 6); 34 gives about 20k triangles")
+      ->check(CLI::Range(6, 2000));
+  cmd->add_option("--triangles", options->triangles, "choose the resolution for at least this many triangles instead")
+      ->check(CLI::Range(1LL, 100'000'000LL));
+  cmd->add_flag("--skinned", options->skinned, "one skinned mesh with smooth weights instead of rigid limb meshes");
+  cmd->add_option("-o,--output", options->out, "output file (.glb or .gltf)")->required();
+  cmd->callback([options, &exitCode] {
+    const int segments = options->triangles > 0 ? humanoidSegmentsFor(options->triangles) : options->resolution;
+    const Character figure = options->skinned ? makeSkinnedHumanoid(segments) : makeHumanoid(segments);
+    if (const auto status = io::write(figure, {}, options->out); !status) {
+      std::cerr << "untangle: " << status.error().message << "\n";
+      exitCode = kBadInput;
+      return;
+    }
+    std::cout << options->out << ": " << (options->skinned ? "skinned" : "rigid") << " humanoid, "
+              << figure.triangleCount() << " triangles (resolution " << segments + segments % 2 << ")\n";
+  });
+}
+
+}  // namespace untangle::cli

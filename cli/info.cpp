@@ -1,0 +1,108 @@
+// `untangle info FILE`: what untangle sees in a glTF file.
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "commands.h"
+#include "untangle/io/gltf.h"
+
+namespace untangle::cli {
+namespace {
+
+const char* interpolationName(Interpolation i) {
+  return i == Interpolation::Step ? "STEP" : i == Interpolation::Linear ? "LINEAR" : "CUBICSPLINE";
+}
+
+void printLimbTree(const Character& c, const LimbTree& tree, const std::vector<std::string>& names,
+                   const std::vector<int>& triangles, int limb, int depth) {
+  std::cout << "  " << std::string(static_cast<size_t>(depth) * 2, ' ') << names[static_cast<size_t>(limb)] << " ("
+            << triangles[static_cast<size_t>(limb)] << ")\n";
+  for (int child : tree.limbChildren(limb)) printLimbTree(c, tree, names, triangles, child, depth + 1);
+}
+
+void printAnimations(const io::Asset& asset, const std::string& only) {
+  std::cout << "animations (" << asset.animations.size() << "):\n";
+  for (size_t a = 0; a < asset.animations.size(); ++a) {
+    const Clip& clip = asset.animations[a];
+    if (!only.empty() && clip.name != only && std::to_string(a) != only) continue;
+    size_t keys = 0;
+    std::map<std::string, int> modes, paths;
+    for (const Track& t : clip.tracks) {
+      keys = std::max(keys, t.times.size());
+      ++modes[interpolationName(t.interpolation)];
+      static const char* names[] = {"translation", "rotation", "scale", "weights"};
+      ++paths[names[static_cast<int>(t.path)]];
+    }
+    std::cout << "  " << a << " " << (clip.name.empty() ? "(unnamed)" : "'" + clip.name + "'") << ": " << std::fixed
+              << std::setprecision(4) << clip.startTime() << "-" << clip.endTime() << " s, " << clip.tracks.size()
+              << " channels (";
+    bool first = true;
+    for (const auto& [p, n] : paths) std::cout << (first ? "" : ", ") << p << " " << n, first = false;
+    std::cout << "), up to " << keys << " keys, ";
+    first = true;
+    for (const auto& [m, n] : modes) std::cout << (first ? "" : ", ") << m << (modes.size() > 1 ? " " + std::to_string(n) : ""), first = false;
+    std::cout << "\n";
+  }
+}
+
+int run(const std::string& file, const std::string& animation) {
+  auto asset = io::load(file);
+  if (!asset) {
+    std::cerr << "untangle: " << asset.error().message << "\n";
+    return kBadInput;
+  }
+  if (auto a = asset->findAnimation(animation); !a) {
+    std::cerr << "untangle: " << a.error().message << "\n";
+    return kBadInput;
+  }
+  for (const std::string& w : asset->warnings) std::cerr << "warning: " << w << "\n";
+  const Character& c = asset->character;
+  const Skeleton& s = c.skeleton;
+  const LimbTree tree = c.limbTree();
+  const std::vector<int> triangles = c.trianglesPerNode();
+  std::vector<std::string> names(static_cast<size_t>(s.nodeCount()));
+  for (int i = 0; i < s.nodeCount(); ++i) names[static_cast<size_t>(i)] = tree.isLimb(i) ? c.limbName(i) : (s.node(i).name.empty() ? "#" + std::to_string(c.sourceIndex[static_cast<size_t>(i)]) : s.node(i).name);
+
+  std::cout << file << "\n";
+  std::cout << "nodes (" << s.nodeCount() << "), as nodes[index] name <- parent:\n";
+  for (int i = 0; i < s.nodeCount(); ++i) {
+    const int p = s.parent(i);
+    std::cout << "  nodes[" << c.sourceIndex[static_cast<size_t>(i)] << "] " << names[static_cast<size_t>(i)];
+    if (p >= 0) std::cout << " <- " << names[static_cast<size_t>(p)];
+    if (!c.limits[static_cast<size_t>(i)].isFree()) std::cout << "  [" << c.limits[static_cast<size_t>(i)].dofCount() << " DOF]";
+    std::cout << "\n";
+  }
+  std::cout << "meshes (" << c.meshes.size() << "):\n";
+  for (const MeshInstance& m : c.meshes)
+    std::cout << "  " << m.label << ": " << (m.skinned() ? "skinned, " + std::to_string(m.joints.size()) + " joints" : "rigid")
+              << ", " << m.mesh.vertexCount() << " vertices, " << m.mesh.triangleCount() << " triangles"
+              << (m.morphTargets.empty() ? "" : ", " + std::to_string(m.morphTargets.size()) + " morph targets") << "\n";
+  std::cout << "limbs (" << tree.limbs().size() << ", " << c.triangleCount() << " triangles), as a tree with triangle counts:\n";
+  for (int limb : tree.limbs())
+    if (tree.limbParent(limb) < 0) printLimbTree(c, tree, names, triangles, limb, 0);
+  std::cout << "members (" << tree.members().size() << "):\n";
+  for (const auto& member : tree.members()) {
+    std::cout << " ";
+    for (size_t k = 0; k < member.size(); ++k) std::cout << (k ? " > " : " ") << names[static_cast<size_t>(member[k])];
+    std::cout << "\n";
+  }
+  printAnimations(*asset, animation);
+  std::cout << "pair policy: adjacent limbs (parent and child in the limb tree) are never checked:\n";
+  for (int limb : tree.limbs())
+    if (tree.limbParent(limb) >= 0)
+      std::cout << "  skipped " << names[static_cast<size_t>(tree.limbParent(limb))] << " : " << names[static_cast<size_t>(limb)] << " (adjacent)\n";
+  return kOk;
+}
+
+}  // namespace
+
+void addInfo(CLI::App& app, int& exitCode) {
+  auto* cmd = app.add_subcommand("info", "Print the nodes, limbs, limb tree, members, animations and pair policy of a glTF file");
+  auto file = std::make_shared<std::string>();
+  auto animation = std::make_shared<std::string>();
+  cmd->add_option("FILE", *file, ".gltf or .glb file")->required();
+  cmd->add_option("--animation", *animation, "only this animation (name or index)");
+  cmd->callback([file, animation, &exitCode] { exitCode = run(*file, *animation); });
+}
+
+}  // namespace untangle::cli

@@ -1,0 +1,27 @@
+// untangle: self-collision-free keyframe interpolation for glTF characters.
+#include <iostream>
+
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"untangle: finds where a glTF character's limbs pass through each other and adds the\n"
+               "in-between keys that take them around. Exit codes: 0 ok, 1 found a problem, 2 bad input."};
+  app.set_version_flag("--version", std::string("untangle ") + UNTANGLE_VERSION);
+  app.require_subcommand(1);
+  int exitCode = untangle::cli::kOk;
+  untangle::cli::addInfo(app, exitCode);
+  untangle::cli::addHumanoid(app, exitCode);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return untangle::cli::kBadInput;
+  }
+  return exitCode;
+}

@@ -1,0 +1,60 @@
+// glTF 2.0 in and out: a file (.gltf with external or data-URI buffers, or .glb) becomes a
+// Character with its animations as Clips; a Clip is written back into the same document.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "untangle/core/character.h"
+#include "untangle/core/clip.h"
+#include "untangle/io/result.h"
+
+namespace untangle::io {
+
+struct Document;  // the file as read (JSON, binary chunk, parsed model), kept for save()
+
+/// Per animation: for each track of the Clip, the glTF channel it came from.
+struct AnimationSource {
+  int index = -1;  ///< animations[index]
+  std::vector<int> channelOfTrack;
+};
+
+struct Asset {
+  std::filesystem::path path;
+  Character character;
+  std::vector<Clip> animations;  ///< every animation of the file, in file order
+  std::vector<AnimationSource> animationSources;
+  std::vector<std::string> warnings;  ///< things accepted but worth telling (one line each)
+  std::shared_ptr<const Document> document;
+
+  /// The animation called `nameOrIndex`, or with that decimal index; "" picks the first (or -1
+  /// when the file has none). The error names the file and the choices.
+  Result<int> findAnimation(std::string_view nameOrIndex) const;
+};
+
+/// Reads and checks a glTF file. Errors name the file, the glTF object (e.g. `accessors[12]`)
+/// and the fault. See COLLISION_POLICY.md rules 2–4 for how geometry becomes limbs.
+Result<Asset> load(const std::filesystem::path& path);
+/// The same from bytes in memory; `path` names the file in messages and locates external buffers.
+Result<Asset> loadMemory(std::vector<uint8_t> bytes, const std::filesystem::path& path);
+
+struct SaveOptions {
+  bool inPlace = false;  ///< allow `out` to be the file the asset was loaded from
+};
+
+/// Writes the asset's document to `out` with animation `animation`'s tracks replaced by `clip`'s
+/// (tracks are matched by node and path; new tracks become new channels). Everything else —
+/// meshes, materials, images, other animations, extensions, extras, names — is kept as it was;
+/// a .glb stays a .glb. Written to a temporary file next to `out`, then renamed into place.
+Status save(const Asset& asset, int animation, const Clip& clip, const std::filesystem::path& out,
+            const SaveOptions& options = {});
+
+/// Writes `character` (rigid or skinned, as built in code) with `clips` as a new .glb or .gltf
+/// (by extension). Joint limits go into each node's `extras.untangle`, and are read back by load().
+Status write(const Character& character, std::span<const Clip> clips,
+             const std::filesystem::path& out);
+
+}  // namespace untangle::io
