@@ -31,6 +31,7 @@ target_compile_options(untangle_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
 find_package(glm REQUIRED)
 
 add_subdirectory(core)
+add_subdirectory(collision)
 add_subdirectory(io)
 add_subdirectory(cli)
 

@@ -22,14 +22,16 @@ bench: build
 
 # The loader fuzzer: clang with ASan + UBSan, seeded from ../shared/models, FUZZ_SECONDS long.
 FUZZ_SECONDS ?= 600
+FUZZ_MAX_LEN ?= 65536
 fuzz: setup
 	@cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
 	  -DUNTANGLE_BUILD_FUZZ=ON -DUNTANGLE_SANITIZE=ON -DUNTANGLE_TINYGLTF_FROM_HEADER=ON \
 	  -DUNTANGLE_BUILD_TESTS=OFF -DUNTANGLE_BUILD_BENCH=OFF >/dev/null
 	@cmake --build build-fuzz -j $(JOBS) --target gltf_load_fuzzer
 	@mkdir -p build-fuzz/corpus && find ../shared/models models -name '*.gl*' -exec cp {} build-fuzz/corpus/ \;
-	@cd build-fuzz && ./fuzz/gltf_load_fuzzer -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=4096 \
-	  -timeout=20 corpus 2>&1 | tail -n 25
+	@cd build-fuzz && ./fuzz/gltf_load_fuzzer -max_total_time=$(FUZZ_SECONDS) -max_len=$(FUZZ_MAX_LEN) \
+	  -rss_limit_mb=4096 -timeout=20 -print_final_stats=1 corpus 2>&1 | \
+	  grep -E "^#[0-9]+ +(INITED|DONE)|^Done|ERROR|SUMMARY|stat::number_of_executed_units|artifact"
 
 clean:
 	@rm -rf $(BUILD)

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   int exitCode = untangle::cli::kOk;
   untangle::cli::addInfo(app, exitCode);
   untangle::cli::addHumanoid(app, exitCode);
+  untangle::cli::addCheck(app, exitCode);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

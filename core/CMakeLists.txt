@@ -5,6 +5,7 @@ add_library(untangle_core
   src/clip.cpp
   src/mesh.cpp
   src/character.cpp
+  src/collision.cpp
   src/humanoid.cpp
 )
 target_include_directories(untangle_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -177,11 +177,17 @@ void samplePose(const Clip& clip, const Skeleton& skeleton, double t, Pose& pose
     pose.rotations[static_cast<size_t>(i)] = rest.rotation;
     pose.translations[static_cast<size_t>(i)] = rest.translation;
     pose.scales[static_cast<size_t>(i)] = rest.scale;
+    pose.weights[static_cast<size_t>(i)].clear();
   }
   double v[kMaxComponents];
   for (const Track& track : clip.tracks) {
-    if (track.path == TrackPath::Weights || track.keyCount() == 0) continue;
+    if (track.keyCount() == 0) continue;
     const size_t node = static_cast<size_t>(track.node);
+    if (track.path == TrackPath::Weights) {
+      pose.weights[node].resize(static_cast<size_t>(track.components));
+      sampleTrack(track, t, pose.weights[node]);
+      continue;
+    }
     sampleTrack(track, t, std::span(v, static_cast<size_t>(track.components)));
     switch (track.path) {
       case TrackPath::Rotation: pose.rotations[node] = quatFromXyzw(v[0], v[1], v[2], v[3]); break;

@@ -10,6 +10,7 @@ Pose Pose::rest(const Skeleton& skeleton) {
   pose.rotations.resize(n);
   pose.translations.resize(n);
   pose.scales.resize(n);
+  pose.weights.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const Transform& rest = skeleton.nodes()[i].rest;
     pose.rotations[i] = rest.rotation;

@@ -1,5 +1,7 @@
 #include "writer.h"
 
+#include "untangle/io/files.h"
+
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -151,6 +153,14 @@ Status writeAtomically(const std::filesystem::path& out, const std::vector<uint8
     return Error{out.string() + ": cannot replace the file: " + ec.message()};
   }
   return Ok{};
+}
+
+}  // namespace untangle::io
+
+namespace untangle::io {
+
+Status writeTextFile(const std::filesystem::path& out, const std::string& text) {
+  return writeAtomically(out, std::vector<uint8_t>(text.begin(), text.end()));
 }
 
 }  // namespace untangle::io

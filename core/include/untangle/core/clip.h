@@ -70,8 +70,8 @@ struct Clip {
   int findTrack(int node, TrackPath path) const;
 };
 
-/// The pose at time t: every node at its rest TRS, then each translation, rotation and scale track
-/// applied to its node (weights tracks do not affect the pose). `pose` is resized as needed.
+/// The pose at time t: every node at its rest TRS, then each translation, rotation, scale and
+/// weights track applied to its node. `pose` is resized as needed.
 void samplePose(const Clip& clip, const Skeleton& skeleton, double t, Pose& pose);
 
 /// Sample times t0 + i / (fps · substeps) for i = 0, 1, … computed from i (no accumulated drift),

@@ -16,6 +16,8 @@ struct Pose {
   std::vector<Quat> rotations;
   std::vector<Vec3> translations;
   std::vector<Vec3> scales;
+  /// Morph target weights per node, from weights tracks; empty = the node's default weights.
+  std::vector<std::vector<double>> weights;
 
   /// The rest pose of `skeleton` (each node's rest TRS).
   static Pose rest(const Skeleton& skeleton);

@@ -1,0 +1,13 @@
+find_package(embree 3 REQUIRED)
+
+add_library(untangle_collision
+  src/setup.cpp
+  src/posed_meshes.cpp
+  src/triangle_test.cpp
+  src/exact_pair.cpp
+  src/reference_backend.cpp
+  src/mesh_backend.cpp
+  src/capsule_backend.cpp
+)
+target_include_directories(untangle_collision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(untangle_collision PUBLIC untangle_core PRIVATE embree untangle_warnings)

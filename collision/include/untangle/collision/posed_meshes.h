@@ -1,0 +1,73 @@
+// World-space vertex positions of every mesh instance at one pose, in double precision, with morph
+// targets, linear blend skinning (glTF rules) and the skin offset of COLLISION_POLICY.md rule 8.
+// Computed lazily per instance, and only again when what it depends on changed.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "untangle/collision/setup.h"
+
+namespace untangle {
+
+class PosedMeshes {
+ public:
+  /// `withSkin` false poses the exact surfaces whatever the setup's skin offset.
+  explicit PosedMeshes(const CollisionSetup& setup, bool withSkin = true);
+
+  /// Poses from world transforms of every node and the pose's morph weights (may be null: defaults).
+  void setPose(std::span<const Mat4> world, const Pose* pose);
+  /// The meshes as stored (the bind pose of rule 5b), each vertex offset by D/σ.
+  void setBindPose();
+
+  /// World positions of `instance` (computed on first use after a change).
+  std::span<const Vec3> positions(int instance);
+  /// One vertex of a rigid instance without posing the others (same arithmetic as positions()).
+  Vec3 rigidVertex(int instance, uint32_t v);
+  /// Whether `instance` may have moved since the previous setPose.
+  bool moved(int instance) const { return state_[static_cast<size_t>(instance)].moved; }
+  /// True for a rigid instance whose node's world transform is a rotation and uniform scale (then
+  /// `rigidLocal` holds its geometry in the node's frame, the same at every such pose).
+  bool similarity(int instance) const {
+    const State& s = state_[static_cast<size_t>(instance)];
+    return !s.bind && s.sigma > 0.0 && !setup_.character().meshes[static_cast<size_t>(instance)].skinned();
+  }
+  /// Node-frame positions of a rigid instance (morph and offset applied); see similarity().
+  std::span<const Vec3> rigidLocal(int instance);
+  /// Changes whenever rigidLocal(instance) changes.
+  long long localVersion(int instance) const { return state_[static_cast<size_t>(instance)].localVersion; }
+  /// The world transform of a rigid instance's node.
+  const Mat4& rigidMatrix(int instance) const { return state_[static_cast<size_t>(instance)].matrix; }
+
+ private:
+  struct State {
+    Mat4 matrix{0.0};                 // rigid: world(node); skinned: unused
+    std::vector<Mat4> joints;         // skinned: world(joint) · inverseBind
+    std::vector<double> weights;      // morph weights in use
+    std::vector<Vec3> local;          // rigid: stored + morph − (D/σ)·normal, in the node's frame
+    double localSigma = -1.0;         // σ that `local` was offset for
+    bool localValid = false;
+    std::vector<Vec3> world;
+    bool worldValid = false;
+    bool moved = true;
+    bool bind = false;
+    double sigma = -1.0;              // rigid: similarity scale of `matrix`, −1 when not one
+    long long localVersion = 0;
+  };
+  void updateLocal(int instance, double sigma);
+  void computeSkinned(int instance);
+  void computeBind(int instance);
+
+  const CollisionSetup& setup_;
+  double skin_;
+  std::vector<State> state_;
+  std::vector<std::vector<Mat4>> restJoints_;  // per instance, for setBindPose
+};
+
+/// Moves each position inward along its vertex normal (rule 8): n = the normalized sum of the
+/// cross products of the instance's triangles around the weld group; `distance[v]` per vertex
+/// (or one value for all when the span has one element). Zero sums leave the vertex in place.
+void offsetAlongNormals(const MeshInstance& mesh, std::span<const uint32_t> weld, std::span<Vec3> positions,
+                        std::span<const double> distance);
+
+}  // namespace untangle

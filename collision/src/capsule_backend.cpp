@@ -1,0 +1,156 @@
+// The capsule backend: one capsule per limb, moving rigidly with the limb's node.
+//
+// The fit, in the limb node's frame at rest (all nodes at rest TRS, skinned triangles skinned by
+// the rest transforms): the axis is the principal direction of the limb's triangle vertices
+// (largest eigenvector of their covariance); the radius is the largest distance of a vertex from
+// that axis line; the ends are pulled in along the axis as far as keeps every vertex inside. The
+// capsule so encloses the rest geometry: it reports contacts the mesh does not have (false
+// positives) far more often than it misses one (skinned limbs deform away from a rigid capsule).
+// The skin offset D shrinks every radius by D.
+#include <algorithm>
+#include <cmath>
+
+#include "untangle/collision/backends.h"
+#include "untangle/collision/posed_meshes.h"
+
+namespace untangle {
+namespace {
+
+struct Capsule {
+  Vec3 p0{0.0}, p1{0.0};  // in the limb node's frame
+  double radius = 0.0;
+};
+
+// Squared distance between segments [p1, q1] and [p2, q2] (Ericson, Real-Time Collision Detection,
+// 5.1.9 "Closest Points of Two Line Segments").
+double segmentDistance2(const Vec3& p1, const Vec3& q1, const Vec3& p2, const Vec3& q2) {
+  const Vec3 d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
+  const double a = glm::dot(d1, d1), e = glm::dot(d2, d2), f = glm::dot(d2, r);
+  double s, t;
+  if (a <= 1e-300 && e <= 1e-300) return glm::dot(r, r);
+  if (a <= 1e-300) {
+    s = 0.0;
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = glm::dot(d1, r);
+    if (e <= 1e-300) {
+      t = 0.0;
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = glm::dot(d1, d2), denom = a * e - b * b;
+      s = denom != 0.0 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0.0) t = 0.0, s = std::clamp(-c / a, 0.0, 1.0);
+      else if (t > 1.0) t = 1.0, s = std::clamp((b - c) / a, 0.0, 1.0);
+    }
+  }
+  const Vec3 d = (p1 + d1 * s) - (p2 + d2 * t);
+  return glm::dot(d, d);
+}
+
+Vec3 principalAxis(const std::vector<Vec3>& points, const Vec3& mean) {
+  Mat3 cov(0.0);
+  for (const Vec3& p : points) {
+    const Vec3 d = p - mean;
+    for (int c = 0; c < 3; ++c) cov[c] += d * d[c];
+  }
+  Vec3 axis(0.577, 0.577, 0.578);  // power iteration from a fixed start: deterministic
+  for (int i = 0; i < 64; ++i) {
+    const Vec3 next = cov * axis;
+    const double len = glm::length(next);
+    if (len == 0.0) return Vec3(0, 1, 0);
+    axis = next / len;
+  }
+  return axis;
+}
+
+Capsule fit(const std::vector<Vec3>& points) {
+  Vec3 mean(0.0);
+  for (const Vec3& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  const Vec3 axis = principalAxis(points, mean);
+  double radius = 0.0;
+  for (const Vec3& p : points) radius = std::max(radius, glm::length((p - mean) - glm::dot(p - mean, axis) * axis));
+  double lo = 1e300, hi = -1e300;  // the end centres: every point within `radius` of the segment
+  for (const Vec3& p : points) {
+    const double t = glm::dot(p - mean, axis);
+    const double d = glm::length((p - mean) - t * axis);
+    const double reach = std::sqrt(std::max(0.0, radius * radius - d * d));
+    lo = std::min(lo, t + reach);
+    hi = std::max(hi, t - reach);
+  }
+  if (lo > hi) lo = hi = 0.5 * (lo + hi);
+  return {mean + lo * axis, mean + hi * axis, radius};
+}
+
+class CapsuleBackend final : public CollisionBackend {
+ public:
+  explicit CapsuleBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(std::move(setup)) {
+    const Character& c = setup_->character();
+    const Skeleton& skeleton = c.skeleton;
+    std::vector<Mat4> rest(static_cast<size_t>(skeleton.nodeCount()));
+    computeWorld(skeleton, Pose::rest(skeleton), rest);
+    // Fitted to the exact surfaces; D is taken off the radius instead.
+    PosedMeshes posed(*setup_, false);
+    posed.setPose(rest, nullptr);
+    capsules_.resize(static_cast<size_t>(skeleton.nodeCount()));
+    for (int limb : setup_->limbs()) {
+      const Mat4 toLimb = glm::inverse(rest[static_cast<size_t>(limb)]);
+      std::vector<Vec3> points;
+      for (int p : setup_->partsOf(limb)) {
+        const LimbPart& part = setup_->parts()[static_cast<size_t>(p)];
+        const auto pos = posed.positions(part.instance);
+        const auto& idx = c.meshes[static_cast<size_t>(part.instance)].mesh.indices;
+        for (uint32_t t : part.triangles)
+          for (uint32_t k = 0; k < 3; ++k) points.push_back(transformPoint(toLimb, pos[idx[3 * t + k]]));
+      }
+      capsules_[static_cast<size_t>(limb)] = fit(points);
+    }
+    world_.assign(capsules_.size(), {});
+  }
+
+  std::string_view name() const override { return "capsule"; }
+  void setPose(std::span<const Mat4> world, const Pose&) override {
+    for (int limb : setup_->limbs()) {
+      const Mat4& m = world[static_cast<size_t>(limb)];
+      const Capsule& c = capsules_[static_cast<size_t>(limb)];
+      const double scale = std::cbrt(std::abs(glm::determinant(Mat3(m))));
+      world_[static_cast<size_t>(limb)] = {transformPoint(m, c.p0), transformPoint(m, c.p1), std::max(0.0, c.radius * scale - setup_->skin())};
+    }
+    ++stats_.poses;
+  }
+  void collidingPairs(std::vector<LimbPair>& out) override {
+    out.clear();
+    for (const LimbPair& p : setup_->checkedPairs())
+      if (touch(p.a, p.b)) out.push_back(p);
+  }
+  bool collides(int limb) override {
+    for (int other : setup_->partners(limb))
+      if (touch(limb, other)) return true;
+    return false;
+  }
+  const CollisionStats& stats() const override { return stats_; }
+  void resetStats() override { stats_ = {}; }
+
+ private:
+  bool touch(int a, int b) {
+    ++stats_.pairQueries;
+    ++stats_.exactTests;
+    const Capsule& x = world_[static_cast<size_t>(a)];
+    const Capsule& y = world_[static_cast<size_t>(b)];
+    const double r = x.radius + y.radius;
+    return segmentDistance2(x.p0, x.p1, y.p0, y.p1) <= r * r;
+  }
+
+  std::shared_ptr<const CollisionSetup> setup_;
+  std::vector<Capsule> capsules_, world_;
+  CollisionStats stats_;
+};
+
+}  // namespace
+
+std::unique_ptr<CollisionBackend> makeCapsuleBackend(std::shared_ptr<const CollisionSetup> setup) {
+  return std::make_unique<CapsuleBackend>(std::move(setup));
+}
+
+}  // namespace untangle

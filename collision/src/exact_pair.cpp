@@ -1,0 +1,65 @@
+#include "exact_pair.h"
+
+#include <algorithm>
+
+#include "untangle/collision/triangle_test.h"
+
+namespace untangle {
+namespace {
+
+struct Box {
+  Vec3 lo{1e300}, hi{-1e300};
+  void add(const Vec3& p) { lo = glm::min(lo, p), hi = glm::max(hi, p); }
+  bool overlaps(const Box& o) const {
+    return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y && lo.z <= o.hi.z && o.lo.z <= hi.z;
+  }
+};
+
+struct Tri {
+  Box box;
+  int instance;
+  uint32_t index;
+  const Vec3* v[3];
+};
+
+void collect(const CollisionSetup& setup, PosedMeshes& posed, int limb, std::vector<Tri>& out, Box& bounds) {
+  for (int p : setup.partsOf(limb)) {
+    const LimbPart& part = setup.parts()[static_cast<size_t>(p)];
+    const std::span<const Vec3> pos = posed.positions(part.instance);
+    const auto& idx = setup.character().meshes[static_cast<size_t>(part.instance)].mesh.indices;
+    for (uint32_t t : part.triangles) {
+      Tri tri{{}, part.instance, t, {&pos[idx[3 * t]], &pos[idx[3 * t + 1]], &pos[idx[3 * t + 2]]}};
+      for (const Vec3* v : tri.v) tri.box.add(*v);
+      bounds.add(tri.box.lo);
+      bounds.add(tri.box.hi);
+      out.push_back(tri);
+    }
+  }
+}
+
+}  // namespace
+
+bool limbsIntersectExactly(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, CollisionStats* stats) {
+  std::vector<Tri> ta, tb;
+  Box ba, bb;
+  collect(setup, posed, a, ta, ba);
+  collect(setup, posed, b, tb, bb);
+  if (!ba.overlaps(bb)) return false;
+  if (stats) ++stats->boundsOverlaps;
+  std::erase_if(ta, [&](const Tri& t) { return !t.box.overlaps(bb); });
+  std::erase_if(tb, [&](const Tri& t) { return !t.box.overlaps(ba); });
+  std::sort(tb.begin(), tb.end(), [](const Tri& l, const Tri& r) { return l.box.lo.x < r.box.lo.x; });
+  // For each triangle of a, the triangles of b that start (along x) before it ends.
+  for (const Tri& x : ta) {
+    for (size_t j = 0; j < tb.size() && tb[j].box.lo.x <= x.box.hi.x; ++j) {
+      const Tri& y = tb[j];
+      if (!x.box.overlaps(y.box)) continue;
+      if (x.instance == y.instance && setup.shareVertex(x.instance, x.index, y.index)) continue;
+      if (stats) ++stats->candidates, ++stats->exactTests;
+      if (trianglesIntersect(*x.v[0], *x.v[1], *x.v[2], *y.v[0], *y.v[1], *y.v[2])) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace untangle

@@ -1,0 +1,293 @@
+// The mesh backend: one Embree BVH per limb part, the narrow phase by ray queries along triangle
+// edges, every candidate confirmed by the exact triangle test (DESIGN.md "The mesh backend").
+//
+// Why it is exact: two closed triangles intersect only if an edge of one meets the other, so for
+// a limb pair every intersecting triangle pair is found by casting the edges of A into B's BVH and
+// the edges of B into A's. The BVH holds user primitives whose bounds are the triangles' bounds
+// widened by a margin, and rays are lengthened by a margin, so traversal in float never misses a
+// triangle an edge reaches; each primitive the traversal reports is then decided by
+// trianglesIntersect() in double on the same world positions the reference backend uses. Coplanar
+// contact is decided the same way. A limb entirely inside another without any surface crossing is
+// not a collision (COLLISION_POLICY.md rule 7), and is not reported.
+//
+// Rigid parts (node transform a rotation and uniform scale) keep a BVH in their node's frame, built
+// once; rays are moved into that frame. Skinned parts (and rigid ones under non-uniform scale) keep
+// a BVH in world space, refitted (RTC_BUILD_QUALITY_REFIT) when their joints moved.
+#include <embree3/rtcore.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+
+#include "untangle/collision/backends.h"
+#include "untangle/collision/posed_meshes.h"
+#include "untangle/collision/triangle_test.h"
+
+namespace untangle {
+namespace {
+
+struct Box {
+  Vec3 lo{1e300}, hi{-1e300};
+  void add(const Vec3& p) { lo = glm::min(lo, p), hi = glm::max(hi, p); }
+  bool overlaps(const Box& o) const {
+    return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y && lo.z <= o.hi.z && o.lo.z <= hi.z;
+  }
+};
+
+Box transformBox(const Mat4& m, const Box& b) {
+  Box out;
+  for (int c = 0; c < 8; ++c)
+    out.add(transformPoint(m, Vec3(c & 1 ? b.hi.x : b.lo.x, c & 2 ? b.hi.y : b.lo.y, c & 4 ? b.hi.z : b.lo.z)));
+  return out;
+}
+
+// One limb part: its BVH and the unique edges of its triangles with the triangles along each.
+struct Part {
+  int limb = -1, instance = -1;
+  const std::vector<uint32_t>* indices = nullptr;  // the instance's triangles
+  std::vector<uint32_t> triangles;                 // this part's triangles (primitive i = triangles[i])
+  std::span<const Vec3> points;                    // BVH-frame positions the bounds come from
+  bool local = false;                              // BVH in the node's frame
+  long long builtVersion = -1;
+  bool stale = true;  // a world-space BVH whose instance moved since it was fitted
+  RTCScene scene = nullptr;
+  RTCGeometry geometry = nullptr;
+  Box frameBox;
+  std::vector<uint32_t> edgeVertex;    // 2 per edge
+  std::vector<uint32_t> edgeStart;     // edge count + 1 offsets into edgeTriangle
+  std::vector<uint32_t> edgeTriangle;  // the part's triangles along each edge (instance indices)
+};
+
+constexpr double kMargin = 1e-6;  // relative widening of bounds and rays (float has 6e-8)
+
+void primitiveBounds(const RTCBoundsFunctionArguments* args) {
+  const Part& part = *static_cast<const Part*>(args->geometryUserPtr);
+  const uint32_t t = part.triangles[args->primID];
+  Box b;
+  for (uint32_t k = 0; k < 3; ++k) b.add(part.points[(*part.indices)[3 * t + k]]);
+  const double pad = kMargin * (1.0 + std::max(glm::length(b.lo), glm::length(b.hi)));
+  RTCBounds* o = args->bounds_o;
+  o->lower_x = std::nextafter(static_cast<float>(b.lo.x - pad), -INFINITY);
+  o->lower_y = std::nextafter(static_cast<float>(b.lo.y - pad), -INFINITY);
+  o->lower_z = std::nextafter(static_cast<float>(b.lo.z - pad), -INFINITY);
+  o->upper_x = std::nextafter(static_cast<float>(b.hi.x + pad), INFINITY);
+  o->upper_y = std::nextafter(static_cast<float>(b.hi.y + pad), INFINITY);
+  o->upper_z = std::nextafter(static_cast<float>(b.hi.z + pad), INFINITY);
+}
+
+void failOnEmbreeError(void*, RTCError code, const char* message) {
+  std::fprintf(stderr, "untangle: Embree error %d: %s\n", static_cast<int>(code), message ? message : "");
+  std::abort();  // an Embree error here is a bug or an exhausted machine, not bad input
+}
+
+class MeshBackend final : public CollisionBackend {
+ public:
+  explicit MeshBackend(std::shared_ptr<const CollisionSetup> setup);
+  ~MeshBackend() override;
+  MeshBackend(const MeshBackend&) = delete;
+  MeshBackend& operator=(const MeshBackend&) = delete;
+
+  std::string_view name() const override { return "mesh"; }
+  void setPose(std::span<const Mat4> world, const Pose& pose) override {
+    posed_.setPose(world, &pose);
+    for (Part& part : parts_) part.stale = part.stale || posed_.moved(part.instance);
+    ++stats_.poses;
+  }
+  void collidingPairs(std::vector<LimbPair>& out) override {
+    out.clear();
+    for (const LimbPair& p : setup_->checkedPairs())
+      if (pairCollides(p.a, p.b)) out.push_back(p);
+  }
+  bool collides(int limb) override {
+    for (int other : setup_->partners(limb))
+      if (pairCollides(limb, other)) return true;
+    return false;
+  }
+  const CollisionStats& stats() const override { return stats_; }
+  void resetStats() override { stats_ = {}; }
+
+ private:
+  // The context a ray carries into the occlusion callback; Embree hands back its first member.
+  struct Query {
+    RTCIntersectContext context;
+    MeshBackend* backend;
+    const Part* from;
+    const Part* into;
+    uint32_t edge;
+    bool hit;
+  };
+
+  bool pairCollides(int a, int b) {
+    ++stats_.pairQueries;
+    for (int pa : setup_->partsOf(a))
+      for (int pb : setup_->partsOf(b))
+        if (partsCollide(parts_[static_cast<size_t>(pa)], parts_[static_cast<size_t>(pb)])) return true;
+    return false;
+  }
+  bool partsCollide(Part& a, Part& b) {
+    ensureBuilt(a);
+    ensureBuilt(b);
+    if (!worldBox(a).overlaps(worldBox(b))) return false;
+    ++stats_.boundsOverlaps;
+    return castEdges(a, b) || castEdges(b, a);
+  }
+  Box worldBox(const Part& part) {
+    return part.local ? transformBox(posed_.rigidMatrix(part.instance), part.frameBox) : part.frameBox;
+  }
+  void ensureBuilt(Part& part);
+  bool castEdges(const Part& from, const Part& into);
+  Vec3 worldVertex(const Part& part, uint32_t v) {
+    return part.local ? posed_.rigidVertex(part.instance, v) : posed_.positions(part.instance)[v];
+  }
+  static void occluded(const RTCOccludedFunctionNArguments* args);
+
+  std::shared_ptr<const CollisionSetup> setup_;
+  PosedMeshes posed_;
+  RTCDevice device_ = nullptr;
+  std::vector<Part> parts_;
+  CollisionStats stats_;
+};
+
+MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(std::move(setup)), posed_(*setup_) {
+  device_ = rtcNewDevice("threads=1");
+  if (!device_) failOnEmbreeError(nullptr, rtcGetDeviceError(nullptr), "rtcNewDevice failed");
+  rtcSetDeviceErrorFunction(device_, failOnEmbreeError, nullptr);
+  const auto& meshes = setup_->character().meshes;
+  parts_.resize(setup_->parts().size());
+  for (size_t p = 0; p < parts_.size(); ++p) {
+    const LimbPart& src = setup_->parts()[p];
+    Part& part = parts_[p];
+    part.limb = src.limb;
+    part.instance = src.instance;
+    part.indices = &meshes[static_cast<size_t>(src.instance)].mesh.indices;
+    part.triangles = src.triangles;
+    // Unique edges by vertex pair, each with the part's triangles along it.
+    std::map<std::pair<uint32_t, uint32_t>, std::vector<uint32_t>> edges;
+    for (uint32_t t : part.triangles)
+      for (uint32_t k = 0; k < 3; ++k) {
+        const uint32_t u = (*part.indices)[3 * t + k], v = (*part.indices)[3 * t + (k + 1) % 3];
+        edges[{std::min(u, v), std::max(u, v)}].push_back(t);
+      }
+    part.edgeStart.push_back(0);
+    for (const auto& [e, tris] : edges) {
+      part.edgeVertex.insert(part.edgeVertex.end(), {e.first, e.second});
+      part.edgeTriangle.insert(part.edgeTriangle.end(), tris.begin(), tris.end());
+      part.edgeStart.push_back(static_cast<uint32_t>(part.edgeTriangle.size()));
+    }
+  }
+}
+
+MeshBackend::~MeshBackend() {
+  for (Part& part : parts_)
+    if (part.scene) rtcReleaseScene(part.scene);
+  rtcReleaseDevice(device_);
+}
+
+void MeshBackend::ensureBuilt(Part& part) {
+  const bool local = posed_.similarity(part.instance);
+  if (local) {
+    part.points = posed_.rigidLocal(part.instance);
+    if (part.scene && part.local && part.builtVersion == posed_.localVersion(part.instance)) return;
+  } else {
+    if (part.scene && !part.local && !part.stale) return;
+    part.points = posed_.positions(part.instance);
+  }
+  const bool refit = part.scene && !local && !part.local;
+  if (!refit) {
+    if (part.scene) rtcReleaseScene(part.scene);
+    part.scene = rtcNewScene(device_);
+    rtcSetSceneFlags(part.scene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(part.scene, local ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_LOW);
+    part.geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
+    rtcSetGeometryUserPrimitiveCount(part.geometry, static_cast<unsigned>(part.triangles.size()));
+    rtcSetGeometryUserData(part.geometry, &part);
+    rtcSetGeometryBoundsFunction(part.geometry, primitiveBounds, nullptr);
+    rtcSetGeometryOccludedFunction(part.geometry, occluded);
+    if (!local) rtcSetGeometryBuildQuality(part.geometry, RTC_BUILD_QUALITY_REFIT);
+    rtcAttachGeometry(part.scene, part.geometry);
+    rtcReleaseGeometry(part.geometry);
+  }
+  rtcCommitGeometry(part.geometry);
+  rtcCommitScene(part.scene);
+  part.frameBox = Box();
+  for (uint32_t t : part.triangles)
+    for (uint32_t k = 0; k < 3; ++k) part.frameBox.add(part.points[(*part.indices)[3 * t + k]]);
+  part.local = local;
+  part.builtVersion = local ? posed_.localVersion(part.instance) : -1;
+  part.stale = false;
+}
+
+bool MeshBackend::castEdges(const Part& from, const Part& into) {
+  const Box target = worldBox(into);
+  const std::span<const Vec3> pos = posed_.positions(from.instance);
+  const Mat4 toFrame = into.local ? glm::inverse(posed_.rigidMatrix(into.instance)) : Mat4(1.0);
+  Query q;
+  rtcInitIntersectContext(&q.context);
+  q.backend = this;
+  q.from = &from;
+  q.into = &into;
+  q.hit = false;
+  const size_t edges = from.edgeStart.size() - 1;
+  for (size_t e = 0; e < edges; ++e) {
+    const Vec3& p0 = pos[from.edgeVertex[2 * e]];
+    const Vec3& p1 = pos[from.edgeVertex[2 * e + 1]];
+    Box edgeBox;
+    edgeBox.add(p0);
+    edgeBox.add(p1);
+    if (!edgeBox.overlaps(target)) continue;
+    const Vec3 a = into.local ? transformPoint(toFrame, p0) : p0;
+    const Vec3 b = into.local ? transformPoint(toFrame, p1) : p1;
+    const Vec3 d = b - a;
+    const double len = glm::length(d);
+    if (len == 0.0) continue;
+    const double extend = kMargin * (1.0 + glm::length(a)) / len;  // lengthen both ends
+    const Vec3 o = a - extend * d;
+    RTCRay ray;
+    ray.org_x = static_cast<float>(o.x), ray.org_y = static_cast<float>(o.y), ray.org_z = static_cast<float>(o.z);
+    ray.dir_x = static_cast<float>(d.x), ray.dir_y = static_cast<float>(d.y), ray.dir_z = static_cast<float>(d.z);
+    ray.tnear = 0.0f;
+    ray.tfar = static_cast<float>(1.0 + 2.0 * extend) * (1.0f + 1e-6f);
+    ray.mask = 0xFFFFFFFFu;
+    ray.time = 0.0f;
+    ray.id = 0;
+    ray.flags = 0;
+    q.edge = static_cast<uint32_t>(e);
+    rtcOccluded1(into.scene, &q.context, &ray);
+    if (q.hit) return true;
+  }
+  return false;
+}
+
+void MeshBackend::occluded(const RTCOccludedFunctionNArguments* args) {
+  if (!args->valid[0]) return;
+  Query& q = *reinterpret_cast<Query*>(args->context);
+  MeshBackend& self = *q.backend;
+  const Part& from = *q.from;
+  const Part& into = *q.into;
+  const uint32_t tb = into.triangles[args->primID];
+  ++self.stats_.candidates;
+  const Vec3 b0 = self.worldVertex(into, (*into.indices)[3 * tb]);
+  const Vec3 b1 = self.worldVertex(into, (*into.indices)[3 * tb + 1]);
+  const Vec3 b2 = self.worldVertex(into, (*into.indices)[3 * tb + 2]);
+  const std::span<const Vec3> pos = self.posed_.positions(from.instance);
+  for (uint32_t i = from.edgeStart[q.edge]; i < from.edgeStart[q.edge + 1]; ++i) {
+    const uint32_t ta = from.edgeTriangle[i];
+    if (from.instance == into.instance && self.setup_->shareVertex(from.instance, ta, tb)) continue;
+    ++self.stats_.exactTests;
+    const auto& ia = *from.indices;
+    if (trianglesIntersect(pos[ia[3 * ta]], pos[ia[3 * ta + 1]], pos[ia[3 * ta + 2]], b0, b1, b2)) {
+      q.hit = true;
+      RTCRayN_tfar(args->ray, args->N, 0) = -INFINITY;  // stop the traversal
+      return;
+    }
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<CollisionBackend> makeMeshBackend(std::shared_ptr<const CollisionSetup> setup) {
+  return std::make_unique<MeshBackend>(std::move(setup));
+}
+
+}  // namespace untangle

@@ -1,0 +1,183 @@
+#include "untangle/collision/posed_meshes.h"
+
+#include <cmath>
+
+namespace untangle {
+namespace {
+
+// Stored position plus morph target deltas.
+Vec3 morphed(const MeshInstance& m, const std::vector<double>& weights, size_t v) {
+  Vec3 p(m.mesh.positions[v]);
+  for (size_t t = 0; t < weights.size() && t < m.morphTargets.size(); ++t)
+    if (weights[t] != 0.0) p += weights[t] * Vec3(m.morphTargets[t][v]);
+  return p;
+}
+
+// σ = |det|^(1/3) when the linear part is a rotation times a uniform scale, else −1.
+double similarityScale(const Mat4& m) {
+  const Mat3 a(m);
+  const Mat3 g = glm::transpose(a) * a;
+  const double s2 = (g[0][0] + g[1][1] + g[2][2]) / 3.0;
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r)
+      if (std::abs(g[c][r] - (c == r ? s2 : 0.0)) > 1e-12 * s2) return -1.0;
+  return std::sqrt(s2);
+}
+
+}  // namespace
+
+void offsetAlongNormals(const MeshInstance& mesh, std::span<const uint32_t> weld, std::span<Vec3> positions,
+                        std::span<const double> distance) {
+  std::vector<Vec3> sum(positions.size(), Vec3(0.0));
+  const auto& idx = mesh.mesh.indices;
+  for (size_t t = 0; t + 2 < idx.size(); t += 3) {
+    const Vec3 n = glm::cross(positions[idx[t + 1]] - positions[idx[t]], positions[idx[t + 2]] - positions[idx[t]]);
+    for (size_t k = 0; k < 3; ++k) sum[weld[idx[t + k]]] += n;
+  }
+  for (size_t v = 0; v < positions.size(); ++v) {
+    const Vec3& s = sum[weld[v]];
+    const double len = glm::length(s);
+    if (len == 0.0) continue;
+    positions[v] -= (distance.size() == 1 ? distance[0] : distance[v]) * (s / len);
+  }
+}
+
+PosedMeshes::PosedMeshes(const CollisionSetup& setup, bool withSkin)
+    : setup_(setup), skin_(withSkin ? setup.skin() : 0.0), state_(setup.character().meshes.size()) {}
+
+void PosedMeshes::setPose(std::span<const Mat4> world, const Pose* pose) {
+  const auto& meshes = setup_.character().meshes;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    const MeshInstance& m = meshes[i];
+    State& s = state_[i];
+    const std::vector<double>* w = &m.morphWeights;
+    if (pose && m.node >= 0 && !pose->weights[static_cast<size_t>(m.node)].empty()) w = &pose->weights[static_cast<size_t>(m.node)];
+    const bool weightsChanged = *w != s.weights;
+    if (weightsChanged) s.weights = *w;
+    bool moved = weightsChanged || s.bind;
+    if (m.skinned()) {
+      s.joints.resize(m.joints.size());
+      for (size_t j = 0; j < m.joints.size(); ++j) {
+        const Mat4 jm = world[static_cast<size_t>(m.joints[j])] * m.inverseBind[j];
+        if (jm != s.joints[j]) moved = true, s.joints[j] = jm;
+      }
+    } else {
+      const Mat4& mm = world[static_cast<size_t>(m.node)];
+      if (mm != s.matrix) moved = true, s.matrix = mm, s.sigma = similarityScale(mm);
+      if (weightsChanged) s.localValid = false;
+    }
+    s.bind = false;
+    s.moved = moved;
+    if (moved) s.worldValid = false;
+  }
+}
+
+void PosedMeshes::setBindPose() {
+  // Rest skinning matrices G_rest(joint) · IBM, for the per-vertex σ of rule 8.
+  const Skeleton& skeleton = setup_.character().skeleton;
+  std::vector<Mat4> rest(static_cast<size_t>(skeleton.nodeCount()));
+  computeWorld(skeleton, Pose::rest(skeleton), rest);
+  restJoints_.assign(state_.size(), {});
+  for (size_t i = 0; i < state_.size(); ++i) {
+    const MeshInstance& m = setup_.character().meshes[i];
+    for (size_t j = 0; j < m.joints.size(); ++j) restJoints_[i].push_back(rest[static_cast<size_t>(m.joints[j])] * m.inverseBind[j]);
+  }
+  for (State& s : state_) {
+    s.bind = true;
+    s.moved = true;
+    s.worldValid = false;
+    s.localValid = false;
+  }
+}
+
+void PosedMeshes::updateLocal(int instance, double sigma) {
+  State& s = state_[static_cast<size_t>(instance)];
+  if (s.localValid && s.localSigma == sigma) return;
+  const MeshInstance& m = setup_.character().meshes[static_cast<size_t>(instance)];
+  s.local.resize(m.mesh.positions.size());
+  for (size_t v = 0; v < s.local.size(); ++v) s.local[v] = morphed(m, s.weights, v);
+  if (skin_ > 0.0) {
+    const double d = skin_ / sigma;
+    offsetAlongNormals(m, setup_.weld(instance), s.local, std::span(&d, 1));
+  }
+  s.localSigma = sigma;
+  s.localValid = true;
+  ++s.localVersion;
+}
+
+std::span<const Vec3> PosedMeshes::rigidLocal(int instance) {
+  updateLocal(instance, state_[static_cast<size_t>(instance)].sigma);
+  return state_[static_cast<size_t>(instance)].local;
+}
+
+Vec3 PosedMeshes::rigidVertex(int instance, uint32_t v) {
+  State& s = state_[static_cast<size_t>(instance)];
+  if (s.worldValid) return s.world[v];
+  if (s.bind || s.sigma <= 0.0) return positions(instance)[v];
+  updateLocal(instance, s.sigma);
+  return transformPoint(s.matrix, s.local[v]);
+}
+
+void PosedMeshes::computeSkinned(int instance) {
+  State& s = state_[static_cast<size_t>(instance)];
+  const MeshInstance& m = setup_.character().meshes[static_cast<size_t>(instance)];
+  s.world.resize(m.mesh.positions.size());
+  for (size_t v = 0; v < s.world.size(); ++v) {
+    const Vec4 p(morphed(m, s.weights, v), 1.0);
+    Vec3 q(0.0);
+    for (uint32_t i = m.influenceStart[v]; i < m.influenceStart[v + 1]; ++i)
+      q += static_cast<double>(m.influenceWeight[i]) * Vec3(s.joints[m.influenceJoint[i]] * p);
+    s.world[v] = q;
+  }
+  if (skin_ > 0.0) {
+    const double d = skin_;
+    offsetAlongNormals(m, setup_.weld(instance), s.world, std::span(&d, 1));
+  }
+}
+
+void PosedMeshes::computeBind(int instance) {
+  // Rule 5b, two purely skinned limbs: the meshes as stored, offset by D/σ with σ = |det M|^(1/3),
+  // M the vertex's rest skinning matrix (σ = 1 when rest and bind pose agree up to a rotation).
+  State& s = state_[static_cast<size_t>(instance)];
+  const MeshInstance& m = setup_.character().meshes[static_cast<size_t>(instance)];
+  s.world.resize(m.mesh.positions.size());
+  for (size_t v = 0; v < s.world.size(); ++v) s.world[v] = Vec3(m.mesh.positions[v]);
+  if (skin_ <= 0.0) return;
+  std::vector<double> distance(s.world.size(), skin_);
+  if (m.skinned()) {
+    for (size_t v = 0; v < s.world.size(); ++v) {
+      Mat4 sum(0.0);
+      for (uint32_t i = m.influenceStart[v]; i < m.influenceStart[v + 1]; ++i)
+        sum += static_cast<double>(m.influenceWeight[i]) * restJoints_[static_cast<size_t>(instance)][m.influenceJoint[i]];
+      distance[v] /= std::cbrt(std::abs(glm::determinant(Mat3(sum))));
+    }
+  }
+  offsetAlongNormals(m, setup_.weld(instance), s.world, distance);
+}
+
+std::span<const Vec3> PosedMeshes::positions(int instance) {
+  State& s = state_[static_cast<size_t>(instance)];
+  if (s.worldValid) return s.world;
+  const MeshInstance& m = setup_.character().meshes[static_cast<size_t>(instance)];
+  if (s.bind) {
+    computeBind(instance);
+  } else if (m.skinned()) {
+    computeSkinned(instance);
+  } else if (s.sigma > 0.0) {
+    // Rotation and uniform scale: the offset is the same in the node's frame at every pose.
+    updateLocal(instance, s.sigma);
+    s.world.resize(s.local.size());
+    for (size_t v = 0; v < s.local.size(); ++v) s.world[v] = transformPoint(s.matrix, s.local[v]);
+  } else {
+    s.world.resize(m.mesh.positions.size());
+    for (size_t v = 0; v < s.world.size(); ++v) s.world[v] = transformPoint(s.matrix, morphed(m, s.weights, v));
+    if (skin_ > 0.0) {
+      const double d = (glm::determinant(Mat3(s.matrix)) < 0.0 ? -1.0 : 1.0) * skin_;  // mirrored: sum negated
+      offsetAlongNormals(m, setup_.weld(instance), s.world, std::span(&d, 1));
+    }
+  }
+  s.worldValid = true;
+  return s.world;
+}
+
+}  // namespace untangle

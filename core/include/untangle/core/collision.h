@@ -1,0 +1,63 @@
+// The collision interface the planner and `untangle check` use. Backends (collision/) implement
+// it on the same pair policy (COLLISION_POLICY.md), so they can be swapped at run time.
+#pragma once
+
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "untangle/core/pose.h"
+
+namespace untangle {
+
+/// Two limbs (skeleton node indices), a < b.
+struct LimbPair {
+  int a = -1;
+  int b = -1;
+  friend bool operator==(const LimbPair&, const LimbPair&) = default;
+  friend auto operator<=>(const LimbPair&, const LimbPair&) = default;
+};
+
+/// Work counters since construction (or resetStats()), for benchmarks and reports.
+struct CollisionStats {
+  long long poses = 0;          ///< setPose calls
+  long long pairQueries = 0;    ///< checked limb pairs looked at
+  long long boundsOverlaps = 0; ///< of those, pairs whose bounds overlapped
+  long long candidates = 0;     ///< primitive pairs given to the exact test
+  long long exactTests = 0;     ///< exact triangle (or capsule) tests run
+};
+
+/// A maximal run of consecutive samples in which one limb pair collides (DESIGN.md "Words").
+struct IntersectionPeriod {
+  LimbPair pair;
+  int first = 0;  ///< sample index of the first colliding sample
+  int last = 0;   ///< and of the last
+  int length() const { return last - first + 1; }
+};
+
+/// The periods of every pair from the colliding pairs of each sample (each list sorted), ordered
+/// by pair, then by first sample.
+std::vector<IntersectionPeriod> intersectionPeriods(std::span<const std::vector<LimbPair>> perSample);
+
+class CollisionBackend {
+ public:
+  virtual ~CollisionBackend() = default;
+
+  /// "mesh", "capsule" or "reference".
+  virtual std::string_view name() const = 0;
+
+  /// Poses every limb. `world` holds every node's world transform (computeWorld), `pose` the local
+  /// pose it came from (for morph weights). Backends update only what changed since the last call.
+  virtual void setPose(std::span<const Mat4> world, const Pose& pose) = 0;
+
+  /// Every colliding checked limb pair at the current pose, sorted, into `out` (cleared first).
+  virtual void collidingPairs(std::vector<LimbPair>& out) = 0;
+
+  /// True when `limb` collides with any limb it is checked against; stops at the first hit.
+  virtual bool collides(int limb) = 0;
+
+  virtual const CollisionStats& stats() const = 0;
+  virtual void resetStats() = 0;
+};
+
+}  // namespace untangle
