@@ -1,4 +1,5 @@
 // `untangle check FILE`: which limbs pass through which, at which samples (COLLISION_POLICY.md).
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
@@ -36,13 +37,23 @@ int run(const CheckArgs& args) {
   auto backend = makeBackend(args.collision.backend, setup);
   const Clip* clip = animation >= 0 ? &asset.animations[static_cast<size_t>(animation)] : nullptr;
   std::vector<double> times = checkTimes(clip, args.fps, args.substeps);
-  std::erase_if(times, [&](double t) { return t < args.from - 1e-9 || t > args.to + 1e-9; });
-  if (times.empty()) {
-    std::cerr << "untangle: " << args.file << ": --from/--to select no sample\n";
-    return kBadInput;
+  if (args.from > -1e300 || args.to < 1e300) {  // the grid restarts at --from and ends exactly at --to
+    const double from = std::max(args.from, times.front()), to = std::min(args.to, times.back());
+    if (from > to) {
+      std::cerr << "untangle: " << args.file << ": --from " << args.from << " --to " << args.to << " lies outside the animation ("
+                << times.front() << " to " << times.back() << " s)\n";
+      return kBadInput;
+    }
+    times = sampleTimes(from, to, args.fps, args.substeps);
   }
   const std::vector<std::string> names = limbNames(c);
-  auto pairName = [&](const LimbPair& p) { return names[static_cast<size_t>(p.a)] + " x " + names[static_cast<size_t>(p.b)]; };
+  // A pair reads "A x B" with the names in alphabetical order (as the scenarios' checker prints them).
+  auto ordered = [&](const LimbPair& p) {
+    const std::string& a = names[static_cast<size_t>(p.a)];
+    const std::string& b = names[static_cast<size_t>(p.b)];
+    return a <= b ? std::pair{a, b} : std::pair{b, a};
+  };
+  auto pairName = [&](const LimbPair& p) { const auto [a, b] = ordered(p); return a + " x " + b; };
 
   std::cout << args.file << ": " << (clip ? "animation " + std::to_string(animation) + (clip->name.empty() ? "" : " '" + clip->name + "'") : std::string("rest pose"))
             << ", " << times.size() << " samples at " << args.fps << " fps x " << args.substeps << ", backend " << backend->name()
@@ -61,10 +72,13 @@ int run(const CheckArgs& args) {
     ++colliding;
     collisions += static_cast<long long>(perSample[s].size());
     std::cout << "t=" << timeText(times[s]) << " (sample " << s << "):";
+    std::vector<std::pair<std::string, std::string>> list;
+    for (const LimbPair& p : perSample[s]) list.push_back(ordered(p));
+    std::sort(list.begin(), list.end());
     nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
-    for (size_t k = 0; k < perSample[s].size(); ++k) {
-      std::cout << (k ? ", " : " ") << pairName(perSample[s][k]);
-      pairs.push_back({names[static_cast<size_t>(perSample[s][k].a)], names[static_cast<size_t>(perSample[s][k].b)]});
+    for (size_t k = 0; k < list.size(); ++k) {
+      std::cout << (k ? ", " : " ") << list[k].first << " x " << list[k].second;
+      pairs.push_back({list[k].first, list[k].second});
     }
     std::cout << "\n";
     samples.push_back({{"sample", s}, {"time", times[s]}, {"pairs", pairs}});
@@ -75,7 +89,8 @@ int run(const CheckArgs& args) {
   for (const IntersectionPeriod& p : periods) {
     std::cout << "  " << pairName(p.pair) << ": " << timeText(times[static_cast<size_t>(p.first)]) << "-"
               << timeText(times[static_cast<size_t>(p.last)]) << " s (" << p.length() << " samples)\n";
-    periodJson.push_back({{"pair", {names[static_cast<size_t>(p.pair.a)], names[static_cast<size_t>(p.pair.b)]}},
+    const auto [a, b] = ordered(p.pair);
+    periodJson.push_back({{"pair", {a, b}},
                           {"from", times[static_cast<size_t>(p.first)]}, {"to", times[static_cast<size_t>(p.last)]},
                           {"samples", p.length()}});
   }
@@ -103,8 +118,8 @@ void addCheck(CLI::App& app, int& exitCode) {
   cmd->add_option("--animation", args->animation, "animation name or index (default: the first)");
   cmd->add_option("--fps", args->fps, "frames per second (default 30)")->check(CLI::Range(0.001, 100000.0));
   cmd->add_option("--substeps", args->substeps, "samples per frame (default 1)")->check(CLI::Range(1, 1000));
-  cmd->add_option("--from", args->from, "only samples at or after this time (s)");
-  cmd->add_option("--to", args->to, "only samples at or before this time (s)");
+  cmd->add_option("--from", args->from, "sample from this time (s) instead of the first key");
+  cmd->add_option("--to", args->to, "sample up to this time (s) instead of the last key; --from t --to t checks t alone");
   cmd->add_option("--json", args->json, "also write the report as JSON to this file");
   addCollisionOptions(*cmd, args->collision);
   cmd->callback([args, &exitCode] { exitCode = run(*args); });

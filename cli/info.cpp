@@ -4,6 +4,8 @@
 #include <sstream>
 
 #include "commands.h"
+#include "common.h"
+#include "untangle/collision/setup.h"
 #include "untangle/io/gltf.h"
 
 namespace untangle::cli {
@@ -45,6 +47,23 @@ void printAnimations(const io::Asset& asset, const std::string& only) {
   }
 }
 
+// COLLISION_POLICY.md rule 5 with the default options: every limb pair, checked or why not.
+void printPairPolicy(const Character& c, const std::vector<std::string>& names) {
+  const auto setup = CollisionSetup::create(c, {});
+  std::map<PairReason, std::vector<std::string>> byReason;
+  const auto limbs = setup->limbs();
+  for (size_t i = 0; i < limbs.size(); ++i)
+    for (size_t j = i + 1; j < limbs.size(); ++j)
+      byReason[setup->reason(limbs[i], limbs[j])].push_back(names[static_cast<size_t>(limbs[i])] + " : " + names[static_cast<size_t>(limbs[j])]);
+  std::cout << "pair policy (no skin offset; triangle pairs of one mesh sharing a welded vertex are never tested):\n";
+  for (PairReason r : {PairReason::Checked, PairReason::Adjacent, PairReason::RestPose, PairReason::Ignored}) {
+    const auto& list = byReason[r];
+    std::cout << "  " << (r == PairReason::Checked ? "checked" : std::string("skipped, ") + pairReasonName(r)) << " (" << list.size() << ")"
+              << (list.empty() ? "" : ":") << "\n";
+    for (const std::string& p : list) std::cout << "    " << p << "\n";
+  }
+}
+
 int run(const std::string& file, const std::string& animation) {
   auto asset = io::load(file);
   if (!asset) {
@@ -60,8 +79,10 @@ int run(const std::string& file, const std::string& animation) {
   const Skeleton& s = c.skeleton;
   const LimbTree tree = c.limbTree();
   const std::vector<int> triangles = c.trianglesPerNode();
-  std::vector<std::string> names(static_cast<size_t>(s.nodeCount()));
-  for (int i = 0; i < s.nodeCount(); ++i) names[static_cast<size_t>(i)] = tree.isLimb(i) ? c.limbName(i) : (s.node(i).name.empty() ? "#" + std::to_string(c.sourceIndex[static_cast<size_t>(i)]) : s.node(i).name);
+  std::vector<std::string> names = limbNames(c);
+  for (int i = 0; i < s.nodeCount(); ++i)
+    if (names[static_cast<size_t>(i)].empty())
+      names[static_cast<size_t>(i)] = s.node(i).name.empty() ? "#" + std::to_string(c.sourceIndex[static_cast<size_t>(i)]) : s.node(i).name;
 
   std::cout << file << "\n";
   std::cout << "nodes (" << s.nodeCount() << "), as nodes[index] name <- parent:\n";
@@ -87,10 +108,7 @@ int run(const std::string& file, const std::string& animation) {
     std::cout << "\n";
   }
   printAnimations(*asset, animation);
-  std::cout << "pair policy: adjacent limbs (parent and child in the limb tree) are never checked:\n";
-  for (int limb : tree.limbs())
-    if (tree.limbParent(limb) >= 0)
-      std::cout << "  skipped " << names[static_cast<size_t>(tree.limbParent(limb))] << " : " << names[static_cast<size_t>(limb)] << " (adjacent)\n";
+  printPairPolicy(c, names);
   return kOk;
 }
 
