@@ -51,6 +51,7 @@ struct Part {
   bool local = false;                              // BVH in the node's frame
   long long builtVersion = -1;
   bool stale = true;  // a world-space BVH whose instance moved since it was fitted
+  std::vector<uint32_t> joints;  // skinned: the skin joints its vertices depend on
   RTCScene scene = nullptr;
   RTCGeometry geometry = nullptr;
   Box frameBox;
@@ -91,7 +92,15 @@ class MeshBackend final : public CollisionBackend {
   std::string_view name() const override { return "mesh"; }
   void setPose(std::span<const Mat4> world, const Pose& pose) override {
     posed_.setPose(world, &pose);
-    for (Part& part : parts_) part.stale = part.stale || posed_.moved(part.instance);
+    // Only parts that depend on something that moved are refitted (a hand turning refits the hand).
+    for (Part& part : parts_) {
+      if (part.stale || !posed_.moved(part.instance)) continue;
+      if (part.joints.empty()) {
+        part.stale = true;
+        continue;
+      }
+      for (uint32_t j : part.joints) part.stale = part.stale || posed_.jointMoved(part.instance, j);
+    }
     ++stats_.poses;
   }
   void collidingPairs(std::vector<LimbPair>& out) override {
@@ -162,6 +171,17 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(s
     part.instance = src.instance;
     part.indices = &meshes[static_cast<size_t>(src.instance)].mesh.indices;
     part.triangles = src.triangles;
+    const MeshInstance& mesh = meshes[static_cast<size_t>(src.instance)];
+    if (mesh.skinned()) {
+      std::vector<bool> uses(mesh.joints.size(), false);
+      for (uint32_t t : part.triangles)
+        for (uint32_t k = 0; k < 3; ++k) {
+          const uint32_t v = (*part.indices)[3 * t + k];
+          for (uint32_t i = mesh.influenceStart[v]; i < mesh.influenceStart[v + 1]; ++i) uses[mesh.influenceJoint[i]] = true;
+        }
+      for (uint32_t j = 0; j < uses.size(); ++j)
+        if (uses[j]) part.joints.push_back(j);
+    }
     // Unique edges by vertex pair, each with the part's triangles along it.
     std::map<std::pair<uint32_t, uint32_t>, std::vector<uint32_t>> edges;
     for (uint32_t t : part.triangles)
@@ -210,6 +230,7 @@ void MeshBackend::ensureBuilt(Part& part) {
   }
   rtcCommitGeometry(part.geometry);
   rtcCommitScene(part.scene);
+  ++stats_.bvhUpdates;
   part.frameBox = Box();
   for (uint32_t t : part.triangles)
     for (uint32_t k = 0; k < 3; ++k) part.frameBox.add(part.points[(*part.indices)[3 * t + k]]);

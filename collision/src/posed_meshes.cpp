@@ -56,10 +56,16 @@ void PosedMeshes::setPose(std::span<const Mat4> world, const Pose* pose) {
     if (weightsChanged) s.weights = *w;
     bool moved = weightsChanged || s.bind;
     if (m.skinned()) {
+      // A morph or mode change moves every vertex; else only those of the joints that moved.
+      const bool all = moved || s.joints.size() != m.joints.size();
+      if (all) s.allStale = true;
       s.joints.resize(m.joints.size());
+      s.jointMoved.assign(m.joints.size(), all);
+      s.jointStale.resize(m.joints.size(), true);
       for (size_t j = 0; j < m.joints.size(); ++j) {
         const Mat4 jm = world[static_cast<size_t>(m.joints[j])] * m.inverseBind[j];
-        if (jm != s.joints[j]) moved = true, s.joints[j] = jm;
+        if (jm != s.joints[j]) moved = true, s.joints[j] = jm, s.jointMoved[j] = true;
+        if (s.jointMoved[j]) s.jointStale[j] = true;
       }
     } else {
       const Mat4& mm = world[static_cast<size_t>(m.node)];
@@ -84,6 +90,7 @@ void PosedMeshes::setBindPose() {
   }
   for (State& s : state_) {
     s.bind = true;
+    s.allStale = true;
     s.moved = true;
     s.worldValid = false;
     s.localValid = false;
@@ -121,14 +128,24 @@ Vec3 PosedMeshes::rigidVertex(int instance, uint32_t v) {
 void PosedMeshes::computeSkinned(int instance) {
   State& s = state_[static_cast<size_t>(instance)];
   const MeshInstance& m = setup_.character().meshes[static_cast<size_t>(instance)];
+  // Without a skin offset a vertex depends on its own joints only: re-skin just the vertices of
+  // the joints that moved since the last computation (the offset needs the neighbours too).
+  const bool all = s.allStale || skin_ > 0.0 || s.world.size() != m.mesh.positions.size();
   s.world.resize(m.mesh.positions.size());
   for (size_t v = 0; v < s.world.size(); ++v) {
+    if (!all) {
+      bool stale = false;
+      for (uint32_t i = m.influenceStart[v]; i < m.influenceStart[v + 1] && !stale; ++i) stale = s.jointStale[m.influenceJoint[i]];
+      if (!stale) continue;
+    }
     const Vec4 p(morphed(m, s.weights, v), 1.0);
     Vec3 q(0.0);
     for (uint32_t i = m.influenceStart[v]; i < m.influenceStart[v + 1]; ++i)
       q += static_cast<double>(m.influenceWeight[i]) * Vec3(s.joints[m.influenceJoint[i]] * p);
     s.world[v] = q;
   }
+  s.allStale = false;
+  std::fill(s.jointStale.begin(), s.jointStale.end(), false);
   if (skin_ > 0.0) {
     const double d = skin_;
     offsetAlongNormals(m, setup_.weld(instance), s.world, std::span(&d, 1));

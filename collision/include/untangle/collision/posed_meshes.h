@@ -26,6 +26,9 @@ class PosedMeshes {
   Vec3 rigidVertex(int instance, uint32_t v);
   /// Whether `instance` may have moved since the previous setPose.
   bool moved(int instance) const { return state_[static_cast<size_t>(instance)].moved; }
+  /// For a skinned instance: whether skin joint `j` moved at the previous setPose (all true after
+  /// a morph-weight change or a change of mode).
+  bool jointMoved(int instance, size_t j) const { return state_[static_cast<size_t>(instance)].jointMoved[j]; }
   /// True for a rigid instance whose node's world transform is a rotation and uniform scale (then
   /// `rigidLocal` holds its geometry in the node's frame, the same at every such pose).
   bool similarity(int instance) const {
@@ -43,6 +46,9 @@ class PosedMeshes {
   struct State {
     Mat4 matrix{0.0};                 // rigid: world(node); skinned: unused
     std::vector<Mat4> joints;         // skinned: world(joint) · inverseBind
+    std::vector<bool> jointMoved;     // skinned: changed at the last setPose
+    std::vector<bool> jointStale;     // skinned: changed since `world` was computed
+    bool allStale = true;             // skinned: every vertex must be skinned again
     std::vector<double> weights;      // morph weights in use
     std::vector<Vec3> local;          // rigid: stored + morph − (D/σ)·normal, in the node's frame
     double localSigma = -1.0;         // σ that `local` was offset for

@@ -25,6 +25,7 @@ struct CollisionStats {
   long long boundsOverlaps = 0; ///< of those, pairs whose bounds overlapped
   long long candidates = 0;     ///< primitive pairs given to the exact test
   long long exactTests = 0;     ///< exact triangle (or capsule) tests run
+  long long bvhUpdates = 0;     ///< BVH builds and refits (mesh backend)
 };
 
 /// A maximal run of consecutive samples in which one limb pair collides (DESIGN.md "Words").

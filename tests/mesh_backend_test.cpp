@@ -1,0 +1,90 @@
+// The mesh backend's incremental updates and its use from several threads.
+#include <thread>
+
+#include "support.h"
+#include "untangle/collision/backends.h"
+#include "untangle/core/humanoid.h"
+
+namespace untangle {
+namespace {
+
+struct Posed {
+  Pose pose;
+  std::vector<Mat4> world;
+};
+
+Posed posed(const Character& c, const std::vector<std::pair<const char*, std::array<double, 3>>>& joints) {
+  Posed p{Pose::rest(c.skeleton), std::vector<Mat4>(static_cast<size_t>(c.skeleton.nodeCount()))};
+  for (const auto& [name, degreesXyz] : joints) {
+    const int i = c.skeleton.find(name);
+    p.pose.rotations[static_cast<size_t>(i)] =
+        c.limits[static_cast<size_t>(i)].rotation({radians(degreesXyz[0]), radians(degreesXyz[1]), radians(degreesXyz[2])});
+  }
+  computeWorld(c.skeleton, p.pose, p.world);
+  return p;
+}
+
+TEST(MeshBackend, RigidLimbsAreNeverRebuiltAfterTheFirstQuery) {
+  const Character c = makeHumanoid(16);
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, {}));
+  std::vector<LimbPair> pairs;
+  Posed p = posed(c, {});
+  mesh->setPose(p.world, p.pose);
+  mesh->collidingPairs(pairs);
+  const long long built = mesh->stats().bvhUpdates;
+  EXPECT_EQ(built, 19);  // one BVH per limb, in its own frame
+  p = posed(c, {{"right_upper_arm", {80, 40, 0}}, {"right_forearm", {120, 0, 0}}});
+  mesh->setPose(p.world, p.pose);
+  mesh->collidingPairs(pairs);
+  EXPECT_EQ(mesh->stats().bvhUpdates, built);
+}
+
+TEST(MeshBackend, TurningOneJointRefitsOnlyThePartsItMoves) {
+  const Character c = makeSkinnedHumanoid(16);
+  const auto setup = CollisionSetup::create(c, {});
+  auto mesh = makeMeshBackend(setup), reference = makeReferenceBackend(setup);
+  std::vector<LimbPair> a, b;
+  Posed p = posed(c, {{"right_upper_arm", {85, 0, 0}}, {"right_forearm", {100, 0, 0}}});
+  mesh->setPose(p.world, p.pose);
+  mesh->collidingPairs(a);
+  const long long before = mesh->stats().bvhUpdates;
+  EXPECT_EQ(before, 19);
+  // The right hand turns: only the hand and the forearm (blended at the wrist) depend on it.
+  p = posed(c, {{"right_upper_arm", {85, 0, 0}}, {"right_forearm", {100, 0, 0}}, {"right_hand", {60, 20, 0}}});
+  mesh->setPose(p.world, p.pose);
+  reference->setPose(p.world, p.pose);
+  mesh->collidingPairs(a);
+  reference->collidingPairs(b);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(mesh->stats().bvhUpdates - before, 2);
+}
+
+TEST(MeshBackend, OneBackendPerThreadOnASharedSetup) {
+  const Character c = makeSkinnedHumanoid(12);
+  const auto setup = CollisionSetup::create(c, {});
+  auto run = [&](uint64_t seed, std::vector<std::vector<LimbPair>>& out) {
+    auto mesh = makeMeshBackend(setup);
+    Random random(seed);
+    Pose pose = Pose::rest(c.skeleton);
+    std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
+    for (int i = 0; i < 200; ++i) {
+      for (int n = 1; n < c.skeleton.nodeCount(); ++n)
+        pose.rotations[static_cast<size_t>(n)] = c.limits[static_cast<size_t>(n)].random(random);
+      computeWorld(c.skeleton, pose, world);
+      mesh->setPose(world, pose);
+      out.emplace_back();
+      mesh->collidingPairs(out.back());
+    }
+  };
+  std::vector<std::vector<LimbPair>> sequential1, sequential2, parallel1, parallel2;
+  run(1, sequential1);
+  run(2, sequential2);
+  std::thread t1([&] { run(1, parallel1); }), t2([&] { run(2, parallel2); });
+  t1.join();
+  t2.join();
+  EXPECT_EQ(parallel1, sequential1);
+  EXPECT_EQ(parallel2, sequential2);
+}
+
+}  // namespace
+}  // namespace untangle
