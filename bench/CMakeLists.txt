@@ -2,3 +2,15 @@ find_package(benchmark REQUIRED)
 
 add_executable(sampling_bench sampling_bench.cpp)
 target_link_libraries(sampling_bench PRIVATE untangle_core benchmark::benchmark untangle_warnings)
+
+# Detection: every backend, and FCL as the peer when libfcl-dev is installed.
+option(UNTANGLE_WITH_FCL "Benchmark FCL as a peer (needs libfcl-dev)" ON)
+find_package(fcl QUIET)
+add_executable(detection_bench detection_bench.cpp)
+target_link_libraries(detection_bench PRIVATE untangle_collision untangle_io benchmark::benchmark untangle_warnings)
+target_compile_definitions(detection_bench PRIVATE UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+if(UNTANGLE_WITH_FCL AND fcl_FOUND)
+  target_sources(detection_bench PRIVATE fcl_backend.cpp)
+  target_link_libraries(detection_bench PRIVATE fcl)
+  target_compile_definitions(detection_bench PRIVATE UNTANGLE_WITH_FCL)
+endif()

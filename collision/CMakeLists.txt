@@ -1,4 +1,5 @@
 find_package(embree 3 REQUIRED)
+find_package(OpenMesh REQUIRED)
 
 add_library(untangle_collision
   src/setup.cpp
@@ -8,6 +9,7 @@ add_library(untangle_collision
   src/reference_backend.cpp
   src/mesh_backend.cpp
   src/capsule_backend.cpp
+  src/subdivide.cpp
 )
 target_include_directories(untangle_collision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(untangle_collision PUBLIC untangle_core PRIVATE embree untangle_warnings)
+target_link_libraries(untangle_collision PUBLIC untangle_core PRIVATE embree OpenMeshCore OpenMeshTools untangle_warnings)

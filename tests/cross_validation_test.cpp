@@ -12,25 +12,6 @@ namespace {
 
 constexpr int kPoses = 2000;
 
-// Each limited joint uniform within its limits; free joints (glTF files carry no limits) turned
-// from rest by up to `amplitude` radians about a random axis, so the poses stay body-like.
-Pose randomPose(const Character& c, Random& random, double amplitude) {
-  Pose pose = Pose::rest(c.skeleton);
-  for (int i = 0; i < c.skeleton.nodeCount(); ++i) {
-    const JointLimits& limits = c.limits[static_cast<size_t>(i)];
-    Quat offset;
-    if (limits.isFree()) {
-      const Vec3 axis = glm::normalize(Vec3(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1)) + Vec3(1e-9));
-      offset = axisAngle(axis, random.uniform(0.0, amplitude));
-    } else {
-      offset = limits.random(random);
-    }
-    pose.rotations[static_cast<size_t>(i)] = c.skeleton.node(i).rest.rotation * offset;
-  }
-  if (c.limits[0].isFree() && c.skeleton.nodeCount() > 0) pose.rotations[0] = c.skeleton.node(0).rest.rotation;
-  return pose;
-}
-
 void crossValidate(const Character& c, const char* label, uint64_t seed, double skin = 0.0, double amplitude = 1.0) {
   CollisionOptions options;
   options.skin = skin;

@@ -15,6 +15,7 @@
 // a BVH in world space, refitted (RTC_BUILD_QUALITY_REFIT) when their joints moved.
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -35,12 +36,45 @@ struct Box {
   }
 };
 
-Box transformBox(const Mat4& m, const Box& b) {
-  Box out;
-  for (int c = 0; c < 8; ++c)
-    out.add(transformPoint(m, Vec3(c & 1 ? b.hi.x : b.lo.x, c & 2 ? b.hi.y : b.lo.y, c & 4 ? b.hi.z : b.lo.z)));
-  return out;
+// An oriented box: centre, unit axes (columns), half extents.
+struct Obb {
+  Vec3 centre;
+  Mat3 axes;
+  Vec3 half;
+};
+
+// The box `b` of a frame that `m` (a rotation and uniform scale `sigma`, or identity) maps to world.
+Obb obbOf(const Box& b, const Mat4& m, double sigma) {
+  return {transformPoint(m, 0.5 * (b.lo + b.hi)), Mat3(m) / sigma, 0.5 * sigma * (b.hi - b.lo)};
 }
+
+// Separating-axis test of two oriented boxes (Ericson, Real-Time Collision Detection, 4.4.1).
+bool overlaps(const Obb& a, const Obb& b) {
+  Mat3 r, absR;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      r[i][j] = glm::dot(a.axes[i], b.axes[j]);
+      absR[i][j] = std::abs(r[i][j]) + 1e-9;  // parallel edges: keep the test conservative
+    }
+  const Vec3 d = b.centre - a.centre;
+  const Vec3 t(glm::dot(d, a.axes[0]), glm::dot(d, a.axes[1]), glm::dot(d, a.axes[2]));
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(t[i]) > a.half[i] + b.half[0] * absR[i][0] + b.half[1] * absR[i][1] + b.half[2] * absR[i][2]) return false;
+  for (int j = 0; j < 3; ++j)
+    if (std::abs(t[0] * r[0][j] + t[1] * r[1][j] + t[2] * r[2][j]) >
+        a.half[0] * absR[0][j] + a.half[1] * absR[1][j] + a.half[2] * absR[2][j] + b.half[j])
+      return false;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const int i1 = (i + 1) % 3, i2 = (i + 2) % 3, j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+      const double ra = a.half[i1] * absR[i2][j] + a.half[i2] * absR[i1][j];
+      const double rb = b.half[j1] * absR[i][j2] + b.half[j2] * absR[i][j1];
+      if (std::abs(t[i2] * r[i1][j] - t[i1] * r[i2][j]) > ra + rb) return false;
+    }
+  return true;
+}
+
+constexpr uint32_t kChunk = 16;  // edges per culling box
 
 // One limb part: its BVH and the unique edges of its triangles with the triangles along each.
 struct Part {
@@ -58,6 +92,7 @@ struct Part {
   std::vector<uint32_t> edgeVertex;    // 2 per edge
   std::vector<uint32_t> edgeStart;     // edge count + 1 offsets into edgeTriangle
   std::vector<uint32_t> edgeTriangle;  // the part's triangles along each edge (instance indices)
+  std::vector<Box> chunkBox;           // BVH-frame bounds of each run of kChunk edges
 };
 
 constexpr double kMargin = 1e-6;  // relative widening of bounds and rays (float has 6e-8)
@@ -103,6 +138,9 @@ class MeshBackend final : public CollisionBackend {
     }
     ++stats_.poses;
   }
+  void update() override {
+    for (Part& part : parts_) ensureBuilt(part);
+  }
   void collidingPairs(std::vector<LimbPair>& out) override {
     out.clear();
     for (const LimbPair& p : setup_->checkedPairs())
@@ -137,12 +175,14 @@ class MeshBackend final : public CollisionBackend {
   bool partsCollide(Part& a, Part& b) {
     ensureBuilt(a);
     ensureBuilt(b);
-    if (!worldBox(a).overlaps(worldBox(b))) return false;
+    if (!overlaps(worldObb(a), worldObb(b))) return false;
     ++stats_.boundsOverlaps;
     return castEdges(a, b) || castEdges(b, a);
   }
-  Box worldBox(const Part& part) {
-    return part.local ? transformBox(posed_.rigidMatrix(part.instance), part.frameBox) : part.frameBox;
+  // The part's BVH-frame box in world space, and the map from its frame to world.
+  Obb worldObb(const Part& part) {
+    return part.local ? obbOf(part.frameBox, posed_.rigidMatrix(part.instance), posed_.scale(part.instance))
+                      : obbOf(part.frameBox, Mat4(1.0), 1.0);
   }
   void ensureBuilt(Part& part);
   bool castEdges(const Part& from, const Part& into);
@@ -189,8 +229,19 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(s
         const uint32_t u = (*part.indices)[3 * t + k], v = (*part.indices)[3 * t + (k + 1) % 3];
         edges[{std::min(u, v), std::max(u, v)}].push_back(t);
       }
+    // Edges in the order of their midpoints along the part's longest rest extent, so that each
+    // run of kChunk edges is compact and one box culls it.
+    const auto& stored = mesh.mesh.positions;
+    Box rest;
+    for (const glm::vec3& v : stored) rest.add(Vec3(v));
+    const Vec3 extent = rest.hi - rest.lo;
+    const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
+    std::vector<std::pair<double, std::pair<uint32_t, uint32_t>>> order;
+    for (const auto& [e, tris] : edges) order.push_back({static_cast<double>(stored[e.first][axis] + stored[e.second][axis]), e});
+    std::stable_sort(order.begin(), order.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     part.edgeStart.push_back(0);
-    for (const auto& [e, tris] : edges) {
+    for (const auto& [key, e] : order) {
+      const auto& tris = edges[e];
       part.edgeVertex.insert(part.edgeVertex.end(), {e.first, e.second});
       part.edgeTriangle.insert(part.edgeTriangle.end(), tris.begin(), tris.end());
       part.edgeStart.push_back(static_cast<uint32_t>(part.edgeTriangle.size()));
@@ -234,48 +285,63 @@ void MeshBackend::ensureBuilt(Part& part) {
   part.frameBox = Box();
   for (uint32_t t : part.triangles)
     for (uint32_t k = 0; k < 3; ++k) part.frameBox.add(part.points[(*part.indices)[3 * t + k]]);
+  const uint32_t edges = static_cast<uint32_t>(part.edgeStart.size() - 1);
+  part.chunkBox.assign((edges + kChunk - 1) / kChunk, Box());
+  for (uint32_t e = 0; e < edges; ++e) {
+    part.chunkBox[e / kChunk].add(part.points[part.edgeVertex[2 * e]]);
+    part.chunkBox[e / kChunk].add(part.points[part.edgeVertex[2 * e + 1]]);
+  }
   part.local = local;
   part.builtVersion = local ? posed_.localVersion(part.instance) : -1;
   part.stale = false;
 }
 
 bool MeshBackend::castEdges(const Part& from, const Part& into) {
-  const Box target = worldBox(into);
-  const std::span<const Vec3> pos = posed_.positions(from.instance);
-  const Mat4 toFrame = into.local ? glm::inverse(posed_.rigidMatrix(into.instance)) : Mat4(1.0);
+  // The target's box in the caster's BVH frame culls whole chunks of edges; each remaining edge
+  // is moved into the target's frame, culled by its box there, and cast.
+  const Obb target = worldObb(into);
+  const Mat4 fromToWorld = from.local ? posed_.rigidMatrix(from.instance) : Mat4(1.0);
+  const double fromScale = from.local ? posed_.scale(from.instance) : 1.0;
+  const Mat4 worldToFrom = from.local ? glm::inverse(fromToWorld) : Mat4(1.0);
+  const Obb targetInFrom{transformPoint(worldToFrom, target.centre), glm::transpose(Mat3(fromToWorld) / fromScale) * target.axes,
+                         target.half / fromScale};
+  const Mat4 toInto = (into.local ? glm::inverse(posed_.rigidMatrix(into.instance)) : Mat4(1.0)) * fromToWorld;
+  const Box& intoBox = into.frameBox;
+  const double pad = kMargin * (1.0 + std::max(glm::length(intoBox.lo), glm::length(intoBox.hi)));
   Query q;
   rtcInitIntersectContext(&q.context);
   q.backend = this;
   q.from = &from;
   q.into = &into;
   q.hit = false;
-  const size_t edges = from.edgeStart.size() - 1;
-  for (size_t e = 0; e < edges; ++e) {
-    const Vec3& p0 = pos[from.edgeVertex[2 * e]];
-    const Vec3& p1 = pos[from.edgeVertex[2 * e + 1]];
-    Box edgeBox;
-    edgeBox.add(p0);
-    edgeBox.add(p1);
-    if (!edgeBox.overlaps(target)) continue;
-    const Vec3 a = into.local ? transformPoint(toFrame, p0) : p0;
-    const Vec3 b = into.local ? transformPoint(toFrame, p1) : p1;
-    const Vec3 d = b - a;
-    const double len = glm::length(d);
-    if (len == 0.0) continue;
-    const double extend = kMargin * (1.0 + glm::length(a)) / len;  // lengthen both ends
-    const Vec3 o = a - extend * d;
-    RTCRay ray;
-    ray.org_x = static_cast<float>(o.x), ray.org_y = static_cast<float>(o.y), ray.org_z = static_cast<float>(o.z);
-    ray.dir_x = static_cast<float>(d.x), ray.dir_y = static_cast<float>(d.y), ray.dir_z = static_cast<float>(d.z);
-    ray.tnear = 0.0f;
-    ray.tfar = static_cast<float>(1.0 + 2.0 * extend) * (1.0f + 1e-6f);
-    ray.mask = 0xFFFFFFFFu;
-    ray.time = 0.0f;
-    ray.id = 0;
-    ray.flags = 0;
-    q.edge = static_cast<uint32_t>(e);
-    rtcOccluded1(into.scene, &q.context, &ray);
-    if (q.hit) return true;
+  const uint32_t edges = static_cast<uint32_t>(from.edgeStart.size() - 1);
+  for (uint32_t c = 0; c < from.chunkBox.size(); ++c) {
+    if (!overlaps(obbOf(from.chunkBox[c], Mat4(1.0), 1.0), targetInFrom)) continue;
+    for (uint32_t e = c * kChunk; e < std::min(edges, (c + 1) * kChunk); ++e) {
+      const Vec3 a = transformPoint(toInto, from.points[from.edgeVertex[2 * e]]);
+      const Vec3 b = transformPoint(toInto, from.points[from.edgeVertex[2 * e + 1]]);
+      if (std::max(a.x, b.x) < intoBox.lo.x - pad || std::min(a.x, b.x) > intoBox.hi.x + pad ||
+          std::max(a.y, b.y) < intoBox.lo.y - pad || std::min(a.y, b.y) > intoBox.hi.y + pad ||
+          std::max(a.z, b.z) < intoBox.lo.z - pad || std::min(a.z, b.z) > intoBox.hi.z + pad)
+        continue;
+      const Vec3 d = b - a;
+      const double len = glm::length(d);
+      if (len == 0.0) continue;
+      const double extend = kMargin * (1.0 + glm::length(a)) / len;  // lengthen both ends
+      const Vec3 o = a - extend * d;
+      RTCRay ray;
+      ray.org_x = static_cast<float>(o.x), ray.org_y = static_cast<float>(o.y), ray.org_z = static_cast<float>(o.z);
+      ray.dir_x = static_cast<float>(d.x), ray.dir_y = static_cast<float>(d.y), ray.dir_z = static_cast<float>(d.z);
+      ray.tnear = 0.0f;
+      ray.tfar = static_cast<float>(1.0 + 2.0 * extend) * (1.0f + 1e-6f);
+      ray.mask = 0xFFFFFFFFu;
+      ray.time = 0.0f;
+      ray.id = 0;
+      ray.flags = 0;
+      q.edge = e;
+      rtcOccluded1(into.scene, &q.context, &ray);
+      if (q.hit) return true;
+    }
   }
   return false;
 }
@@ -291,13 +357,13 @@ void MeshBackend::occluded(const RTCOccludedFunctionNArguments* args) {
   const Vec3 b0 = self.worldVertex(into, (*into.indices)[3 * tb]);
   const Vec3 b1 = self.worldVertex(into, (*into.indices)[3 * tb + 1]);
   const Vec3 b2 = self.worldVertex(into, (*into.indices)[3 * tb + 2]);
-  const std::span<const Vec3> pos = self.posed_.positions(from.instance);
   for (uint32_t i = from.edgeStart[q.edge]; i < from.edgeStart[q.edge + 1]; ++i) {
     const uint32_t ta = from.edgeTriangle[i];
     if (from.instance == into.instance && self.setup_->shareVertex(from.instance, ta, tb)) continue;
     ++self.stats_.exactTests;
     const auto& ia = *from.indices;
-    if (trianglesIntersect(pos[ia[3 * ta]], pos[ia[3 * ta + 1]], pos[ia[3 * ta + 2]], b0, b1, b2)) {
+    if (trianglesIntersect(self.worldVertex(from, ia[3 * ta]), self.worldVertex(from, ia[3 * ta + 1]),
+                           self.worldVertex(from, ia[3 * ta + 2]), b0, b1, b2)) {
       q.hit = true;
       RTCRayN_tfar(args->ray, args->N, 0) = -INFINITY;  // stop the traversal
       return;

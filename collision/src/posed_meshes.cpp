@@ -99,7 +99,8 @@ void PosedMeshes::setBindPose() {
 
 void PosedMeshes::updateLocal(int instance, double sigma) {
   State& s = state_[static_cast<size_t>(instance)];
-  if (s.localValid && s.localSigma == sigma) return;
+  // σ of a rotation matrix wobbles in the last bits from pose to pose; that does not move the offset.
+  if (s.localValid && (skin_ == 0.0 || std::abs(s.localSigma - sigma) <= 1e-9 * sigma)) return;
   const MeshInstance& m = setup_.character().meshes[static_cast<size_t>(instance)];
   s.local.resize(m.mesh.positions.size());
   for (size_t v = 0; v < s.local.size(); ++v) s.local[v] = morphed(m, s.weights, v);

@@ -54,4 +54,21 @@ std::string Character::limbName(int node) const {
   return nodeName;
 }
 
+Pose randomPose(const Character& c, Random& random, double freeAmplitude) {
+  Pose pose = Pose::rest(c.skeleton);
+  for (int i = 0; i < c.skeleton.nodeCount(); ++i) {
+    if (c.skeleton.parent(i) < 0) continue;
+    const JointLimits& limits = c.limits[static_cast<size_t>(i)];
+    Quat offset;
+    if (limits.isFree()) {
+      const Vec3 axis(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
+      offset = axisAngle(glm::normalize(axis + Vec3(1e-9)), random.uniform(0.0, freeAmplitude));
+    } else {
+      offset = limits.random(random);
+    }
+    pose.rotations[static_cast<size_t>(i)] = c.skeleton.node(i).rest.rotation * offset;
+  }
+  return pose;
+}
+
 }  // namespace untangle

@@ -39,6 +39,8 @@ class PosedMeshes {
   std::span<const Vec3> rigidLocal(int instance);
   /// Changes whenever rigidLocal(instance) changes.
   long long localVersion(int instance) const { return state_[static_cast<size_t>(instance)].localVersion; }
+  /// The uniform scale σ of a rigid instance's node transform (valid when similarity()).
+  double scale(int instance) const { return state_[static_cast<size_t>(instance)].sigma; }
   /// The world transform of a rigid instance's node.
   const Mat4& rigidMatrix(int instance) const { return state_[static_cast<size_t>(instance)].matrix; }
 

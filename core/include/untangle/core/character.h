@@ -6,6 +6,7 @@
 
 #include "untangle/core/joint_limits.h"
 #include "untangle/core/mesh.h"
+#include "untangle/core/pose.h"
 #include "untangle/core/skeleton.h"
 
 namespace untangle {
@@ -58,5 +59,10 @@ struct Character {
   std::string limbName(int node) const;
   std::vector<int> sourceIndex;  ///< skeleton node → index in the source file (may be empty)
 };
+
+/// A random pose for tests and benchmarks: each limited joint uniform within its limits, each free
+/// joint (glTF files carry no limits) turned from rest by up to `freeAmplitude` radians about a
+/// random axis; the root keeps its rest transform; translations and scales stay at rest.
+Pose randomPose(const Character& character, Random& random, double freeAmplitude);
 
 }  // namespace untangle

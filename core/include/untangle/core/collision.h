@@ -51,6 +51,11 @@ class CollisionBackend {
   /// pose it came from (for morph weights). Backends update only what changed since the last call.
   virtual void setPose(std::span<const Mat4> world, const Pose& pose) = 0;
 
+  /// Brings every limb's geometry and acceleration structure up to date for the current pose
+  /// (skinning, BVH refits). Queries do this lazily for the limbs they touch; call it to measure
+  /// or to move the cost out of a query.
+  virtual void update() {}
+
   /// Every colliding checked limb pair at the current pose, sorted, into `out` (cleared first).
   virtual void collidingPairs(std::vector<LimbPair>& out) = 0;
 

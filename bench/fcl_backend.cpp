@@ -1,0 +1,118 @@
+#include "fcl_backend.h"
+
+#include <fcl/fcl.h>
+
+#include "untangle/collision/posed_meshes.h"
+
+namespace untangle::bench {
+namespace {
+
+template <class BV>
+class FclBackend final : public CollisionBackend {
+ public:
+  using Model = fcl::BVHModel<BV>;
+
+  explicit FclBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(std::move(setup)), posed_(*setup_, true) {
+    parts_.resize(setup_->parts().size());
+  }
+  std::string_view name() const override { return std::is_same_v<BV, fcl::OBBRSSd> ? "fcl-obbrss" : "fcl-aabb"; }
+
+  void setPose(std::span<const Mat4> world, const Pose& pose) override {
+    posed_.setPose(world, &pose);
+    ++stats_.poses;
+    for (size_t p = 0; p < parts_.size(); ++p) {
+      const LimbPart& src = setup_->parts()[p];
+      Part& part = parts_[p];
+      const bool skinned = setup_->character().meshes[static_cast<size_t>(src.instance)].skinned();
+      if (!part.model || (skinned && posed_.moved(src.instance))) fit(part, src, skinned);
+      if (!skinned) part.object->setTransform(toFcl(posed_.rigidMatrix(src.instance)));
+      part.object->computeAABB();
+    }
+  }
+  void collidingPairs(std::vector<LimbPair>& out) override {
+    out.clear();
+    for (const LimbPair& p : setup_->checkedPairs())
+      if (pairCollides(p.a, p.b)) out.push_back(p);
+  }
+  bool collides(int limb) override {
+    for (int other : setup_->partners(limb))
+      if (pairCollides(limb, other)) return true;
+    return false;
+  }
+  const CollisionStats& stats() const override { return stats_; }
+  void resetStats() override { stats_ = {}; }
+
+ private:
+  struct Part {
+    std::shared_ptr<Model> model;
+    std::unique_ptr<fcl::CollisionObjectd> object;
+    std::vector<fcl::Vector3d> points;
+  };
+
+  static fcl::Transform3d toFcl(const Mat4& m) {
+    fcl::Transform3d t = fcl::Transform3d::Identity();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) t.linear()(r, c) = m[c][r];
+      t.translation()(r) = m[3][r];
+    }
+    return t;
+  }
+
+  // Rigid parts: the node-frame geometry, built once (FCL needs a rigid transform: the humanoid's
+  // nodes have no scale). Skinned parts: world positions, refitted when they move.
+  void fit(Part& part, const LimbPart& src, bool skinned) {
+    const std::span<const Vec3> pos = skinned ? posed_.positions(src.instance) : posed_.rigidLocal(src.instance);
+    const auto& idx = setup_->character().meshes[static_cast<size_t>(src.instance)].mesh.indices;
+    part.points.assign(pos.size(), fcl::Vector3d::Zero());
+    for (size_t v = 0; v < pos.size(); ++v) part.points[v] = fcl::Vector3d(pos[v].x, pos[v].y, pos[v].z);
+    if (part.model && skinned) {
+      part.model->beginUpdateModel();
+      part.model->updateSubModel(part.points);
+      part.model->endUpdateModel(true, true);
+      ++stats_.bvhUpdates;
+      return;
+    }
+    std::vector<fcl::Triangle> triangles;
+    for (uint32_t t : src.triangles) triangles.emplace_back(idx[3 * t], idx[3 * t + 1], idx[3 * t + 2]);
+    part.model = std::make_shared<Model>();
+    part.model->beginModel();
+    part.model->addSubModel(part.points, triangles);
+    part.model->endModel();
+    part.object = std::make_unique<fcl::CollisionObjectd>(part.model, fcl::Transform3d::Identity());
+    ++stats_.bvhUpdates;
+  }
+
+  bool pairCollides(int a, int b) {
+    ++stats_.pairQueries;
+    for (int pa : setup_->partsOf(a))
+      for (int pb : setup_->partsOf(b)) {
+        const LimbPart& x = setup_->parts()[static_cast<size_t>(pa)];
+        const LimbPart& y = setup_->parts()[static_cast<size_t>(pb)];
+        const bool sameMesh = x.instance == y.instance;
+        // Same mesh: every contact, to drop the triangle pairs that share a welded vertex.
+        fcl::CollisionRequestd request(sameMesh ? 1u << 20 : 1u, false);
+        fcl::CollisionResultd result;
+        fcl::collide(parts_[static_cast<size_t>(pa)].object.get(), parts_[static_cast<size_t>(pb)].object.get(), request, result);
+        for (size_t i = 0; i < result.numContacts(); ++i) {
+          const auto& c = result.getContact(i);
+          if (!sameMesh || !setup_->shareVertex(x.instance, x.triangles[static_cast<size_t>(c.b1)], y.triangles[static_cast<size_t>(c.b2)]))
+            return true;
+        }
+      }
+    return false;
+  }
+
+  std::shared_ptr<const CollisionSetup> setup_;
+  PosedMeshes posed_;
+  std::vector<Part> parts_;
+  CollisionStats stats_;
+};
+
+}  // namespace
+
+std::unique_ptr<CollisionBackend> makeFclBackend(std::shared_ptr<const CollisionSetup> setup, FclVolume volume) {
+  if (volume == FclVolume::Obbrss) return std::make_unique<FclBackend<fcl::OBBRSSd>>(std::move(setup));
+  return std::make_unique<FclBackend<fcl::AABBd>>(std::move(setup));
+}
+
+}  // namespace untangle::bench
