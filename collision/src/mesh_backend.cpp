@@ -75,6 +75,18 @@ bool overlaps(const Obb& a, const Obb& b) {
 }
 
 constexpr uint32_t kChunk = 16;  // edges per culling box
+constexpr uint32_t kGroup = 16;  // culling boxes per group box
+
+// Whether box `b` of one frame, mapped by `m` (affine) into another, overlaps `target` there —
+// tested on the target frame's axes only (the transformed box's bounds): cheap and conservative.
+bool mappedOverlaps(const Box& b, const Mat4& m, const Box& target) {
+  const Vec3 c = transformPoint(m, 0.5 * (b.lo + b.hi)), h = 0.5 * (b.hi - b.lo);
+  for (int k = 0; k < 3; ++k) {
+    const double r = std::abs(m[0][k]) * h.x + std::abs(m[1][k]) * h.y + std::abs(m[2][k]) * h.z;
+    if (c[k] + r < target.lo[k] || c[k] - r > target.hi[k]) return false;
+  }
+  return true;
+}
 
 // One limb part: its BVH and the unique edges of its triangles with the triangles along each.
 struct Part {
@@ -93,6 +105,7 @@ struct Part {
   std::vector<uint32_t> edgeStart;     // edge count + 1 offsets into edgeTriangle
   std::vector<uint32_t> edgeTriangle;  // the part's triangles along each edge (instance indices)
   std::vector<Box> chunkBox;           // BVH-frame bounds of each run of kChunk edges
+  std::vector<Box> groupBox;           // and of each run of kGroup chunks
 };
 
 constexpr double kMargin = 1e-6;  // relative widening of bounds and rays (float has 6e-8)
@@ -127,6 +140,7 @@ class MeshBackend final : public CollisionBackend {
   std::string_view name() const override { return "mesh"; }
   void setPose(std::span<const Mat4> world, const Pose& pose) override {
     posed_.setPose(world, &pose);
+    ++poseStamp_;
     // Only parts that depend on something that moved are refitted (a hand turning refits the hand).
     for (Part& part : parts_) {
       if (part.stale || !posed_.moved(part.instance)) continue;
@@ -190,8 +204,26 @@ class MeshBackend final : public CollisionBackend {
     return part.local ? posed_.rigidVertex(part.instance, v) : posed_.positions(part.instance)[v];
   }
   static void occluded(const RTCOccludedFunctionNArguments* args);
+  static void occludedFilter(const RTCFilterFunctionNArguments* args);
+  // Exact confirmation of a candidate triangle (index into `into.triangles`) for the query's edge.
+  bool confirm(const Query& q, uint32_t primitive);
+  // The instance's world positions as float x, y, z, pad (plus one padding vertex: Embree reads
+  // 16 bytes at the last), brought up to the current pose.
+  const std::vector<float>& floatVertices(int instance) {
+    auto& v = floatVertices_[static_cast<size_t>(instance)];
+    if (floatStamp_[static_cast<size_t>(instance)] == poseStamp_ && !v.empty()) return v;
+    const auto pos = posed_.positions(instance);
+    v.resize(4 * (pos.size() + 1), 0.0f);
+    for (size_t i = 0; i < pos.size(); ++i)
+      for (int k = 0; k < 3; ++k) v[4 * i + static_cast<size_t>(k)] = static_cast<float>(pos[i][k]);
+    floatStamp_[static_cast<size_t>(instance)] = poseStamp_;
+    return v;
+  }
 
   std::shared_ptr<const CollisionSetup> setup_;
+  std::vector<std::vector<float>> floatVertices_;
+  std::vector<long long> floatStamp_;
+  long long poseStamp_ = 0;
   PosedMeshes posed_;
   RTCDevice device_ = nullptr;
   std::vector<Part> parts_;
@@ -203,6 +235,8 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(s
   if (!device_) failOnEmbreeError(nullptr, rtcGetDeviceError(nullptr), "rtcNewDevice failed");
   rtcSetDeviceErrorFunction(device_, failOnEmbreeError, nullptr);
   const auto& meshes = setup_->character().meshes;
+  floatVertices_.resize(meshes.size());
+  floatStamp_.assign(meshes.size(), -1);
   parts_.resize(setup_->parts().size());
   for (size_t p = 0; p < parts_.size(); ++p) {
     const LimbPart& src = setup_->parts()[p];
@@ -229,15 +263,27 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(s
         const uint32_t u = (*part.indices)[3 * t + k], v = (*part.indices)[3 * t + (k + 1) % 3];
         edges[{std::min(u, v), std::max(u, v)}].push_back(t);
       }
-    // Edges in the order of their midpoints along the part's longest rest extent, so that each
-    // run of kChunk edges is compact and one box culls it.
+    // Edges in Morton (Z-curve) order of their stored midpoints, so that each run of kChunk edges
+    // is compact and one small box culls it.
     const auto& stored = mesh.mesh.positions;
     Box rest;
     for (const glm::vec3& v : stored) rest.add(Vec3(v));
-    const Vec3 extent = rest.hi - rest.lo;
-    const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : (extent.y >= extent.z ? 1 : 2);
-    std::vector<std::pair<double, std::pair<uint32_t, uint32_t>>> order;
-    for (const auto& [e, tris] : edges) order.push_back({static_cast<double>(stored[e.first][axis] + stored[e.second][axis]), e});
+    const Vec3 extent = glm::max(rest.hi - rest.lo, Vec3(1e-30));
+    auto spread = [](uint64_t x) {  // 10 bits → every third bit
+      x &= 0x3FF;
+      x = (x | (x << 16)) & 0x30000FF;
+      x = (x | (x << 8)) & 0x300F00F;
+      x = (x | (x << 4)) & 0x30C30C3;
+      return (x | (x << 2)) & 0x9249249;
+    };
+    std::vector<std::pair<uint64_t, std::pair<uint32_t, uint32_t>>> order;
+    for (const auto& [e, tris] : edges) {
+      const Vec3 mid = 0.5 * (Vec3(stored[e.first]) + Vec3(stored[e.second]));
+      const glm::dvec3 cell = glm::clamp((mid - rest.lo) / extent * 1023.0, Vec3(0.0), Vec3(1023.0));
+      const uint64_t key = spread(static_cast<uint64_t>(cell.x)) | spread(static_cast<uint64_t>(cell.y)) << 1 |
+                           spread(static_cast<uint64_t>(cell.z)) << 2;
+      order.push_back({key, e});
+    }
     std::stable_sort(order.begin(), order.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     part.edgeStart.push_back(0);
     for (const auto& [key, e] : order) {
@@ -268,16 +314,35 @@ void MeshBackend::ensureBuilt(Part& part) {
   if (!refit) {
     if (part.scene) rtcReleaseScene(part.scene);
     part.scene = rtcNewScene(device_);
-    rtcSetSceneFlags(part.scene, RTC_SCENE_FLAG_ROBUST);
-    rtcSetSceneBuildQuality(part.scene, local ? RTC_BUILD_QUALITY_HIGH : RTC_BUILD_QUALITY_LOW);
-    part.geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
-    rtcSetGeometryUserPrimitiveCount(part.geometry, static_cast<unsigned>(part.triangles.size()));
+    rtcSetSceneFlags(part.scene, local ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_DYNAMIC);
+    if (local) {
+      // Built once: user primitives with widened bounds (see the top of this file).
+      rtcSetSceneBuildQuality(part.scene, RTC_BUILD_QUALITY_HIGH);
+      part.geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
+      rtcSetGeometryUserPrimitiveCount(part.geometry, static_cast<unsigned>(part.triangles.size()));
+      rtcSetGeometryBoundsFunction(part.geometry, primitiveBounds, nullptr);
+      rtcSetGeometryOccludedFunction(part.geometry, occluded);
+    } else {
+      // Refitted every pose: Embree refits triangle meshes, not user geometry, so these are native
+      // triangles over the instance's shared float vertices, confirmed by the occlusion filter.
+      rtcSetSceneBuildQuality(part.scene, RTC_BUILD_QUALITY_LOW);
+      part.geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+      const std::vector<float>& vertices = floatVertices(part.instance);
+      rtcSetSharedGeometryBuffer(part.geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices.data(), 0, 4 * sizeof(float),
+                                 vertices.size() / 4 - 1);
+      auto* tri = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(part.geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                 3 * sizeof(uint32_t), part.triangles.size()));
+      for (size_t i = 0; i < part.triangles.size(); ++i)
+        for (uint32_t k = 0; k < 3; ++k) tri[3 * i + k] = (*part.indices)[3 * part.triangles[i] + k];
+      rtcSetGeometryOccludedFilterFunction(part.geometry, occludedFilter);
+      rtcSetGeometryBuildQuality(part.geometry, RTC_BUILD_QUALITY_REFIT);
+    }
     rtcSetGeometryUserData(part.geometry, &part);
-    rtcSetGeometryBoundsFunction(part.geometry, primitiveBounds, nullptr);
-    rtcSetGeometryOccludedFunction(part.geometry, occluded);
-    if (!local) rtcSetGeometryBuildQuality(part.geometry, RTC_BUILD_QUALITY_REFIT);
     rtcAttachGeometry(part.scene, part.geometry);
     rtcReleaseGeometry(part.geometry);
+  } else {
+    floatVertices(part.instance);
+    rtcUpdateGeometryBuffer(part.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
   }
   rtcCommitGeometry(part.geometry);
   rtcCommitScene(part.scene);
@@ -291,23 +356,26 @@ void MeshBackend::ensureBuilt(Part& part) {
     part.chunkBox[e / kChunk].add(part.points[part.edgeVertex[2 * e]]);
     part.chunkBox[e / kChunk].add(part.points[part.edgeVertex[2 * e + 1]]);
   }
+  part.groupBox.assign((part.chunkBox.size() + kGroup - 1) / kGroup, Box());
+  for (size_t c = 0; c < part.chunkBox.size(); ++c) {
+    part.groupBox[c / kGroup].add(part.chunkBox[c].lo);
+    part.groupBox[c / kGroup].add(part.chunkBox[c].hi);
+  }
   part.local = local;
   part.builtVersion = local ? posed_.localVersion(part.instance) : -1;
   part.stale = false;
 }
 
 bool MeshBackend::castEdges(const Part& from, const Part& into) {
-  // The target's box in the caster's BVH frame culls whole chunks of edges; each remaining edge
-  // is moved into the target's frame, culled by its box there, and cast.
-  const Obb target = worldObb(into);
+  // Groups, then chunks of the caster's edges are mapped into the target's BVH frame and culled
+  // by its box; each remaining edge is culled the same way, then cast.
   const Mat4 fromToWorld = from.local ? posed_.rigidMatrix(from.instance) : Mat4(1.0);
-  const double fromScale = from.local ? posed_.scale(from.instance) : 1.0;
-  const Mat4 worldToFrom = from.local ? glm::inverse(fromToWorld) : Mat4(1.0);
-  const Obb targetInFrom{transformPoint(worldToFrom, target.centre), glm::transpose(Mat3(fromToWorld) / fromScale) * target.axes,
-                         target.half / fromScale};
   const Mat4 toInto = (into.local ? glm::inverse(posed_.rigidMatrix(into.instance)) : Mat4(1.0)) * fromToWorld;
   const Box& intoBox = into.frameBox;
   const double pad = kMargin * (1.0 + std::max(glm::length(intoBox.lo), glm::length(intoBox.hi)));
+  Box target = intoBox;
+  target.lo -= Vec3(pad);
+  target.hi += Vec3(pad);
   Query q;
   rtcInitIntersectContext(&q.context);
   q.backend = this;
@@ -315,14 +383,16 @@ bool MeshBackend::castEdges(const Part& from, const Part& into) {
   q.into = &into;
   q.hit = false;
   const uint32_t edges = static_cast<uint32_t>(from.edgeStart.size() - 1);
-  for (uint32_t c = 0; c < from.chunkBox.size(); ++c) {
-    if (!overlaps(obbOf(from.chunkBox[c], Mat4(1.0), 1.0), targetInFrom)) continue;
+  const uint32_t chunks = static_cast<uint32_t>(from.chunkBox.size());
+  for (uint32_t g = 0; g < from.groupBox.size(); ++g) {
+   if (!mappedOverlaps(from.groupBox[g], toInto, target)) continue;
+   for (uint32_t c = g * kGroup; c < std::min(chunks, (g + 1) * kGroup); ++c) {
+    if (!mappedOverlaps(from.chunkBox[c], toInto, target)) continue;
     for (uint32_t e = c * kChunk; e < std::min(edges, (c + 1) * kChunk); ++e) {
       const Vec3 a = transformPoint(toInto, from.points[from.edgeVertex[2 * e]]);
       const Vec3 b = transformPoint(toInto, from.points[from.edgeVertex[2 * e + 1]]);
-      if (std::max(a.x, b.x) < intoBox.lo.x - pad || std::min(a.x, b.x) > intoBox.hi.x + pad ||
-          std::max(a.y, b.y) < intoBox.lo.y - pad || std::min(a.y, b.y) > intoBox.hi.y + pad ||
-          std::max(a.z, b.z) < intoBox.lo.z - pad || std::min(a.z, b.z) > intoBox.hi.z + pad)
+      if (std::max(a.x, b.x) < target.lo.x || std::min(a.x, b.x) > target.hi.x || std::max(a.y, b.y) < target.lo.y ||
+          std::min(a.y, b.y) > target.hi.y || std::max(a.z, b.z) < target.lo.z || std::min(a.z, b.z) > target.hi.z)
         continue;
       const Vec3 d = b - a;
       const double len = glm::length(d);
@@ -342,6 +412,26 @@ bool MeshBackend::castEdges(const Part& from, const Part& into) {
       rtcOccluded1(into.scene, &q.context, &ray);
       if (q.hit) return true;
     }
+   }
+  }
+  return false;
+}
+
+bool MeshBackend::confirm(const Query& q, uint32_t primitive) {
+  const Part& from = *q.from;
+  const Part& into = *q.into;
+  const uint32_t tb = into.triangles[primitive];
+  ++stats_.candidates;
+  const Vec3 b0 = worldVertex(into, (*into.indices)[3 * tb]);
+  const Vec3 b1 = worldVertex(into, (*into.indices)[3 * tb + 1]);
+  const Vec3 b2 = worldVertex(into, (*into.indices)[3 * tb + 2]);
+  for (uint32_t i = from.edgeStart[q.edge]; i < from.edgeStart[q.edge + 1]; ++i) {
+    const uint32_t ta = from.edgeTriangle[i];
+    if (from.instance == into.instance && setup_->shareVertex(from.instance, ta, tb)) continue;
+    ++stats_.exactTests;
+    const auto& ia = *from.indices;
+    if (trianglesIntersect(worldVertex(from, ia[3 * ta]), worldVertex(from, ia[3 * ta + 1]), worldVertex(from, ia[3 * ta + 2]), b0, b1, b2))
+      return true;
   }
   return false;
 }
@@ -349,25 +439,19 @@ bool MeshBackend::castEdges(const Part& from, const Part& into) {
 void MeshBackend::occluded(const RTCOccludedFunctionNArguments* args) {
   if (!args->valid[0]) return;
   Query& q = *reinterpret_cast<Query*>(args->context);
-  MeshBackend& self = *q.backend;
-  const Part& from = *q.from;
-  const Part& into = *q.into;
-  const uint32_t tb = into.triangles[args->primID];
-  ++self.stats_.candidates;
-  const Vec3 b0 = self.worldVertex(into, (*into.indices)[3 * tb]);
-  const Vec3 b1 = self.worldVertex(into, (*into.indices)[3 * tb + 1]);
-  const Vec3 b2 = self.worldVertex(into, (*into.indices)[3 * tb + 2]);
-  for (uint32_t i = from.edgeStart[q.edge]; i < from.edgeStart[q.edge + 1]; ++i) {
-    const uint32_t ta = from.edgeTriangle[i];
-    if (from.instance == into.instance && self.setup_->shareVertex(from.instance, ta, tb)) continue;
-    ++self.stats_.exactTests;
-    const auto& ia = *from.indices;
-    if (trianglesIntersect(self.worldVertex(from, ia[3 * ta]), self.worldVertex(from, ia[3 * ta + 1]),
-                           self.worldVertex(from, ia[3 * ta + 2]), b0, b1, b2)) {
-      q.hit = true;
-      RTCRayN_tfar(args->ray, args->N, 0) = -INFINITY;  // stop the traversal
-      return;
-    }
+  if (q.backend->confirm(q, args->primID)) {
+    q.hit = true;
+    RTCRayN_tfar(args->ray, args->N, 0) = -INFINITY;  // stop the traversal
+  }
+}
+
+void MeshBackend::occludedFilter(const RTCFilterFunctionNArguments* args) {
+  if (!args->valid[0]) return;
+  Query& q = *reinterpret_cast<Query*>(args->context);
+  if (q.backend->confirm(q, RTCHitN_primID(args->hit, args->N, 0))) {
+    q.hit = true;  // the hit stands: the occlusion query ends
+  } else {
+    args->valid[0] = 0;  // not a real contact: traversal goes on
   }
 }
 
