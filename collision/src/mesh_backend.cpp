@@ -222,6 +222,9 @@ class MeshBackend final : public CollisionBackend {
 
   std::shared_ptr<const CollisionSetup> setup_;
   std::vector<std::vector<float>> floatVertices_;
+  std::vector<Vec3> scratch_;          // vertices mapped into a target frame, valid where the stamp matches
+  std::vector<uint64_t> scratchStamp_;
+  uint64_t castStamp_ = 0;
   std::vector<long long> floatStamp_;
   long long poseStamp_ = 0;
   PosedMeshes posed_;
@@ -382,6 +385,13 @@ bool MeshBackend::castEdges(const Part& from, const Part& into) {
   q.from = &from;
   q.into = &into;
   q.hit = false;
+  // Each vertex is shared by several edges: map it into the target's frame once per cast.
+  if (scratch_.size() < from.points.size()) scratch_.resize(from.points.size()), scratchStamp_.resize(from.points.size(), 0);
+  const uint64_t stamp = ++castStamp_;
+  auto mapped = [&](uint32_t v) -> const Vec3& {
+    if (scratchStamp_[v] != stamp) scratch_[v] = transformPoint(toInto, from.points[v]), scratchStamp_[v] = stamp;
+    return scratch_[v];
+  };
   const uint32_t edges = static_cast<uint32_t>(from.edgeStart.size() - 1);
   const uint32_t chunks = static_cast<uint32_t>(from.chunkBox.size());
   for (uint32_t g = 0; g < from.groupBox.size(); ++g) {
@@ -389,8 +399,8 @@ bool MeshBackend::castEdges(const Part& from, const Part& into) {
    for (uint32_t c = g * kGroup; c < std::min(chunks, (g + 1) * kGroup); ++c) {
     if (!mappedOverlaps(from.chunkBox[c], toInto, target)) continue;
     for (uint32_t e = c * kChunk; e < std::min(edges, (c + 1) * kChunk); ++e) {
-      const Vec3 a = transformPoint(toInto, from.points[from.edgeVertex[2 * e]]);
-      const Vec3 b = transformPoint(toInto, from.points[from.edgeVertex[2 * e + 1]]);
+      const Vec3& a = mapped(from.edgeVertex[2 * e]);
+      const Vec3& b = mapped(from.edgeVertex[2 * e + 1]);
       if (std::max(a.x, b.x) < target.lo.x || std::min(a.x, b.x) > target.hi.x || std::max(a.y, b.y) < target.lo.y ||
           std::min(a.y, b.y) > target.hi.y || std::max(a.z, b.z) < target.lo.z || std::min(a.z, b.z) > target.hi.z)
         continue;
