@@ -106,6 +106,7 @@ void query(benchmark::State& state, const std::string& modelName, const std::str
     agree &= pairs == m.answers[static_cast<size_t>(i)];
     colliding += !pairs.empty();
   }
+  b->resetStats();
   int i = 0;
   for (auto _ : state) {
     b->setPose(m.worlds[static_cast<size_t>(i)], m.poses[static_cast<size_t>(i)]);
@@ -113,6 +114,10 @@ void query(benchmark::State& state, const std::string& modelName, const std::str
     benchmark::DoNotOptimize(pairs.data());
     i = (i + 1) % kPoses;
   }
+  const double queries = static_cast<double>(state.iterations());
+  state.counters["overlaps/q"] = static_cast<double>(b->stats().boundsOverlaps) / queries;
+  state.counters["rays/q"] = static_cast<double>(b->stats().rays) / queries;
+  state.counters["exact/q"] = static_cast<double>(b->stats().exactTests) / queries;
   state.counters["triangles"] = m.character.triangleCount();
   state.counters["colliding_poses"] = colliding;
   state.counters["agrees_with_mesh"] = agree;

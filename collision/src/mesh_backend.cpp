@@ -74,7 +74,7 @@ bool overlaps(const Obb& a, const Obb& b) {
   return true;
 }
 
-constexpr uint32_t kChunk = 16;  // edges per culling box
+constexpr uint32_t kChunk = 8;  // edges per culling box
 constexpr uint32_t kGroup = 16;  // culling boxes per group box
 
 // Whether box `b` of one frame, mapped by `m` (affine) into another, overlaps `target` there —
@@ -106,6 +106,9 @@ struct Part {
   std::vector<uint32_t> edgeTriangle;  // the part's triangles along each edge (instance indices)
   std::vector<Box> chunkBox;           // BVH-frame bounds of each run of kChunk edges
   std::vector<Box> groupBox;           // and of each run of kGroup chunks
+  long long boundsStamp = -1;          // pose at which worldObb/worldBox below were computed
+  Obb worldObb;
+  Box worldBox;
 };
 
 constexpr double kMargin = 1e-6;  // relative widening of bounds and rays (float has 6e-8)
@@ -189,14 +192,29 @@ class MeshBackend final : public CollisionBackend {
   bool partsCollide(Part& a, Part& b) {
     ensureBuilt(a);
     ensureBuilt(b);
-    if (!overlaps(worldObb(a), worldObb(b))) return false;
+    const Obb& oa = worldBounds(a);
+    const Obb& ob = worldBounds(b);
+    if (!a.worldBox.overlaps(b.worldBox) || !overlaps(oa, ob)) return false;
     ++stats_.boundsOverlaps;
     return castEdges(a, b) || castEdges(b, a);
   }
-  // The part's BVH-frame box in world space, and the map from its frame to world.
+  // The part's BVH-frame box in world space.
   Obb worldObb(const Part& part) {
     return part.local ? obbOf(part.frameBox, posed_.rigidMatrix(part.instance), posed_.scale(part.instance))
                       : obbOf(part.frameBox, Mat4(1.0), 1.0);
+  }
+  // The same, and its axis-aligned bounds, computed once per pose.
+  const Obb& worldBounds(Part& part) {
+    if (part.boundsStamp == poseStamp_) return part.worldObb;
+    part.worldObb = worldObb(part);
+    const Obb& o = part.worldObb;
+    for (int k = 0; k < 3; ++k) {
+      const double r = std::abs(o.axes[0][k]) * o.half[0] + std::abs(o.axes[1][k]) * o.half[1] + std::abs(o.axes[2][k]) * o.half[2];
+      part.worldBox.lo[k] = o.centre[k] - r;
+      part.worldBox.hi[k] = o.centre[k] + r;
+    }
+    part.boundsStamp = poseStamp_;
+    return part.worldObb;
   }
   void ensureBuilt(Part& part);
   bool castEdges(const Part& from, const Part& into);
@@ -367,6 +385,7 @@ void MeshBackend::ensureBuilt(Part& part) {
   part.local = local;
   part.builtVersion = local ? posed_.localVersion(part.instance) : -1;
   part.stale = false;
+  part.boundsStamp = -1;
 }
 
 bool MeshBackend::castEdges(const Part& from, const Part& into) {
@@ -419,6 +438,7 @@ bool MeshBackend::castEdges(const Part& from, const Part& into) {
       ray.id = 0;
       ray.flags = 0;
       q.edge = e;
+      ++stats_.rays;
       rtcOccluded1(into.scene, &q.context, &ray);
       if (q.hit) return true;
     }
