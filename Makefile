@@ -3,7 +3,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 
-.PHONY: setup build test bench fuzz clean
+.PHONY: setup build test bench fuzz models clean
 
 setup:
 	@./scripts/setup.sh
@@ -19,6 +19,12 @@ test: build
 # The benchmarks, as bench/README.md reports them.
 bench: build
 	@$(BUILD)/bench/sampling_bench --benchmark_min_time=0.5
+	@bench/run_detection.sh $(BUILD)
+
+# The committed humanoid files (tests check that they are what this writes).
+models: build
+	@$(BUILD)/cli/untangle humanoid --resolution 34 -o models/humanoid.glb
+	@$(BUILD)/cli/untangle humanoid --resolution 34 --skinned -o models/humanoid-skinned.glb
 
 # The loader fuzzer: clang with ASan + UBSan, seeded from ../shared/models, FUZZ_SECONDS long.
 FUZZ_SECONDS ?= 600

@@ -144,8 +144,11 @@ void registerAll() {
   backends.push_back("fcl-aabb");
 #endif
   for (const auto& [name, make] : catalogue()) {
-    for (const std::string& b : backends)
+    const bool small = name == "humanoid-2k" || name == "humanoid-20k" || name == "cesium" || name == "cesium-loop1";
+    for (const std::string& b : backends) {
+      if (b == "fcl-aabb" && !small) continue;  // seconds per query beyond 20k triangles
       benchmark::RegisterBenchmark(("query/" + name + "/" + b).c_str(), query, name, b)->Unit(benchmark::kMicrosecond);
+    }
     if (name == "humanoid-2k" || name == "humanoid-20k" || name == "cesium")
       benchmark::RegisterBenchmark(("query/" + name + "/reference").c_str(), query, name, std::string("reference"))->Unit(benchmark::kMicrosecond);
     if (name == "humanoid-skinned-100k" || name.rfind("cesium", 0) == 0)

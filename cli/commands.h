@@ -16,5 +16,6 @@ enum ExitCode : int {
 void addInfo(CLI::App& app, int& exitCode);
 void addHumanoid(CLI::App& app, int& exitCode);
 void addCheck(CLI::App& app, int& exitCode);
+void addSolve(CLI::App& app, int& exitCode);
 
 }  // namespace untangle::cli

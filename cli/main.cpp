@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   untangle::cli::addInfo(app, exitCode);
   untangle::cli::addHumanoid(app, exitCode);
   untangle::cli::addCheck(app, exitCode);
+  untangle::cli::addSolve(app, exitCode);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

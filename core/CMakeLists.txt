@@ -6,6 +6,7 @@ add_library(untangle_core
   src/mesh.cpp
   src/character.cpp
   src/collision.cpp
+  src/planner.cpp
   src/humanoid.cpp
 )
 target_include_directories(untangle_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,5 +1,7 @@
 #include "limits_extras.h"
 
+#include "untangle/io/gltf.h"
+
 #include <cmath>
 
 namespace untangle::io {
@@ -48,6 +50,21 @@ Result<JointLimits> limitsFromExtras(const Document& doc, int node) {
   if (!extras.contains("untangle") || !extras["untangle"].is_object() || !extras["untangle"].contains("joint"))
     return JointLimits::free();
   return limitsFromJson(extras["untangle"]["joint"], doc.file + ": " + object("nodes", node) + ".extras.untangle.joint");
+}
+
+Status applyLimitsFile(const std::filesystem::path& file, Character& character) {
+  auto bytes = readFile(file);
+  if (!bytes) return bytes.error();
+  const auto j = nlohmann::ordered_json::parse(bytes->begin(), bytes->end(), nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return Error{file.string() + ": JSON: expected an object of joint name: limits"};
+  for (const auto& [name, value] : j.items()) {
+    const int node = character.skeleton.find(name);
+    if (node < 0) return Error{file.string() + ": " + name + ": no joint of that name"};
+    auto limits = limitsFromJson(value, file.string() + ": " + name);
+    if (!limits) return limits.error();
+    character.limits[static_cast<size_t>(node)] = *limits;
+  }
+  return Ok{};
 }
 
 }  // namespace untangle::io

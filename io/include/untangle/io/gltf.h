@@ -52,6 +52,10 @@ struct SaveOptions {
 Status save(const Asset& asset, int animation, const Clip& clip, const std::filesystem::path& out,
             const SaveOptions& options = {});
 
+/// Reads joint limits from a JSON file {"joint name": "free" | "fixed" | [{"axis": [x, y, z],
+/// "min": degrees, "max": degrees}, ...], ...} (axes in the joint's rest frame) into `character`.
+Status applyLimitsFile(const std::filesystem::path& file, Character& character);
+
 /// Writes `character` (rigid or skinned, as built in code) with `clips` as a new .glb or .gltf
 /// (by extension). Joint limits go into each node's `extras.untangle`, and are read back by load().
 Status write(const Character& character, std::span<const Clip> clips,

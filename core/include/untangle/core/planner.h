@@ -1,0 +1,55 @@
+// The planner: self-collision-free keyframe interpolation after J.-C. Nebel, "Keyframe
+// interpolation with self-collision avoidance" (sections 3–4), with the decisions of DESIGN.md.
+//
+// Interpolate, detect at every frame and substep, group collisions into intersection periods,
+// correct the frame at the centre of the longest period by moving one member of the body to a
+// collision-free pose, insert that pose as a sub-keyframe, re-interpolate, repeat. The animator's
+// keys are never changed; sub-keyframes add keys only to the tracks of the joints they changed.
+#pragma once
+
+#include <vector>
+
+#include "untangle/core/character.h"
+#include "untangle/core/clip.h"
+#include "untangle/core/collision.h"
+
+namespace untangle {
+
+struct PlannerOptions {
+  double fps = 30.0;     ///< frame rate: sub-keyframes are placed only at frame times t0 + k/fps
+  int substeps = 4;      ///< detection samples per frame
+  int maxSubkeys = 32;   ///< stop after this many sub-keyframes
+  int planes = 7;        ///< candidate planes between the previous and next end points (4.2)
+  int pointsPerCircle = 24;
+  int maxCandidates = 20000;  ///< candidate positions tried per sub-keyframe before giving up
+};
+
+/// One correction (one sub-keyframe), as the report shows it.
+struct Correction {
+  double time = 0.0;  ///< the frame corrected (a frame time)
+  int frame = 0;      ///< its frame index
+  LimbPair pair;      ///< the pair whose longest period chose this frame
+  double periodFrom = 0.0, periodTo = 0.0;
+  int member = -1;              ///< index into LimbTree::members()
+  int startLimb = -1;           ///< node
+  std::vector<int> fixedLimbs;  ///< nodes, root first
+  std::vector<int> changedJoints;
+  int candidatesTried = 0;
+  bool success = false;
+};
+
+struct PlanResult {
+  Clip clip;                                  ///< the animator's keys plus the sub-keyframes
+  std::vector<double> times;                  ///< the samples checked
+  std::vector<std::vector<LimbPair>> before;  ///< colliding pairs per sample, plain interpolation
+  std::vector<std::vector<LimbPair>> after;   ///< and after planning
+  std::vector<Correction> corrections;        ///< in the order they were made (failed last)
+  std::vector<double> subkeyTimes;            ///< sorted
+  bool collisionFree() const;
+};
+
+/// Plans `clip` on `character` with `backend` (any backend: the planner sees geometry only
+/// through CollisionBackend). Joint limits are `character.limits`. Deterministic.
+PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options);
+
+}  // namespace untangle

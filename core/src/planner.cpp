@@ -1,0 +1,388 @@
+#include "untangle/core/planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace untangle {
+namespace {
+
+Quat rotationBetween(const Vec3& from, const Vec3& to) {  // minimal swing taking unit `from` onto unit `to`
+  const double d = glm::dot(from, to);
+  if (d < -1.0 + 1e-12) {
+    const Vec3 helper = std::abs(from.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+    return axisAngle(glm::normalize(glm::cross(from, helper)), kPi);
+  }
+  const Vec3 axis = glm::cross(from, to);
+  return glm::normalize(Quat(1.0 + d, axis.x, axis.y, axis.z));
+}
+
+double angleBetween(const Quat& a, const Quat& b) {
+  const Quat d = glm::conjugate(a) * b;
+  return 2.0 * std::atan2(glm::length(Vec3(d.x, d.y, d.z)), std::abs(d.w));
+}
+
+Quat rotationOf(const Mat4& m) {
+  return glm::quat_cast(Mat3(glm::normalize(Vec3(m[0])), glm::normalize(Vec3(m[1])), glm::normalize(Vec3(m[2]))));
+}
+
+// For each limb, the point of its rest geometry farthest from its joint, in the limb's frame: the
+// end point E of a leaf limb (DESIGN.md "Words").
+std::vector<Vec3> leafTips(const Character& c) {
+  std::vector<Mat4> rest(static_cast<size_t>(c.skeleton.nodeCount()));
+  computeWorld(c.skeleton, Pose::rest(c.skeleton), rest);
+  std::vector<Vec3> tip(rest.size(), Vec3(0.0));
+  std::vector<double> best(rest.size(), -1.0);
+  for (const MeshInstance& m : c.meshes) {
+    for (size_t t = 0; t < m.triangleLimb.size(); ++t) {
+      const size_t limb = static_cast<size_t>(m.triangleLimb[t]);
+      const Mat4 toLimb = glm::inverse(rest[limb]);
+      for (size_t k = 0; k < 3; ++k) {
+        const uint32_t v = m.mesh.indices[3 * t + k];
+        Vec3 p(0.0);
+        if (m.skinned()) {
+          for (uint32_t i = m.influenceStart[v]; i < m.influenceStart[v + 1]; ++i)
+            p += static_cast<double>(m.influenceWeight[i]) *
+                 transformPoint(rest[static_cast<size_t>(m.joints[m.influenceJoint[i]])] * m.inverseBind[m.influenceJoint[i]], Vec3(m.mesh.positions[v]));
+        } else {
+          p = transformPoint(rest[static_cast<size_t>(m.node)], Vec3(m.mesh.positions[v]));
+        }
+        const Vec3 local = transformPoint(toLimb, p);
+        if (glm::length(local) > best[limb]) best[limb] = glm::length(local), tip[limb] = local;
+      }
+    }
+  }
+  return tip;
+}
+
+class Planner {
+ public:
+  Planner(const Character& c, CollisionBackend& backend, const PlannerOptions& o)
+      : c_(c), s_(c.skeleton), tree_(c.limbTree()), backend_(backend), o_(o), tips_(leafTips(c)),
+        world_(static_cast<size_t>(s_.nodeCount())) {}
+
+  PlanResult run(const Clip& clip);
+
+ private:
+  struct Choice {
+    int member = -1, start = -1, fixed = -1;  // member index; positions in the member
+  };
+
+  std::vector<std::vector<LimbPair>> detectAll(const Clip& clip) {
+    std::vector<std::vector<LimbPair>> out(times_.size());
+    Pose pose;
+    for (size_t i = 0; i < times_.size(); ++i) {
+      samplePose(clip, s_, times_[i], pose);
+      computeWorld(s_, pose, world_);
+      backend_.setPose(world_, pose);
+      backend_.collidingPairs(out[i]);
+    }
+    return out;
+  }
+  void apply() {
+    computeWorld(s_, pose_, world_);
+    backend_.setPose(world_, pose_);
+  }
+  // The end point E of the limb at `position` in `member`, for the world transforms `world`.
+  Vec3 endPoint(const std::vector<int>& member, size_t position, const std::vector<Mat4>& world) const {
+    if (position + 1 < member.size()) return Vec3(world[static_cast<size_t>(member[position + 1])][3]);
+    const int limb = member[position];
+    return transformPoint(world[static_cast<size_t>(limb)], tips_[static_cast<size_t>(limb)]);
+  }
+  std::vector<Mat4> worldAt(double t) const {
+    Pose p;
+    samplePose(clip_, s_, std::clamp(t, times_.front(), times_.back()), p);
+    std::vector<Mat4> w(static_cast<size_t>(s_.nodeCount()));
+    computeWorld(s_, p, w);
+    return w;
+  }
+  int memberContaining(int limb) const {
+    const auto members = tree_.members();
+    for (size_t m = 0; m < members.size(); ++m)
+      if (LimbTree::positionInMember(members[m], limb) >= 0) return static_cast<int>(m);
+    return -1;
+  }
+  static int sharedPrefix(const std::vector<int>& a, const std::vector<int>& b) {
+    int n = 0;
+    while (static_cast<size_t>(n) < std::min(a.size(), b.size()) && a[static_cast<size_t>(n)] == b[static_cast<size_t>(n)]) ++n;
+    return n - 1;  // position of the last shared limb (−1: none)
+  }
+  Choice choose(const LimbPair& pair, const std::vector<LimbPair>& now, double t);
+  bool move(const std::vector<int>& member, int fixed, int start);
+  std::vector<Quat> candidates(const std::vector<int>& member, int position);
+  void addSubkey(double t, Correction& correction);
+
+  const Character& c_;
+  const Skeleton& s_;
+  LimbTree tree_;
+  CollisionBackend& backend_;
+  const PlannerOptions& o_;
+  std::vector<Vec3> tips_;
+  std::vector<double> times_;
+  Clip clip_;
+  Pose pose_;
+  std::vector<Mat4> world_;
+  std::vector<Mat4> before_, after_;  // world transforms at the frames before and after the corrected one
+  int tried_ = 0;
+};
+
+// Section 4.1: the member to move, its starting limb and its fixed limbs, other collisions of
+// the same member at that frame merged in.
+Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair>& now, double t) {
+  const auto members = tree_.members();
+  Choice choice;
+  auto startAndFixed = [&](const std::vector<int>& member, const LimbPair& p, int& start, int& fixed) {
+    const int pa = LimbTree::positionInMember(member, p.a), pb = LimbTree::positionInMember(member, p.b);
+    if (pa >= 0 && pb >= 0) {  // one member: fix up to the limb nearer the root
+      start = std::max(pa, pb);
+      fixed = std::min(pa, pb);
+      return pa != pb;
+    }
+    if (pa < 0 && pb < 0) return false;
+    const int on = pa >= 0 ? pa : pb, other = pa >= 0 ? p.b : p.a;
+    start = on;
+    fixed = sharedPrefix(member, members[static_cast<size_t>(memberContaining(other))]);
+    return start > fixed;
+  };
+  const bool oneMember = s_.isAncestorOrSelf(pair.a, pair.b) || s_.isAncestorOrSelf(pair.b, pair.a);
+  if (oneMember) {
+    choice.member = memberContaining(s_.isAncestorOrSelf(pair.a, pair.b) ? pair.b : pair.a);
+  } else {
+    // Two members: the one whose end points moved most between the frames around t moves.
+    const int ma = memberContaining(pair.a), mb = memberContaining(pair.b);
+    auto motion = [&](int m) {
+      const auto& member = members[static_cast<size_t>(m)];
+      const int shared = sharedPrefix(member, members[static_cast<size_t>(m == ma ? mb : ma)]);
+      double sum = 0.0;
+      for (size_t i = static_cast<size_t>(shared + 1); i < member.size(); ++i)
+        sum += glm::length(endPoint(member, i, after_) - endPoint(member, i, before_));
+      return sum;
+    };
+    choice.member = motion(ma) >= motion(mb) ? ma : mb;
+  }
+  const auto& member = members[static_cast<size_t>(choice.member)];
+  startAndFixed(member, pair, choice.start, choice.fixed);
+  for (const LimbPair& other : now) {
+    int start, fixed;
+    if (other == pair || !startAndFixed(member, other, start, fixed)) continue;
+    choice.start = std::min(choice.start, start);
+    choice.fixed = std::min(choice.fixed, fixed);
+  }
+  if (choice.start <= choice.fixed) choice.start = choice.fixed + 1;
+  (void)t;
+  return choice;
+}
+
+// Section 4.2: positions of the limb's end point E on the sphere S(B, |BE|), on planes
+// perpendicular to E0E1 between the planes through E0 and E1 (the one through E first), ordered
+// by distance to E; as local joint rotations within the joint's limits (minimal swing; hinge and
+// 2-DOF joints projected onto their axes).
+std::vector<Quat> Planner::candidates(const std::vector<int>& member, int position) {
+  const int limb = member[static_cast<size_t>(position)];
+  const size_t p = static_cast<size_t>(position);
+  const Vec3 b = Vec3(world_[static_cast<size_t>(limb)][3]);
+  const Vec3 e = endPoint(member, p, world_);
+  const Vec3 e0 = endPoint(member, p, before_), e1 = endPoint(member, p, after_);
+  const double radius = glm::length(e - b);
+  std::vector<Quat> out;
+  if (radius < 1e-9) return out;
+  Vec3 u = e1 - e0;
+  double span = glm::length(u);
+  if (span < 1e-6 * radius) {  // the end point did not move: fall back to planes along BE
+    u = (e - b) / radius;
+    span = radius;
+  } else {
+    u /= span;
+  }
+  const Vec3 v = glm::normalize(glm::cross(u, std::abs(u.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0))), w = glm::cross(u, v);
+  struct Sample {
+    double score;
+    Vec3 point;
+  };
+  std::vector<Sample> samples;
+  const double xe = glm::dot(e - e0, u);
+  std::vector<double> xs = {xe};
+  for (int k = 0; k < o_.planes; ++k) xs.push_back(span * k / std::max(1, o_.planes - 1));
+  for (double x : xs) {
+    const double d = glm::dot(e0 + x * u - b, u);  // signed distance of the plane from B
+    if (std::abs(d) >= radius) continue;
+    const Vec3 centre = b + d * u;
+    const double rho = std::sqrt(radius * radius - d * d);
+    for (int k = 0; k < o_.pointsPerCircle; ++k) {
+      const double a = 2.0 * kPi * k / o_.pointsPerCircle;
+      const Vec3 q = centre + rho * (std::cos(a) * v + std::sin(a) * w);
+      samples.push_back({glm::length(q - e), q});
+    }
+  }
+  std::stable_sort(samples.begin(), samples.end(), [](const Sample& x, const Sample& y) { return x.score < y.score; });
+
+  const int parent = s_.parent(limb);
+  const Quat parentRotation = parent < 0 ? Quat(1, 0, 0, 0) : rotationOf(world_[static_cast<size_t>(parent)]);
+  const Quat current = pose_.rotations[static_cast<size_t>(limb)];
+  const Quat rest = s_.node(limb).rest.rotation;
+  const JointLimits& limits = c_.limits[static_cast<size_t>(limb)];
+  const Vec3 from = (e - b) / radius;
+  for (const Sample& sample : samples) {
+    const Quat swing = rotationBetween(from, glm::normalize(sample.point - b));
+    Quat local = glm::normalize(glm::conjugate(parentRotation) * swing * parentRotation * current);
+    if (!limits.isFree()) {
+      std::array<double, 3> angles = limits.angles(glm::conjugate(rest) * local);
+      for (int k = limits.dofCount(); k < 3; ++k) angles[static_cast<size_t>(k)] = 0.0;  // onto the joint's axes
+      const Quat offset = limits.rotation(angles);
+      if (!limits.contains(offset)) continue;
+      local = glm::normalize(rest * offset);
+    }
+    if (glm::dot(local, current) < 0.0) local = -local;
+    if (angleBetween(local, current) < 1e-4) continue;
+    if (std::any_of(out.begin(), out.end(), [&](const Quat& q) { return angleBetween(q, local) < 1e-4; })) continue;
+    out.push_back(local);
+  }
+  return out;
+}
+
+// Fig. 2 of the paper: Move(fixed, start) on one member.
+bool Planner::move(const std::vector<int>& member, int fixed, int start) {
+  const int limb = member[static_cast<size_t>(start)];
+  const Quat original = pose_.rotations[static_cast<size_t>(limb)];
+  for (const Quat& q : candidates(member, start)) {
+    if (++tried_ > o_.maxCandidates) break;
+    pose_.rotations[static_cast<size_t>(limb)] = q;
+    apply();
+    if (backend_.collides(limb)) continue;
+    bool free = true;
+    for (size_t i = static_cast<size_t>(start) + 1; i < member.size() && free; ++i) {
+      if (backend_.collides(member[i])) free = move(member, start, static_cast<int>(i));
+      if (free) apply();  // a moved child changed the pose
+    }
+    if (free) return true;
+  }
+  pose_.rotations[static_cast<size_t>(limb)] = original;
+  apply();
+  if (start - 1 <= fixed || tried_ > o_.maxCandidates) return false;
+  return move(member, fixed, start - 1);
+}
+
+// Section 3: the corrected pose becomes a sub-keyframe on the joints it changed, with values as
+// the file will store them (float), so what was checked is what any viewer plays.
+void Planner::addSubkey(double t, Correction& correction) {
+  Pose interpolated;
+  samplePose(clip_, s_, t, interpolated);
+  Interpolation mode = Interpolation::Linear;
+  for (const Track& track : clip_.tracks)
+    if (track.path == TrackPath::Rotation) mode = track.interpolation;
+  for (int node = 0; node < s_.nodeCount(); ++node) {
+    const Quat q = pose_.rotations[static_cast<size_t>(node)];
+    if (angleBetween(q, interpolated.rotations[static_cast<size_t>(node)]) < 1e-9) continue;
+    const std::vector<double> value = {static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z), static_cast<float>(q.w)};
+    int index = clip_.findTrack(node, TrackPath::Rotation);
+    if (index < 0) {  // a joint without a track held its rest rotation all along: keep it so
+      Track track;
+      track.node = node;
+      track.path = TrackPath::Rotation;
+      track.interpolation = mode == Interpolation::CubicSpline ? Interpolation::Linear : mode;
+      const Quat r = s_.node(node).rest.rotation;
+      for (double at : {times_.front(), times_.back()}) {
+        if (!track.times.empty() && track.times.back() == at) continue;
+        track.times.push_back(at);
+        track.values.insert(track.values.end(), {r.x, r.y, r.z, r.w});
+      }
+      if (mode == Interpolation::CubicSpline) makeCatmullRom(track);
+      clip_.tracks.push_back(std::move(track));
+      index = static_cast<int>(clip_.tracks.size()) - 1;
+    }
+    insertKey(clip_.tracks[static_cast<size_t>(index)], t, value);
+    correction.changedJoints.push_back(node);
+  }
+}
+
+PlanResult Planner::run(const Clip& clip) {
+  PlanResult result;
+  clip_ = clip;
+  times_ = sampleTimes(clip.startTime(), clip.endTime(), o_.fps, o_.substeps);
+  const double frameStep = 1.0 / o_.fps;
+  result.times = times_;
+  std::vector<std::vector<LimbPair>> now = detectAll(clip_);
+  result.before = now;
+  const auto members = tree_.members();
+  for (int subkeys = 0; subkeys < o_.maxSubkeys; ++subkeys) {
+    // Section 4.1: the longest intersection period (ties: the earliest), corrected at its centre.
+    const auto periods = intersectionPeriods(now);
+    if (periods.empty()) break;
+    const IntersectionPeriod* longest = &periods[0];
+    for (const auto& p : periods)
+      if (p.length() > longest->length() || (p.length() == longest->length() && p.first < longest->first)) longest = &p;
+    // The frame (a multiple of `substeps` among the samples) nearest the centre that holds no key.
+    std::vector<double> keyTimes;
+    for (const Track& t : clip_.tracks) keyTimes.insert(keyTimes.end(), t.times.begin(), t.times.end());
+    const double centre = times_[static_cast<size_t>((longest->first + longest->last) / 2)];
+    int bestSample = -1;
+    for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps)) {
+      const double t = times_[i];
+      const bool keyed = std::any_of(keyTimes.begin(), keyTimes.end(), [&](double k) { return std::abs(k - t) < 1e-9; });
+      if (keyed || t < times_[static_cast<size_t>(longest->first)] - frameStep || t > times_[static_cast<size_t>(longest->last)] + frameStep) continue;
+      if (bestSample < 0 || std::abs(t - centre) < std::abs(times_[static_cast<size_t>(bestSample)] - centre)) bestSample = static_cast<int>(i);
+    }
+    Correction correction;
+    correction.pair = longest->pair;
+    correction.periodFrom = times_[static_cast<size_t>(longest->first)];
+    correction.periodTo = times_[static_cast<size_t>(longest->last)];
+    if (bestSample < 0) {  // no free frame in reach: a key is needed here
+      result.corrections.push_back(correction);
+      break;
+    }
+    const double t = times_[static_cast<size_t>(bestSample)];
+    correction.time = t;
+    correction.frame = bestSample / o_.substeps;
+    samplePose(clip_, s_, t, pose_);
+    before_ = worldAt(t - frameStep);
+    after_ = worldAt(t + frameStep);
+    tried_ = 0;
+    // Section 4.1, last paragraph: correct every remaining collision at this frame in one sub-keyframe.
+    bool success = false;
+    for (int round = 0; round < 16; ++round) {
+      apply();
+      std::vector<LimbPair> colliding;
+      backend_.collidingPairs(colliding);
+      if (colliding.empty()) {
+        success = true;
+        break;
+      }
+      const LimbPair pair = std::find(colliding.begin(), colliding.end(), longest->pair) != colliding.end() ? longest->pair : colliding.front();
+      const Choice choice = choose(pair, colliding, t);
+      const auto& member = members[static_cast<size_t>(choice.member)];
+      if (round == 0 || correction.member < 0) {
+        correction.member = choice.member;
+        correction.startLimb = member[static_cast<size_t>(choice.start)];
+        correction.fixedLimbs.assign(member.begin(), member.begin() + choice.fixed + 1);
+      }
+      if (!move(member, choice.fixed, choice.start)) break;
+    }
+    correction.candidatesTried = tried_;
+    correction.success = success;
+    if (!success) {
+      result.corrections.push_back(correction);
+      break;
+    }
+    addSubkey(t, correction);
+    result.corrections.push_back(correction);
+    result.subkeyTimes.push_back(t);
+    now = detectAll(clip_);
+  }
+  std::sort(result.subkeyTimes.begin(), result.subkeyTimes.end());
+  result.after = now;
+  result.clip = clip_;
+  return result;
+}
+
+}  // namespace
+
+bool PlanResult::collisionFree() const {
+  return std::all_of(after.begin(), after.end(), [](const auto& s) { return s.empty(); });
+}
+
+PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options) {
+  Planner planner(character, backend, options);
+  return planner.run(clip);
+}
+
+}  // namespace untangle
