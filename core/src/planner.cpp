@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace untangle {
 namespace {
@@ -109,6 +110,7 @@ class Planner {
   }
   Choice choose(const LimbPair& pair, const std::vector<LimbPair>& now, double t);
   bool move(const std::vector<int>& member, int fixed, int start);
+  bool aroundIsFree(const std::vector<int>& member);
   std::vector<Quat> candidates(const std::vector<int>& member, int position);
   void addSubkey(double t, Correction& correction);
 
@@ -124,6 +126,10 @@ class Planner {
   std::vector<Mat4> world_;
   std::vector<Mat4> before_, after_;  // world transforms at the frames before and after the corrected one
   int tried_ = 0;
+  int depth_ = 0;
+  double frameTime_ = 0.0;
+  int frameSample_ = 0;
+  std::optional<std::vector<Quat>> fallback_;
 };
 
 // Section 4.1: the member to move, its starting limb and its fixed limbs, other collisions of
@@ -240,26 +246,61 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
   return out;
 }
 
-// Fig. 2 of the paper: Move(fixed, start) on one member.
+// Fig. 2 of the paper: Move(fixed, start) on one member. Beyond the paper, a position of the whole
+// member is kept only if the motion through the new sub-keyframe is also free for this member at
+// the substeps around the frame (else the next correction would have no frame left to use); the
+// first free position is remembered as the fallback when no position passes that test.
 bool Planner::move(const std::vector<int>& member, int fixed, int start) {
   const int limb = member[static_cast<size_t>(start)];
-  const Quat original = pose_.rotations[static_cast<size_t>(limb)];
+  const std::vector<Quat> saved = pose_.rotations;
   for (const Quat& q : candidates(member, start)) {
     if (++tried_ > o_.maxCandidates) break;
+    pose_.rotations = saved;
     pose_.rotations[static_cast<size_t>(limb)] = q;
     apply();
     if (backend_.collides(limb)) continue;
     bool free = true;
     for (size_t i = static_cast<size_t>(start) + 1; i < member.size() && free; ++i) {
-      if (backend_.collides(member[i])) free = move(member, start, static_cast<int>(i));
-      if (free) apply();  // a moved child changed the pose
+      if (!backend_.collides(member[i])) continue;
+      ++depth_;
+      free = move(member, start, static_cast<int>(i));
+      --depth_;
+      apply();  // a moved child changed the pose
+    }
+    if (free && depth_ == 0 && !aroundIsFree(member)) {
+      if (!fallback_) fallback_ = pose_.rotations;
+      free = false;
     }
     if (free) return true;
   }
-  pose_.rotations[static_cast<size_t>(limb)] = original;
+  pose_.rotations = saved;
   apply();
   if (start - 1 <= fixed || tried_ > o_.maxCandidates) return false;
   return move(member, fixed, start - 1);
+}
+
+// True when, with the current pose inserted as a sub-keyframe, no limb of `member` collides at the
+// samples between the frames before and after the corrected one.
+bool Planner::aroundIsFree(const std::vector<int>& member) {
+  const Clip keep = clip_;
+  Correction scratch;
+  addSubkey(frameTime_, scratch);
+  Pose p;
+  std::vector<LimbPair> pairs;
+  bool free = true;
+  const int k = o_.substeps;
+  for (int i = std::max(0, frameSample_ - k); i <= std::min(static_cast<int>(times_.size()) - 1, frameSample_ + k) && free; ++i) {
+    if (i == frameSample_) continue;
+    samplePose(clip_, s_, times_[static_cast<size_t>(i)], p);
+    computeWorld(s_, p, world_);
+    backend_.setPose(world_, p);
+    backend_.collidingPairs(pairs);
+    for (const LimbPair& pair : pairs)
+      if (LimbTree::positionInMember(member, pair.a) >= 0 || LimbTree::positionInMember(member, pair.b) >= 0) free = false;
+  }
+  clip_ = keep;
+  apply();
+  return free;
 }
 
 // Section 3: the corrected pose becomes a sub-keyframe on the joints it changed, with values as
@@ -304,14 +345,15 @@ PlanResult Planner::run(const Clip& clip) {
   std::vector<std::vector<LimbPair>> now = detectAll(clip_);
   result.before = now;
   const auto members = tree_.members();
-  for (int subkeys = 0; subkeys < o_.maxSubkeys; ++subkeys) {
+  std::vector<int> excluded;  // frames (sample indices) where a correction failed or changed nothing
+  while (static_cast<int>(result.subkeyTimes.size()) < o_.maxSubkeys) {
     // Section 4.1: the longest intersection period (ties: the earliest), corrected at its centre.
     const auto periods = intersectionPeriods(now);
     if (periods.empty()) break;
     const IntersectionPeriod* longest = &periods[0];
     for (const auto& p : periods)
       if (p.length() > longest->length() || (p.length() == longest->length() && p.first < longest->first)) longest = &p;
-    // The frame (a multiple of `substeps` among the samples) nearest the centre that holds no key.
+    // The frame (every `substeps`-th sample) nearest the centre that holds no key and was not given up.
     std::vector<double> keyTimes;
     for (const Track& t : clip_.tracks) keyTimes.insert(keyTimes.end(), t.times.begin(), t.times.end());
     const double centre = times_[static_cast<size_t>((longest->first + longest->last) / 2)];
@@ -319,14 +361,15 @@ PlanResult Planner::run(const Clip& clip) {
     for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps)) {
       const double t = times_[i];
       const bool keyed = std::any_of(keyTimes.begin(), keyTimes.end(), [&](double k) { return std::abs(k - t) < 1e-9; });
-      if (keyed || t < times_[static_cast<size_t>(longest->first)] - frameStep || t > times_[static_cast<size_t>(longest->last)] + frameStep) continue;
+      const bool given = std::find(excluded.begin(), excluded.end(), static_cast<int>(i)) != excluded.end();
+      if (keyed || given || t < times_[static_cast<size_t>(longest->first)] - frameStep || t > times_[static_cast<size_t>(longest->last)] + frameStep) continue;
       if (bestSample < 0 || std::abs(t - centre) < std::abs(times_[static_cast<size_t>(bestSample)] - centre)) bestSample = static_cast<int>(i);
     }
     Correction correction;
     correction.pair = longest->pair;
     correction.periodFrom = times_[static_cast<size_t>(longest->first)];
     correction.periodTo = times_[static_cast<size_t>(longest->last)];
-    if (bestSample < 0) {  // no free frame in reach: a key is needed here
+    if (bestSample < 0) {  // no frame left in reach: the animator needs a key here
       result.corrections.push_back(correction);
       break;
     }
@@ -334,37 +377,48 @@ PlanResult Planner::run(const Clip& clip) {
     correction.time = t;
     correction.frame = bestSample / o_.substeps;
     samplePose(clip_, s_, t, pose_);
+    frameTime_ = t;
+    frameSample_ = bestSample;
     before_ = worldAt(t - frameStep);
     after_ = worldAt(t + frameStep);
     tried_ = 0;
-    // Section 4.1, last paragraph: correct every remaining collision at this frame in one sub-keyframe.
+    // Section 4.1, last paragraph: every remaining collision at this frame in one sub-keyframe. A
+    // frame that is itself free (the period collides between frames) moves the period's member
+    // until the motion around the frame is free.
     bool success = false;
     for (int round = 0; round < 16; ++round) {
       apply();
       std::vector<LimbPair> colliding;
       backend_.collidingPairs(colliding);
-      if (colliding.empty()) {
+      const bool betweenFrames = round == 0 && colliding.empty();
+      if (colliding.empty() && !betweenFrames) {
         success = true;
         break;
       }
-      const LimbPair pair = std::find(colliding.begin(), colliding.end(), longest->pair) != colliding.end() ? longest->pair : colliding.front();
+      const LimbPair pair = betweenFrames || std::find(colliding.begin(), colliding.end(), longest->pair) != colliding.end()
+                                ? longest->pair
+                                : colliding.front();
       const Choice choice = choose(pair, colliding, t);
       const auto& member = members[static_cast<size_t>(choice.member)];
-      if (round == 0 || correction.member < 0) {
+      if (correction.member < 0) {
         correction.member = choice.member;
         correction.startLimb = member[static_cast<size_t>(choice.start)];
         correction.fixedLimbs.assign(member.begin(), member.begin() + choice.fixed + 1);
       }
-      if (!move(member, choice.fixed, choice.start)) break;
+      fallback_.reset();
+      if (!move(member, choice.fixed, choice.start)) {
+        if (!fallback_ || betweenFrames) break;
+        pose_.rotations = *fallback_;  // free at the frame, if not around it
+      }
     }
     correction.candidatesTried = tried_;
-    correction.success = success;
-    if (!success) {
-      result.corrections.push_back(correction);
-      break;
-    }
-    addSubkey(t, correction);
+    if (success) addSubkey(t, correction);
+    correction.success = success && !correction.changedJoints.empty();
     result.corrections.push_back(correction);
+    if (!correction.success) {
+      excluded.push_back(bestSample);
+      continue;
+    }
     result.subkeyTimes.push_back(t);
     now = detectAll(clip_);
   }
