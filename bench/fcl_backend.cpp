@@ -2,6 +2,8 @@
 
 #include <fcl/fcl.h>
 
+#include <cstdint>
+
 #include "untangle/collision/posed_meshes.h"
 
 namespace untangle::bench {
@@ -46,6 +48,7 @@ class FclBackend final : public CollisionBackend {
   struct Part {
     std::shared_ptr<Model> model;
     std::unique_ptr<fcl::CollisionObjectd> object;
+    std::vector<uint32_t> vertices;  // the instance vertices this part's triangles use
     std::vector<fcl::Vector3d> points;
   };
 
@@ -63,8 +66,18 @@ class FclBackend final : public CollisionBackend {
   void fit(Part& part, const LimbPart& src, bool skinned) {
     const std::span<const Vec3> pos = skinned ? posed_.positions(src.instance) : posed_.rigidLocal(src.instance);
     const auto& idx = setup_->character().meshes[static_cast<size_t>(src.instance)].mesh.indices;
-    part.points.assign(pos.size(), fcl::Vector3d::Zero());
-    for (size_t v = 0; v < pos.size(); ++v) part.points[v] = fcl::Vector3d(pos[v].x, pos[v].y, pos[v].z);
+    std::vector<uint32_t> compact;  // instance vertex → part vertex
+    if (part.vertices.empty()) {
+      compact.assign(pos.size(), UINT32_MAX);
+      for (uint32_t t : src.triangles)
+        for (uint32_t k = 0; k < 3; ++k)
+          if (uint32_t& c = compact[idx[3 * t + k]]; c == UINT32_MAX) c = static_cast<uint32_t>(part.vertices.size()), part.vertices.push_back(idx[3 * t + k]);
+    }
+    part.points.resize(part.vertices.size());
+    for (size_t v = 0; v < part.vertices.size(); ++v) {
+      const Vec3& p = pos[part.vertices[v]];
+      part.points[v] = fcl::Vector3d(p.x, p.y, p.z);
+    }
     if (part.model && skinned) {
       part.model->beginUpdateModel();
       part.model->updateSubModel(part.points);
@@ -73,7 +86,7 @@ class FclBackend final : public CollisionBackend {
       return;
     }
     std::vector<fcl::Triangle> triangles;
-    for (uint32_t t : src.triangles) triangles.emplace_back(idx[3 * t], idx[3 * t + 1], idx[3 * t + 2]);
+    for (uint32_t t : src.triangles) triangles.emplace_back(compact[idx[3 * t]], compact[idx[3 * t + 1]], compact[idx[3 * t + 2]]);
     part.model = std::make_shared<Model>();
     part.model->beginModel();
     part.model->addSubModel(part.points, triangles);

@@ -38,8 +38,9 @@ int run(const CheckArgs& args) {
   const Clip* clip = animation >= 0 ? &asset.animations[static_cast<size_t>(animation)] : nullptr;
   std::vector<double> times = checkTimes(clip, args.fps, args.substeps);
   if (args.from > -1e300 || args.to < 1e300) {  // the grid restarts at --from and ends exactly at --to
-    const double from = std::max(args.from, times.front()), to = std::min(args.to, times.back());
-    if (from > to) {
+    // Key times are stored as float: a time within 1 µs of the range counts as its end.
+    const double from = std::clamp(args.from, times.front(), times.back()), to = std::clamp(args.to, times.front(), times.back());
+    if (args.from > args.to || args.from > times.back() + 1e-6 || args.to < times.front() - 1e-6) {
       std::cerr << "untangle: " << args.file << ": --from " << args.from << " --to " << args.to << " lies outside the animation ("
                 << times.front() << " to " << times.back() << " s)\n";
       return kBadInput;
