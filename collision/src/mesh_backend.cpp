@@ -368,20 +368,24 @@ void MeshBackend::ensureBuilt(Part& part) {
   rtcCommitGeometry(part.geometry);
   rtcCommitScene(part.scene);
   ++stats_.bvhUpdates;
-  part.frameBox = Box();
-  for (uint32_t t : part.triangles)
-    for (uint32_t k = 0; k < 3; ++k) part.frameBox.add(part.points[(*part.indices)[3 * t + k]]);
+  // Edge boxes, then their unions; every triangle vertex ends an edge, so the union is the frame box.
   const uint32_t edges = static_cast<uint32_t>(part.edgeStart.size() - 1);
   part.chunkBox.assign((edges + kChunk - 1) / kChunk, Box());
   for (uint32_t e = 0; e < edges; ++e) {
-    part.chunkBox[e / kChunk].add(part.points[part.edgeVertex[2 * e]]);
-    part.chunkBox[e / kChunk].add(part.points[part.edgeVertex[2 * e + 1]]);
+    const Vec3& a = part.points[part.edgeVertex[2 * e]];
+    const Vec3& b = part.points[part.edgeVertex[2 * e + 1]];
+    Box& box = part.chunkBox[e / kChunk];
+    box.lo = glm::min(box.lo, glm::min(a, b));
+    box.hi = glm::max(box.hi, glm::max(a, b));
   }
   part.groupBox.assign((part.chunkBox.size() + kGroup - 1) / kGroup, Box());
+  part.frameBox = Box();
   for (size_t c = 0; c < part.chunkBox.size(); ++c) {
-    part.groupBox[c / kGroup].add(part.chunkBox[c].lo);
-    part.groupBox[c / kGroup].add(part.chunkBox[c].hi);
+    Box& group = part.groupBox[c / kGroup];
+    group.lo = glm::min(group.lo, part.chunkBox[c].lo);
+    group.hi = glm::max(group.hi, part.chunkBox[c].hi);
   }
+  for (const Box& group : part.groupBox) part.frameBox.lo = glm::min(part.frameBox.lo, group.lo), part.frameBox.hi = glm::max(part.frameBox.hi, group.hi);
   part.local = local;
   part.builtVersion = local ? posed_.localVersion(part.instance) : -1;
   part.stale = false;
