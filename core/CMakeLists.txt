@@ -7,6 +7,7 @@ add_library(untangle_core
   src/character.cpp
   src/collision.cpp
   src/planner.cpp
+  src/humanoid_scenarios.cpp
   src/humanoid.cpp
 )
 target_include_directories(untangle_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
