@@ -3,7 +3,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 
-.PHONY: setup build test bench fuzz models clean
+.PHONY: setup build demo test bench fuzz models clean
 
 setup:
 	@./scripts/setup.sh
@@ -11,6 +11,10 @@ setup:
 build: setup
 	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DUNTANGLE_WERROR=ON >/dev/null
 	@cmake --build $(BUILD) -j $(JOBS)
+
+# The main job: the built-in humanoid's scenarios written and solved into out/ (files and reports).
+demo: build
+	@$(BUILD)/cli/untangle demo --out out
 
 # The whole test suite (what .ci/run runs).
 test: build
@@ -25,6 +29,7 @@ bench: build
 models: build
 	@$(BUILD)/cli/untangle humanoid --resolution 34 -o models/humanoid.glb
 	@$(BUILD)/cli/untangle humanoid --resolution 34 --skinned -o models/humanoid-skinned.glb
+	@$(BUILD)/cli/untangle humanoid --resolution 34 --scenarios -o models/humanoid-scenarios.glb
 
 # The loader fuzzer: clang with ASan + UBSan, seeded from ../shared/models, FUZZ_SECONDS long.
 FUZZ_SECONDS ?= 600

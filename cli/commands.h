@@ -17,5 +17,6 @@ void addInfo(CLI::App& app, int& exitCode);
 void addHumanoid(CLI::App& app, int& exitCode);
 void addCheck(CLI::App& app, int& exitCode);
 void addSolve(CLI::App& app, int& exitCode);
+void addDemo(CLI::App& app, int& exitCode);
 
 }  // namespace untangle::cli

@@ -3,6 +3,7 @@
 
 #include "commands.h"
 #include "untangle/core/humanoid.h"
+#include "untangle/core/humanoid_scenarios.h"
 #include "untangle/io/gltf.h"
 
 namespace untangle::cli {
@@ -13,6 +14,7 @@ void addHumanoid(CLI::App& app, int& exitCode) {
     int resolution = 34;
     long long triangles = 0;
     bool skinned = false;
+    bool scenarios = false;
     std::string out;
   };
   auto options = std::make_shared<Options>();
@@ -21,11 +23,15 @@ void addHumanoid(CLI::App& app, int& exitCode) {
   cmd->add_option("--triangles", options->triangles, "choose the resolution for at least this many triangles instead")
       ->check(CLI::Range(1LL, 100'000'000LL));
   cmd->add_flag("--skinned", options->skinned, "one skinned mesh with smooth weights instead of rigid limb meshes");
+  cmd->add_flag("--scenarios", options->scenarios, "add the built-in scenarios as animations (those `untangle demo` solves)");
   cmd->add_option("-o,--output", options->out, "output file (.glb or .gltf)")->required();
   cmd->callback([options, &exitCode] {
     const int segments = options->triangles > 0 ? humanoidSegmentsFor(options->triangles) : options->resolution;
     const Character figure = options->skinned ? makeSkinnedHumanoid(segments) : makeHumanoid(segments);
-    if (const auto status = io::write(figure, {}, options->out); !status) {
+    std::vector<Clip> clips;
+    if (options->scenarios)
+      for (const HumanoidScenario& scenario : humanoidScenarios()) clips.push_back(scenarioClip(figure, scenario));
+    if (const auto status = io::write(figure, clips, options->out); !status) {
       std::cerr << "untangle: " << status.error().message << "\n";
       exitCode = kBadInput;
       return;

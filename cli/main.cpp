@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   untangle::cli::addHumanoid(app, exitCode);
   untangle::cli::addCheck(app, exitCode);
   untangle::cli::addSolve(app, exitCode);
+  untangle::cli::addDemo(app, exitCode);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

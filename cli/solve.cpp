@@ -6,8 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "solve.h"
+
 #include "commands.h"
-#include "common.h"
 #include "untangle/collision/backends.h"
 #include "untangle/core/planner.h"
 #include "untangle/io/files.h"
@@ -17,14 +18,6 @@ namespace {
 
 using json = nlohmann::ordered_json;
 
-struct SolveArgs {
-  std::string input, output, animation, report, interpolation = "keep", limits;
-  double fps = 30.0;
-  int substeps = 4;
-  int maxSubkeys = 32;
-  bool inPlace = false;
-  CollisionArgs collision;
-};
 
 json collisionsJson(const PlanResult& r, const std::vector<std::vector<LimbPair>>& perSample, const std::vector<std::string>& names,
                     const LimbTree& tree) {
@@ -75,6 +68,28 @@ json qualityJson(const Character& c, const Clip& plain, const Clip& solved, cons
           {"max_joint_displacement_m", maxDisplacement}};
 }
 
+long long countCollisions(const std::vector<std::vector<LimbPair>>& perSample) {
+  long long n = 0;
+  for (const auto& s : perSample) n += static_cast<long long>(s.size());
+  return n;
+}
+
+void printSummary(const SolveArgs& args, const PlanResult& result, std::string_view backend, double totalMs, double planMs) {
+  std::cout << args.input << ": " << result.times.size() << " samples (" << args.fps << " fps x " << args.substeps << "), backend "
+            << backend << "\n";
+  std::cout << "  collisions before: " << countCollisions(result.before) << "\n";
+  std::cout << "  sub-keyframes: " << result.subkeyTimes.size();
+  for (size_t i = 0; i < result.subkeyTimes.size(); ++i) std::cout << (i ? ", " : " at t=") << result.subkeyTimes[i];
+  std::cout << "\n  collisions after: " << countCollisions(result.after) << "\n";
+  if (!result.collisionFree()) {
+    std::set<double> frames;
+    for (size_t s = 0; s < result.after.size(); ++s)
+      if (!result.after[s].empty()) frames.insert(result.times[s]);
+    std::cout << "  still colliding from t=" << *frames.begin() << " to t=" << *frames.rbegin() << ": add a key there (see the report)\n";
+  }
+  std::printf("  time: %.1f ms (planning %.1f ms)\n  wrote %s\n", totalMs, planMs, args.output.c_str());
+}
+
 void setInterpolation(Clip& clip, const std::string& mode) {
   for (Track& t : clip.tracks) {
     if (t.path != TrackPath::Rotation || mode == "keep") continue;
@@ -89,7 +104,6 @@ void setInterpolation(Clip& clip, const std::string& mode) {
 }
 
 int run(const SolveArgs& args) {
-  const auto started = std::chrono::steady_clock::now();
   auto input = loadInput(args.input, args.animation);
   if (!input) return kBadInput;
   auto& [asset, animation] = *input;
@@ -102,6 +116,13 @@ int run(const SolveArgs& args) {
       std::cerr << "untangle: " << s.error().message << "\n";
       return kBadInput;
     }
+  return solveAsset(asset, animation, args);
+}
+
+}  // namespace
+
+int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, SolveSummary* summary) {
+  const auto started = std::chrono::steady_clock::now();
   const Character& c = asset.character;
   auto setup = makeSetup(args.input, c, args.collision);
   if (!setup) return kBadInput;
@@ -122,25 +143,9 @@ int run(const SolveArgs& args) {
   }
   const std::vector<std::string> names = limbNames(c);
   const LimbTree tree = c.limbTree();
-  auto count = [](const std::vector<std::vector<LimbPair>>& v) {
-    long long n = 0;
-    for (const auto& s : v) n += static_cast<long long>(s.size());
-    return n;
-  };
-  std::cout << args.input << ": " << result.times.size() << " samples (" << args.fps << " fps x " << args.substeps << "), backend "
-            << backend->name() << "\n";
-  std::cout << "  collisions before: " << count(result.before) << "\n";
-  std::cout << "  sub-keyframes: " << result.subkeyTimes.size();
-  for (size_t i = 0; i < result.subkeyTimes.size(); ++i) std::cout << (i ? ", " : " at t=") << result.subkeyTimes[i];
-  std::cout << "\n  collisions after: " << count(result.after) << "\n";
-  if (!result.collisionFree()) {
-    std::set<double> frames;
-    for (size_t s = 0; s < result.after.size(); ++s)
-      if (!result.after[s].empty()) frames.insert(result.times[s]);
-    std::cout << "  still colliding from t=" << *frames.begin() << " to t=" << *frames.rbegin() << ": add a key there (see the report)\n";
-  }
+  if (summary) *summary = {countCollisions(result.before), countCollisions(result.after), result.subkeyTimes.size(), planMs};
   const double totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-  std::printf("  time: %.1f ms (planning %.1f ms)\n  wrote %s\n", totalMs, planMs, args.output.c_str());
+  if (!args.quiet) printSummary(args, result, backend->name(), totalMs, planMs);
 
   if (!args.report.empty()) {
     json corrections = json::array();
@@ -173,8 +178,6 @@ int run(const SolveArgs& args) {
   }
   return result.collisionFree() ? kOk : kProblem;
 }
-
-}  // namespace
 
 void addSolve(CLI::App& app, int& exitCode) {
   auto* cmd = app.add_subcommand("solve", "Add sub-keyframes so that no limb passes through another; exit 1 when collisions remain");

@@ -4,7 +4,7 @@ include(GoogleTest)
 # One test file per concept; each becomes its own executable so a failure names the concept.
 function(untangle_test name)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main untangle_warnings)
+  target_link_libraries(${name} PRIVATE ${ARGN} untangle_core GTest::gtest_main untangle_warnings)
   target_compile_definitions(${name} PRIVATE
     UNTANGLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
@@ -31,3 +31,4 @@ find_package(Threads REQUIRED)
 untangle_test(mesh_backend_test untangle_collision Threads::Threads)
 untangle_test(real_animations_check_test untangle_collision untangle_io)
 untangle_test(solve_scenarios_test untangle_io nlohmann_json::nlohmann_json)
+untangle_test(humanoid_scenarios_test untangle_io nlohmann_json::nlohmann_json)

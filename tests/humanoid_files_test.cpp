@@ -11,7 +11,8 @@ namespace fs = std::filesystem;
 
 TEST(HumanoidFiles, CommittedFilesAreWhatTheCommandWrites) {
   test::TempDir dir;
-  for (const auto& [name, flags] : {std::pair{"humanoid.glb", ""}, std::pair{"humanoid-skinned.glb", "--skinned"}}) {
+  for (const auto& [name, flags] : {std::pair{"humanoid.glb", ""}, std::pair{"humanoid-skinned.glb", "--skinned"},
+                                    std::pair{"humanoid-scenarios.glb", "--scenarios"}}) {
     const fs::path out = dir / name;
     const auto r = test::untangle(std::string("humanoid --resolution 34 ") + flags + " -o '" + out.string() + "'");
     ASSERT_EQ(r.exitCode, 0) << r.err;

@@ -14,26 +14,6 @@ namespace {
 
 using json = nlohmann::json;
 
-void expectKeysKept(const Clip& before, const Clip& after, double t0, double fps) {
-  for (const Track& b : before.tracks) {
-    const auto it = std::find_if(after.tracks.begin(), after.tracks.end(), [&](const Track& a) { return a.node == b.node && a.path == b.path; });
-    ASSERT_NE(it, after.tracks.end());
-    const Track& a = *it;
-    size_t k = 0;
-    for (size_t i = 0; i < a.times.size(); ++i) {
-      if (k < b.times.size() && a.times[i] == b.times[k]) {
-        for (int c = 0; c < b.components; ++c)
-          EXPECT_EQ(a.value(static_cast<int>(i))[static_cast<size_t>(c)], b.value(static_cast<int>(k))[static_cast<size_t>(c)]);
-        ++k;
-      } else {  // a sub-keyframe: on a frame time t0 + j/fps (as a float, as the file stores it)
-        const double j = std::round((a.times[i] - t0) * fps);
-        EXPECT_NEAR(a.times[i], t0 + j / fps, 1e-6) << "key at " << a.times[i] << " is not on a frame";
-      }
-    }
-    EXPECT_EQ(k, b.times.size()) << "an animator's key is missing";
-  }
-}
-
 TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
   UNTANGLE_REQUIRE_SHARED();
   test::TempDir dir;
@@ -50,7 +30,7 @@ TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
     EXPECT_NE(check.out.find(" colliding_samples=0 collisions=0\n"), std::string::npos) << check.out;
     auto before = io::load(in), after = io::load(out);
     ASSERT_TRUE(before.ok() && after.ok());
-    expectKeysKept(before->animations[0], after->animations[0], before->animations[0].startTime(), e["fps"].get<double>());
+    test::expectKeysKept(before->animations[0], after->animations[0], before->animations[0].startTime(), e["fps"].get<double>());
     const json report = json::parse(test::readText(dir / (name + ".json")));
     EXPECT_TRUE(report["collision_free"].get<bool>());
     EXPECT_GT(report["before"]["collisions"].get<int>(), 0);

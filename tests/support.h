@@ -16,6 +16,8 @@
 
 #include <gtest/gtest.h>
 
+#include "untangle/core/clip.h"
+
 namespace untangle::test {
 
 namespace fs = std::filesystem;
@@ -141,6 +143,28 @@ inline std::vector<uint8_t> joinGlb(std::string json, std::vector<uint8_t> bin) 
     out.insert(out.end(), bin.begin(), bin.end());
   }
   return out;
+}
+
+/// Every key of `before` is in `after` with bit-identical values; every other key of `after` lies
+/// on a frame time t0 + j/fps (to float precision, as files store times).
+inline void expectKeysKept(const Clip& before, const Clip& after, double t0, double fps) {
+  for (const Track& b : before.tracks) {
+    const auto it = std::find_if(after.tracks.begin(), after.tracks.end(), [&](const Track& a) { return a.node == b.node && a.path == b.path; });
+    ASSERT_NE(it, after.tracks.end());
+    const Track& a = *it;
+    size_t k = 0;
+    for (size_t i = 0; i < a.times.size(); ++i) {
+      if (k < b.times.size() && a.times[i] == b.times[k]) {
+        for (int c = 0; c < b.components; ++c)
+          EXPECT_EQ(a.value(static_cast<int>(i))[static_cast<size_t>(c)], b.value(static_cast<int>(k))[static_cast<size_t>(c)]);
+        ++k;
+      } else {  // a sub-keyframe: on a frame time t0 + j/fps (as a float, as the file stores it)
+        const double j = std::round((a.times[i] - t0) * fps);
+        EXPECT_NEAR(a.times[i], t0 + j / fps, 1e-6) << "key at " << a.times[i] << " is not on a frame";
+      }
+    }
+    EXPECT_EQ(k, b.times.size()) << "an animator's key is missing";
+  }
 }
 
 }  // namespace untangle::test

@@ -360,7 +360,8 @@ PlanResult Planner::run(const Clip& clip) {
     int bestSample = -1;
     for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps)) {
       const double t = times_[i];
-      const bool keyed = std::any_of(keyTimes.begin(), keyTimes.end(), [&](double k) { return std::abs(k - t) < 1e-9; });
+      // Key times are stored as float: a frame within 1 µs of a key is that key.
+      const bool keyed = std::any_of(keyTimes.begin(), keyTimes.end(), [&](double k) { return std::abs(k - t) < 1e-6; });
       const bool given = std::find(excluded.begin(), excluded.end(), static_cast<int>(i)) != excluded.end();
       if (keyed || given || t < times_[static_cast<size_t>(longest->first)] - frameStep || t > times_[static_cast<size_t>(longest->last)] + frameStep) continue;
       if (bestSample < 0 || std::abs(t - centre) < std::abs(times_[static_cast<size_t>(bestSample)] - centre)) bestSample = static_cast<int>(i);

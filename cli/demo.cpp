@@ -1,0 +1,65 @@
+// `untangle demo [--out DIR]`: the built-in humanoid's scenarios, written and solved.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "commands.h"
+#include "solve.h"
+#include "untangle/core/humanoid.h"
+#include "untangle/core/humanoid_scenarios.h"
+
+namespace untangle::cli {
+namespace {
+
+int run(const std::string& out) {
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) {
+    std::cerr << "untangle: " << out << ": cannot create the folder: " << ec.message() << "\n";
+    return kBadInput;
+  }
+  const Character humanoid = makeHumanoid(34);
+  std::vector<Clip> clips;
+  for (const HumanoidScenario& s : humanoidScenarios()) clips.push_back(scenarioClip(humanoid, s));
+  const std::string scenes = (std::filesystem::path(out) / "humanoid-scenarios.glb").string();
+  if (auto s = io::write(humanoid, clips, scenes); !s) {
+    std::cerr << "untangle: " << s.error().message << "\n";
+    return kBadInput;
+  }
+  auto asset = io::load(scenes);
+  if (!asset) {
+    std::cerr << "untangle: " << asset.error().message << "\n";
+    return kBadInput;
+  }
+  std::printf("%-18s %10s %13s %10s %10s  %s\n", "scenario", "before", "sub-keyframes", "after", "ms", "expected");
+  bool asExpected = true;
+  for (size_t i = 0; i < humanoidScenarios().size(); ++i) {
+    const HumanoidScenario& scenario = humanoidScenarios()[i];
+    SolveArgs args;
+    args.input = scenes;
+    args.output = (std::filesystem::path(out) / (scenario.name + ".glb")).string();
+    args.report = (std::filesystem::path(out) / (scenario.name + ".json")).string();
+    args.fps = scenario.fps;
+    args.quiet = true;
+    SolveSummary summary;
+    const int code = solveAsset(*asset, static_cast<int>(i), args, &summary);
+    if (code == kBadInput) return kBadInput;
+    const bool ok = scenario.solvable ? code == kOk : code == kProblem;
+    asExpected = asExpected && ok;
+    std::printf("%-18s %10lld %13zu %10lld %10.1f  %s\n", scenario.name.c_str(), summary.before, summary.subkeys, summary.after,
+                summary.planMs, scenario.solvable ? (ok ? "solved" : "NOT SOLVED") : (ok ? "needs a key (reported)" : "UNEXPECTED"));
+  }
+  std::cout << "collisions counted over every sample (" << 4 << " substeps per frame); files and reports in " << out << "/\n";
+  return asExpected ? kOk : kProblem;
+}
+
+}  // namespace
+
+void addDemo(CLI::App& app, int& exitCode) {
+  auto* cmd = app.add_subcommand("demo", "Write the humanoid's scenarios and solve them (files and reports in --out)");
+  auto out = std::make_shared<std::string>("out");
+  cmd->add_option("--out", *out, "output folder (default out/)");
+  cmd->callback([out, &exitCode] { exitCode = run(*out); });
+}
+
+}  // namespace untangle::cli
