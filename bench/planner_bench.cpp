@@ -1,0 +1,71 @@
+// Solve time per scenario and backend: the humanoid's scenarios (about 20k triangles) and, when
+// ../shared is present, the shared scenarios on other people's models. See bench/README.md.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "untangle/collision/backends.h"
+#include "untangle/core/humanoid.h"
+#include "untangle/core/humanoid_scenarios.h"
+#include "untangle/core/planner.h"
+#include "untangle/io/gltf.h"
+
+namespace untangle {
+namespace {
+
+struct Case {
+  std::shared_ptr<Character> character;
+  Clip clip;
+  double fps;
+};
+
+void solve(benchmark::State& state, Case c, const std::string& backendName) {
+  auto setup = CollisionSetup::create(*c.character, {});
+  auto backend = makeBackend(backendName, setup);
+  PlannerOptions options;
+  options.fps = c.fps;
+  PlanResult result;
+  for (auto _ : state) {
+    result = plan(*c.character, c.clip, *backend, options);
+    benchmark::DoNotOptimize(result.subkeyTimes.data());
+  }
+  long long after = 0, before = 0;
+  for (const auto& s : result.after) after += static_cast<long long>(s.size());
+  for (const auto& s : result.before) before += static_cast<long long>(s.size());
+  state.counters["triangles"] = c.character->triangleCount();
+  state.counters["collisions_before"] = static_cast<double>(before);
+  state.counters["collisions_after"] = static_cast<double>(after);
+  state.counters["subkeys"] = static_cast<double>(result.subkeyTimes.size());
+}
+
+void registerAll() {
+  auto humanoid = std::make_shared<Character>(makeHumanoid(34));
+  for (const HumanoidScenario& s : humanoidScenarios())
+    for (const char* b : {"mesh", "capsule", "reference"})
+      benchmark::RegisterBenchmark(("solve/humanoid/" + s.name + "/" + b).c_str(), solve, Case{humanoid, scenarioClip(*humanoid, s), s.fps},
+                                   std::string(b))
+          ->Unit(benchmark::kMillisecond);
+  const std::filesystem::path shared = std::string(UNTANGLE_SHARED_DIR) + "/scenarios";
+  const std::pair<const char*, double> scenarios[] = {{"cesium_arm_behind_back", 24}, {"cesium_lotus", 8}, {"figure_arms_fold_swap", 30},
+                                                      {"robot_haymaker", 30}, {"figure_ankle_cross", 24}};
+  for (const auto& [name, fps] : scenarios) {
+    auto asset = io::load(shared / (std::string(name) + ".glb"));
+    if (!asset) continue;  // ../shared absent
+    auto character = std::make_shared<Character>(std::move(asset->character));
+    benchmark::RegisterBenchmark((std::string("solve/shared/") + name + "/mesh").c_str(), solve, Case{character, asset->animations[0], fps},
+                                 std::string("mesh"))
+        ->Unit(benchmark::kMillisecond);
+  }
+}
+
+}  // namespace
+}  // namespace untangle
+
+int main(int argc, char** argv) {
+  untangle::registerAll();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
