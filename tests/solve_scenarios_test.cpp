@@ -2,6 +2,7 @@
 // with the reference backend at 4 substeps, has no collision; the animator's keys are unchanged
 // bit for bit; sub-keyframes sit on frame times only; the same input gives the same bytes.
 #include <cmath>
+#include <cstdio>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -41,6 +42,26 @@ TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
     ASSERT_EQ(test::untangle("solve '" + in + "' -o '" + again + "' --fps " + fps).exitCode, 0);
     EXPECT_EQ(test::readBytes(out), test::readBytes(again));
   }
+}
+
+// Not asserted, measured: how many solutions found with the capsule backend stay free when the
+// mesh backend re-checks them (README: none; the enclosing capsules of skinned limbs overlap at
+// the animator's own key poses, so the capsule planner finds no free frame).
+TEST(SolveScenarios, CapsuleSolutionsRecheckedWithTheMeshBackend) {
+  UNTANGLE_REQUIRE_SHARED();
+  test::TempDir dir;
+  const auto scenarios = test::sharedDir() / "scenarios";
+  const json expected = json::parse(test::readText(scenarios / "expected.json"))["scenarios"];
+  int free = 0, total = 0;
+  for (const auto& [name, e] : expected.items()) {
+    const std::string in = (scenarios / (name + ".glb")).string(), out = (dir / (name + ".glb")).string();
+    const auto solved = test::untangle("solve '" + in + "' -o '" + out + "' --fps " + e["fps"].dump() + " --backend capsule");
+    ASSERT_NE(solved.exitCode, 2) << solved.err;
+    const auto check = test::untangle("check '" + out + "' --fps " + e["fps"].dump() + " --substeps 4");
+    free += check.exitCode == 0;
+    ++total;
+  }
+  std::printf("capsule-backend solutions free when re-checked with the mesh backend: %d of %d\n", free, total);
 }
 
 }  // namespace
