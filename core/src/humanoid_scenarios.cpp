@@ -89,6 +89,23 @@ const std::vector<HumanoidScenario>& humanoidScenarios() {
        10.0,
        {{0.0, {{"left_thigh", {-0.2, -1.0, 0.3}}, {"right_thigh", {0.02, -1.0, -0.15}}}},
         {1.0, {{"left_thigh", {-0.02, -1.0, -0.15}}, {"right_thigh", {0.2, -1.0, 0.3}}}}}},
+      {"lotus",
+       "the paper's yoga example: kneeling to a cross-legged seat in 5 keys over 17 frames, the pelvis tilted "
+       "back once seated; in the last segment the left foot and shin go through the right shin",
+       8.0,
+       {{0.0, {{"left_thigh", {0, -1, 0.02}}, {"right_thigh", {0, -1, 0.02}}, {"left_shin", {0, -0.05, -1}}, {"right_shin", {0, -0.05, -1}}},
+         {0, -0.41, 0}},
+        {0.5, {{"left_thigh", {0, -0.45, 0.9}}, {"right_thigh", {0, -0.45, 0.9}}, {"left_shin", {0, -0.1, -1}}, {"right_shin", {0, -0.1, -1}}},
+         {0, -0.64, -0.37}},
+        {0.875, {{"waist", {0, 0.85, -0.55}}, {"torso", {0, 1, 0.15}}, {"left_thigh", {0.08, 0.35, 0.95}}, {"right_thigh", {-0.08, 0.35, 0.95}},
+                 {"left_shin", {0, -0.6, 0.8}}, {"right_shin", {0, -0.6, 0.8}}},
+         {0, -0.86, 0}},
+        {1.25, {{"waist", {0, 0.85, -0.55}}, {"torso", {0, 1, 0.15}}, {"left_thigh", {0.4, 0.45, 0.8}}, {"right_thigh", {-0.55, 0.0, 0.85}},
+                {"left_shin", {0, -0.9, -0.4}}, {"right_shin", {0.9, 0.05, -0.4}}},
+         {0, -0.86, 0}},
+        {2.0, {{"waist", {0, 0.85, -0.55}}, {"torso", {0, 1, 0.15}}, {"left_thigh", {0.55, 0.3, 0.8}}, {"right_thigh", {-0.55, 0.0, 0.85}},
+               {"left_shin", {-0.9, 0.05, -0.4}}, {"right_shin", {0.9, 0.05, -0.4}}},
+         {0, -0.86, 0}}}},
       {"long-sequence",
        "the right hand goes behind the back and returns, then the legs cross: three separate collision periods",
        10.0,
@@ -131,6 +148,18 @@ Clip scenarioClip(const Character& humanoid, const HumanoidScenario& scenario) {
       track.values.insert(track.values.end(), {static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z), static_cast<float>(q.w)});
     }
     clip.tracks.push_back(std::move(track));
+  }
+  if (std::any_of(scenario.keys.begin(), scenario.keys.end(), [](const ScenarioKey& k) { return k.rootOffset != Vec3(0.0); })) {
+    Track root;
+    root.node = 0;
+    root.path = TrackPath::Translation;
+    root.components = 3;
+    for (const ScenarioKey& key : scenario.keys) {
+      const Vec3 t = s.node(0).rest.translation + key.rootOffset;
+      root.times.push_back(static_cast<float>(key.time));
+      root.values.insert(root.values.end(), {static_cast<float>(t.x), static_cast<float>(t.y), static_cast<float>(t.z)});
+    }
+    clip.tracks.push_back(std::move(root));
   }
   return clip;
 }

@@ -24,6 +24,7 @@ struct BoneAim {
 struct ScenarioKey {
   double time = 0.0;
   std::vector<BoneAim> bones;  ///< bones not listed keep their rest rotation
+  Vec3 rootOffset{0.0};        ///< added to the waist's rest position, metres
 };
 
 struct HumanoidScenario {
@@ -37,7 +38,8 @@ struct HumanoidScenario {
 const std::vector<HumanoidScenario>& humanoidScenarios();
 
 /// The scenario as a clip on `humanoid`: one LINEAR rotation track per joint any key poses, with a
-/// value at every key, stored as float as a file holds them.
+/// value at every key (and a waist translation track when a key moves it), stored as float as a
+/// file holds them.
 Clip scenarioClip(const Character& humanoid, const HumanoidScenario& scenario);
 
 }  // namespace untangle
