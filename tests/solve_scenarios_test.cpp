@@ -37,10 +37,15 @@ TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
     EXPECT_GT(report["before"]["collisions"].get<int>(), 0);
     EXPECT_EQ(report["after"]["collisions"].get<int>(), 0);
     EXPECT_FALSE(report["subkeyframes"].empty());
-    // Determinism: the same input and options give the same file.
+    // Determinism: the same input and options give the same file, and the same report but for
+    // its timings (and the output name it records).
     const std::string again = (dir / (name + "-again.glb")).string();
-    ASSERT_EQ(test::untangle("solve '" + in + "' -o '" + again + "' --fps " + fps).exitCode, 0);
+    const std::string againReport = (dir / (name + "-again.json")).string();
+    ASSERT_EQ(test::untangle("solve '" + in + "' -o '" + again + "' --fps " + fps + " --report '" + againReport + "'").exitCode, 0);
     EXPECT_EQ(test::readBytes(out), test::readBytes(again));
+    json first = report, second = json::parse(test::readText(againReport));
+    for (json* r : {&first, &second}) r->erase("timings"), r->erase("output");
+    EXPECT_EQ(first, second);
   }
 }
 
