@@ -163,7 +163,9 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
     const json report = {
         {"input", args.input}, {"output", args.output},
         {"options", {{"animation", clip.name}, {"fps", args.fps}, {"substeps", args.substeps}, {"backend", backend->name()},
-                     {"interpolation", args.interpolation}, {"skin", setup->skin()}, {"max_subkeys", args.maxSubkeys}}},
+                     {"interpolation", args.interpolation}, {"skin", setup->skin()}, {"max_subkeys", args.maxSubkeys},
+                     {"limits", args.limits.empty() ? "as the file gives (joints without limits: free within max_free_turn_deg)" : args.limits},
+                     {"max_free_turn_deg", degrees(options.maxFreeTurn)}}},
         {"before", collisionsJson(result, result.before, names, tree)},
         {"corrections", corrections},
         {"subkeyframes", result.subkeyTimes},

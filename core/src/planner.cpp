@@ -123,6 +123,7 @@ class Planner {
   std::vector<double> times_;
   Clip clip_;
   Pose pose_;
+  Pose interpolated_;  // the plain interpolation at the corrected frame
   std::vector<Mat4> world_;
   std::vector<Mat4> before_, after_;  // world transforms at the frames before and after the corrected one
   int tried_ = 0;
@@ -238,6 +239,7 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
       if (!limits.contains(offset)) continue;
       local = glm::normalize(rest * offset);
     }
+    if (limits.isFree() && angleBetween(local, interpolated_.rotations[static_cast<size_t>(limb)]) > o_.maxFreeTurn) continue;
     if (glm::dot(local, current) < 0.0) local = -local;
     if (angleBetween(local, current) < 1e-4) continue;
     if (std::any_of(out.begin(), out.end(), [&](const Quat& q) { return angleBetween(q, local) < 1e-4; })) continue;
@@ -378,6 +380,7 @@ PlanResult Planner::run(const Clip& clip) {
     correction.time = t;
     correction.frame = bestSample / o_.substeps;
     samplePose(clip_, s_, t, pose_);
+    interpolated_ = pose_;
     frameTime_ = t;
     frameSample_ = bestSample;
     before_ = worldAt(t - frameStep);

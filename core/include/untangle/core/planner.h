@@ -22,6 +22,10 @@ struct PlannerOptions {
   int planes = 7;        ///< candidate planes between the previous and next end points (4.2)
   int pointsPerCircle = 24;
   int maxCandidates = 20000;  ///< candidate positions tried per sub-keyframe before giving up
+  /// Joints without limits (glTF files carry none) may turn at most this far (radians) from their
+  /// plain interpolation at the corrected frame: the default that keeps solved poses believable
+  /// when no --limits file is given. Limited joints obey their limits instead.
+  double maxFreeTurn = radians(90.0);
 };
 
 /// One correction (one sub-keyframe), as the report shows it.
