@@ -56,8 +56,7 @@ json qualityJson(const Character& c, const Clip& plain, const Clip& solved, cons
     computeWorld(c.skeleton, a, wa);
     computeWorld(c.skeleton, b, wb);
     for (int limb : tree.limbs()) {
-      const Quat d = glm::conjugate(a.rotations[static_cast<size_t>(limb)]) * b.rotations[static_cast<size_t>(limb)];
-      const double angle = degrees(2.0 * std::atan2(glm::length(Vec3(d.x, d.y, d.z)), std::abs(d.w)));
+      const double angle = degrees(angleBetween(a.rotations[static_cast<size_t>(limb)], b.rotations[static_cast<size_t>(limb)]));
       maxAngle = std::max(maxAngle, angle);
       sumAngle += angle;
       ++count;

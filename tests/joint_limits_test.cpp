@@ -7,11 +7,6 @@ namespace {
 
 const Vec3 X(1, 0, 0), Y(0, 1, 0), Z(0, 0, 1);
 
-// Rotation angle between two unit quaternions, accurate near 0 (acos of the dot is not).
-double angleBetween(const Quat& a, const Quat& b) {
-  const Quat d = glm::conjugate(a) * b;
-  return 2.0 * std::atan2(glm::length(Vec3(d.x, d.y, d.z)), std::abs(d.w));
-}
 
 TEST(JointLimits, FreeAcceptsEverything) {
   const JointLimits free = JointLimits::free();

@@ -7,15 +7,6 @@
 namespace untangle {
 namespace {
 
-Quat swingBetween(const Vec3& from, const Vec3& to) {
-  const double d = glm::dot(from, to);
-  if (d < -1.0 + 1e-12) {
-    const Vec3 helper = std::abs(from.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
-    return axisAngle(glm::normalize(glm::cross(from, helper)), kPi);
-  }
-  const Vec3 axis = glm::cross(from, to);
-  return glm::normalize(Quat(1.0 + d, axis.x, axis.y, axis.z));
-}
 
 // The bone direction of `node` in its own frame: towards its first child's joint, or along its
 // rest geometry's far end for a leaf (the humanoid's hands, feet and head point along the parent

@@ -7,22 +7,6 @@
 
 namespace untangle {
 namespace {
-
-Quat rotationBetween(const Vec3& from, const Vec3& to) {  // minimal swing taking unit `from` onto unit `to`
-  const double d = glm::dot(from, to);
-  if (d < -1.0 + 1e-12) {
-    const Vec3 helper = std::abs(from.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
-    return axisAngle(glm::normalize(glm::cross(from, helper)), kPi);
-  }
-  const Vec3 axis = glm::cross(from, to);
-  return glm::normalize(Quat(1.0 + d, axis.x, axis.y, axis.z));
-}
-
-double angleBetween(const Quat& a, const Quat& b) {
-  const Quat d = glm::conjugate(a) * b;
-  return 2.0 * std::atan2(glm::length(Vec3(d.x, d.y, d.z)), std::abs(d.w));
-}
-
 Quat rotationOf(const Mat4& m) {
   return glm::quat_cast(Mat3(glm::normalize(Vec3(m[0])), glm::normalize(Vec3(m[1])), glm::normalize(Vec3(m[2]))));
 }
@@ -108,7 +92,7 @@ class Planner {
     while (static_cast<size_t>(n) < std::min(a.size(), b.size()) && a[static_cast<size_t>(n)] == b[static_cast<size_t>(n)]) ++n;
     return n - 1;  // position of the last shared limb (−1: none)
   }
-  Choice choose(const LimbPair& pair, const std::vector<LimbPair>& now, double t);
+  Choice choose(const LimbPair& pair, const std::vector<LimbPair>& now);
   bool move(const std::vector<int>& member, int fixed, int start);
   bool aroundIsFree(const std::vector<int>& member);
   std::vector<Quat> candidates(const std::vector<int>& member, int position);
@@ -135,7 +119,7 @@ class Planner {
 
 // Section 4.1: the member to move, its starting limb and its fixed limbs, other collisions of
 // the same member at that frame merged in.
-Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair>& now, double t) {
+Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair>& now) {
   const auto members = tree_.members();
   Choice choice;
   auto startAndFixed = [&](const std::vector<int>& member, const LimbPair& p, int& start, int& fixed) {
@@ -176,7 +160,6 @@ Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair
     choice.fixed = std::min(choice.fixed, fixed);
   }
   if (choice.start <= choice.fixed) choice.start = choice.fixed + 1;
-  (void)t;
   return choice;
 }
 
@@ -230,7 +213,7 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
   const JointLimits& limits = c_.limits[static_cast<size_t>(limb)];
   const Vec3 from = (e - b) / radius;
   for (const Sample& sample : samples) {
-    const Quat swing = rotationBetween(from, glm::normalize(sample.point - b));
+    const Quat swing = swingBetween(from, glm::normalize(sample.point - b));
     Quat local = glm::normalize(glm::conjugate(parentRotation) * swing * parentRotation * current);
     if (!limits.isFree()) {
       std::array<double, 3> angles = limits.angles(glm::conjugate(rest) * local);
@@ -402,7 +385,7 @@ PlanResult Planner::run(const Clip& clip) {
       const LimbPair pair = betweenFrames || std::find(colliding.begin(), colliding.end(), longest->pair) != colliding.end()
                                 ? longest->pair
                                 : colliding.front();
-      const Choice choice = choose(pair, colliding, t);
+      const Choice choice = choose(pair, colliding);
       const auto& member = members[static_cast<size_t>(choice.member)];
       if (correction.member < 0) {
         correction.member = choice.member;

@@ -5,6 +5,8 @@
 // at that boundary only. Units: metres, seconds, radians.
 #pragma once
 
+#include <cmath>
+
 #include <glm/glm.hpp>
 #include <glm/gtc/quaternion.hpp>
 
@@ -44,6 +46,24 @@ inline Mat4 Transform::matrix() const {
 
 /// Rotation by `angle` radians about the unit vector `axis` (right-hand rule).
 inline Quat axisAngle(const Vec3& axis, double angle) { return glm::angleAxis(angle, axis); }
+
+/// The minimal rotation (swing) taking unit vector `from` onto unit vector `to`.
+inline Quat swingBetween(const Vec3& from, const Vec3& to) {
+  const double d = glm::dot(from, to);
+  if (d < -1.0 + 1e-12) {  // opposite: half a turn about any perpendicular
+    const Vec3 helper = std::abs(from.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+    return glm::angleAxis(kPi, glm::normalize(glm::cross(from, helper)));
+  }
+  const Vec3 axis = glm::cross(from, to);
+  return glm::normalize(Quat(1.0 + d, axis.x, axis.y, axis.z));
+}
+
+/// The angle (radians, in [0, π]) of the rotation between unit quaternions a and b; accurate near
+/// 0, where the acos of their dot product is not.
+inline double angleBetween(const Quat& a, const Quat& b) {
+  const Quat d = glm::conjugate(a) * b;
+  return 2.0 * std::atan2(glm::length(Vec3(d.x, d.y, d.z)), std::abs(d.w));
+}
 
 /// Transforms a point by an affine matrix.
 inline Vec3 transformPoint(const Mat4& m, const Vec3& p) { return Vec3(m * Vec4(p, 1.0)); }
