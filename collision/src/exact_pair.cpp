@@ -1,5 +1,7 @@
 #include "exact_pair.h"
 
+#include "box.h"
+
 #include <algorithm>
 
 #include "untangle/collision/triangle_test.h"
@@ -7,8 +9,6 @@
 namespace untangle {
 namespace {
 
-struct Box {
-  Vec3 lo{1e300}, hi{-1e300};
   void add(const Vec3& p) { lo = glm::min(lo, p), hi = glm::max(hi, p); }
   bool overlaps(const Box& o) const {
     return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y && lo.z <= o.hi.z && o.lo.z <= hi.z;
