@@ -1,19 +1,12 @@
 #include "exact_pair.h"
 
-#include "box.h"
-
 #include <algorithm>
 
+#include "box.h"
 #include "untangle/collision/triangle_test.h"
 
 namespace untangle {
 namespace {
-
-  void add(const Vec3& p) { lo = glm::min(lo, p), hi = glm::max(hi, p); }
-  bool overlaps(const Box& o) const {
-    return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y && lo.z <= o.hi.z && o.lo.z <= hi.z;
-  }
-};
 
 struct Tri {
   Box box;

@@ -29,12 +29,6 @@
 namespace untangle {
 namespace {
 
-  void add(const Vec3& p) { lo = glm::min(lo, p), hi = glm::max(hi, p); }
-  bool overlaps(const Box& o) const {
-    return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y && lo.z <= o.hi.z && o.lo.z <= hi.z;
-  }
-};
-
 // An oriented box: centre, unit axes (columns), half extents.
 struct Obb {
   Vec3 centre;
