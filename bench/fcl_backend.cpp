@@ -4,17 +4,18 @@
 
 #include <cstdint>
 
+#include "untangle/collision/pair_backend.h"
 #include "untangle/collision/posed_meshes.h"
 
 namespace untangle::bench {
 namespace {
 
 template <class BV>
-class FclBackend final : public CollisionBackend {
+class FclBackend final : public PairBackend {
  public:
   using Model = fcl::BVHModel<BV>;
 
-  explicit FclBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(std::move(setup)), posed_(*setup_, true) {
+  explicit FclBackend(std::shared_ptr<const CollisionSetup> setup) : PairBackend(std::move(setup)), posed_(*setup_, true) {
     parts_.resize(setup_->parts().size());
   }
   std::string_view name() const override { return std::is_same_v<BV, fcl::OBBRSSd> ? "fcl-obbrss" : "fcl-aabb"; }
@@ -31,18 +32,6 @@ class FclBackend final : public CollisionBackend {
       part.object->computeAABB();
     }
   }
-  void collidingPairs(std::vector<LimbPair>& out) override {
-    out.clear();
-    for (const LimbPair& p : setup_->checkedPairs())
-      if (pairCollides(p.a, p.b)) out.push_back(p);
-  }
-  bool collides(int limb) override {
-    for (int other : setup_->partners(limb))
-      if (pairCollides(limb, other)) return true;
-    return false;
-  }
-  const CollisionStats& stats() const override { return stats_; }
-  void resetStats() override { stats_ = {}; }
 
  private:
   struct Part {
@@ -95,7 +84,7 @@ class FclBackend final : public CollisionBackend {
     ++stats_.bvhUpdates;
   }
 
-  bool pairCollides(int a, int b) {
+  bool pairCollides(int a, int b) override {
     ++stats_.pairQueries;
     for (int pa : setup_->partsOf(a))
       for (int pb : setup_->partsOf(b)) {
@@ -115,10 +104,8 @@ class FclBackend final : public CollisionBackend {
     return false;
   }
 
-  std::shared_ptr<const CollisionSetup> setup_;
   PosedMeshes posed_;
   std::vector<Part> parts_;
-  CollisionStats stats_;
 };
 
 }  // namespace

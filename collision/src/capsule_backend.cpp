@@ -11,6 +11,7 @@
 #include <cmath>
 
 #include "untangle/collision/backends.h"
+#include "untangle/collision/pair_backend.h"
 #include "untangle/collision/posed_meshes.h"
 
 namespace untangle {
@@ -83,9 +84,9 @@ Capsule fit(const std::vector<Vec3>& points) {
   return {mean + lo * axis, mean + hi * axis, radius};
 }
 
-class CapsuleBackend final : public CollisionBackend {
+class CapsuleBackend final : public PairBackend {
  public:
-  explicit CapsuleBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(std::move(setup)) {
+  explicit CapsuleBackend(std::shared_ptr<const CollisionSetup> setup) : PairBackend(std::move(setup)) {
     const Character& c = setup_->character();
     const Skeleton& skeleton = c.skeleton;
     std::vector<Mat4> rest(static_cast<size_t>(skeleton.nodeCount()));
@@ -119,21 +120,9 @@ class CapsuleBackend final : public CollisionBackend {
     }
     ++stats_.poses;
   }
-  void collidingPairs(std::vector<LimbPair>& out) override {
-    out.clear();
-    for (const LimbPair& p : setup_->checkedPairs())
-      if (touch(p.a, p.b)) out.push_back(p);
-  }
-  bool collides(int limb) override {
-    for (int other : setup_->partners(limb))
-      if (touch(limb, other)) return true;
-    return false;
-  }
-  const CollisionStats& stats() const override { return stats_; }
-  void resetStats() override { stats_ = {}; }
 
  private:
-  bool touch(int a, int b) {
+  bool pairCollides(int a, int b) override {
     ++stats_.pairQueries;
     ++stats_.exactTests;
     const Capsule& x = world_[static_cast<size_t>(a)];
@@ -142,9 +131,7 @@ class CapsuleBackend final : public CollisionBackend {
     return segmentDistance2(x.p0, x.p1, y.p0, y.p1) <= r * r;
   }
 
-  std::shared_ptr<const CollisionSetup> setup_;
   std::vector<Capsule> capsules_, world_;
-  CollisionStats stats_;
 };
 
 }  // namespace

@@ -23,6 +23,7 @@
 
 #include "box.h"
 #include "untangle/collision/backends.h"
+#include "untangle/collision/pair_backend.h"
 #include "untangle/collision/posed_meshes.h"
 #include "untangle/collision/triangle_test.h"
 
@@ -126,7 +127,7 @@ void failOnEmbreeError(void*, RTCError code, const char* message) {
   std::abort();  // an Embree error here is a bug or an exhausted machine, not bad input
 }
 
-class MeshBackend final : public CollisionBackend {
+class MeshBackend final : public PairBackend {
  public:
   explicit MeshBackend(std::shared_ptr<const CollisionSetup> setup);
   ~MeshBackend() override;
@@ -151,18 +152,6 @@ class MeshBackend final : public CollisionBackend {
   void update() override {
     for (Part& part : parts_) ensureBuilt(part);
   }
-  void collidingPairs(std::vector<LimbPair>& out) override {
-    out.clear();
-    for (const LimbPair& p : setup_->checkedPairs())
-      if (pairCollides(p.a, p.b)) out.push_back(p);
-  }
-  bool collides(int limb) override {
-    for (int other : setup_->partners(limb))
-      if (pairCollides(limb, other)) return true;
-    return false;
-  }
-  const CollisionStats& stats() const override { return stats_; }
-  void resetStats() override { stats_ = {}; }
 
  private:
   // The context a ray carries into the occlusion callback; Embree hands back its first member.
@@ -175,7 +164,7 @@ class MeshBackend final : public CollisionBackend {
     bool hit;
   };
 
-  bool pairCollides(int a, int b) {
+  bool pairCollides(int a, int b) override {
     ++stats_.pairQueries;
     for (int pa : setup_->partsOf(a))
       for (int pb : setup_->partsOf(b))
@@ -231,7 +220,6 @@ class MeshBackend final : public CollisionBackend {
     return v;
   }
 
-  std::shared_ptr<const CollisionSetup> setup_;
   std::vector<std::vector<float>> floatVertices_;
   std::vector<Vec3> scratch_;          // vertices mapped into a target frame, valid where the stamp matches
   std::vector<uint64_t> scratchStamp_;
@@ -241,10 +229,9 @@ class MeshBackend final : public CollisionBackend {
   PosedMeshes posed_;
   RTCDevice device_ = nullptr;
   std::vector<Part> parts_;
-  CollisionStats stats_;
 };
 
-MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(std::move(setup)), posed_(*setup_) {
+MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBackend(std::move(setup)), posed_(*setup_) {
   device_ = rtcNewDevice("threads=1");
   if (!device_) failOnEmbreeError(nullptr, rtcGetDeviceError(nullptr), "rtcNewDevice failed");
   rtcSetDeviceErrorFunction(device_, failOnEmbreeError, nullptr);

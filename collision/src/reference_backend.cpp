@@ -1,40 +1,28 @@
 // The reference backend: exact and simple, the oracle the other backends are tested against.
 #include "exact_pair.h"
 #include "untangle/collision/backends.h"
+#include "untangle/collision/pair_backend.h"
 
 namespace untangle {
 namespace {
 
-class ReferenceBackend final : public CollisionBackend {
+class ReferenceBackend final : public PairBackend {
  public:
-  explicit ReferenceBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(std::move(setup)), posed_(*setup_) {}
+  explicit ReferenceBackend(std::shared_ptr<const CollisionSetup> setup) : PairBackend(std::move(setup)), posed_(*setup_) {}
 
   std::string_view name() const override { return "reference"; }
   void setPose(std::span<const Mat4> world, const Pose& pose) override {
     posed_.setPose(world, &pose);
     ++stats_.poses;
   }
-  void collidingPairs(std::vector<LimbPair>& out) override {
-    out.clear();
-    for (const LimbPair& p : setup_->checkedPairs()) {
-      ++stats_.pairQueries;
-      if (limbsIntersectExactly(*setup_, posed_, p.a, p.b, &stats_)) out.push_back(p);
-    }
-  }
-  bool collides(int limb) override {
-    for (int other : setup_->partners(limb)) {
-      ++stats_.pairQueries;
-      if (limbsIntersectExactly(*setup_, posed_, limb, other, &stats_)) return true;
-    }
-    return false;
-  }
-  const CollisionStats& stats() const override { return stats_; }
-  void resetStats() override { stats_ = {}; }
 
  private:
-  std::shared_ptr<const CollisionSetup> setup_;
+  bool pairCollides(int a, int b) override {
+    ++stats_.pairQueries;
+    return limbsIntersectExactly(*setup_, posed_, a, b, &stats_);
+  }
+
   PosedMeshes posed_;
-  CollisionStats stats_;
 };
 
 }  // namespace

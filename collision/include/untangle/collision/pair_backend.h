@@ -1,0 +1,36 @@
+// The part every backend shares: the queries over the setup's checked pairs, and the statistics.
+// A backend implements setPose() and pairCollides(a, b) for one checked pair.
+#pragma once
+
+#include <memory>
+
+#include "untangle/collision/setup.h"
+
+namespace untangle {
+
+class PairBackend : public CollisionBackend {
+ public:
+  explicit PairBackend(std::shared_ptr<const CollisionSetup> setup) : setup_(std::move(setup)) {}
+
+  void collidingPairs(std::vector<LimbPair>& out) override {
+    out.clear();
+    for (const LimbPair& p : setup_->checkedPairs())
+      if (pairCollides(p.a, p.b)) out.push_back(p);
+  }
+  bool collides(int limb) override {
+    for (int other : setup_->partners(limb))
+      if (pairCollides(limb, other)) return true;
+    return false;
+  }
+  const CollisionStats& stats() const override { return stats_; }
+  void resetStats() override { stats_ = {}; }
+
+ protected:
+  /// Whether checked pair (a, b) collides at the current pose.
+  virtual bool pairCollides(int a, int b) = 0;
+
+  std::shared_ptr<const CollisionSetup> setup_;
+  CollisionStats stats_;
+};
+
+}  // namespace untangle
