@@ -53,6 +53,25 @@ class Planner {
     int member = -1, start = -1, fixed = -1;  // member index; positions in the member
   };
 
+  // A key at t changes the motion only between the keys around it on the tracks it was added to
+  // (existing keys and tangents stay): detect again at those samples only.
+  void redetect(std::vector<std::vector<LimbPair>>& now, double t, const std::vector<int>& joints) {
+    double lo = t, hi = t;
+    for (int node : joints) {
+      const Track& track = clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))];
+      const auto at = std::lower_bound(track.times.begin(), track.times.end(), t - 1e-9);
+      lo = std::min(lo, at == track.times.begin() ? times_.front() : *(at - 1));
+      hi = std::max(hi, at + 1 >= track.times.end() ? times_.back() : *(at + 1));
+    }
+    Pose pose;
+    for (size_t i = 0; i < times_.size(); ++i) {
+      if (times_[i] < lo || times_[i] > hi) continue;
+      samplePose(clip_, s_, times_[i], pose);
+      computeWorld(s_, pose, world_);
+      backend_.setPose(world_, pose);
+      backend_.collidingPairs(now[i]);
+    }
+  }
   std::vector<std::vector<LimbPair>> detectAll(const Clip& clip) {
     std::vector<std::vector<LimbPair>> out(times_.size());
     Pose pose;
@@ -238,7 +257,10 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
 bool Planner::move(const std::vector<int>& member, int fixed, int start) {
   const int limb = member[static_cast<size_t>(start)];
   const std::vector<Quat> saved = pose_.rotations;
-  for (const Quat& q : candidates(member, start)) {
+  std::vector<Quat> positions = candidates(member, start);
+  // Below a limb that just moved, only the nearest positions: a far one undoes what the parent did.
+  if (depth_ > 0 && positions.size() > static_cast<size_t>(o_.childCandidates)) positions.resize(static_cast<size_t>(o_.childCandidates));
+  for (const Quat& q : positions) {
     if (++tried_ > o_.maxCandidates) break;
     pose_.rotations = saved;
     pose_.rotations[static_cast<size_t>(limb)] = q;
@@ -271,7 +293,6 @@ bool Planner::aroundIsFree(const std::vector<int>& member) {
   Correction scratch;
   addSubkey(frameTime_, scratch);
   Pose p;
-  std::vector<LimbPair> pairs;
   bool free = true;
   const int k = o_.substeps;
   for (int i = std::max(0, frameSample_ - k); i <= std::min(static_cast<int>(times_.size()) - 1, frameSample_ + k) && free; ++i) {
@@ -279,9 +300,7 @@ bool Planner::aroundIsFree(const std::vector<int>& member) {
     samplePose(clip_, s_, times_[static_cast<size_t>(i)], p);
     computeWorld(s_, p, world_);
     backend_.setPose(world_, p);
-    backend_.collidingPairs(pairs);
-    for (const LimbPair& pair : pairs)
-      if (LimbTree::positionInMember(member, pair.a) >= 0 || LimbTree::positionInMember(member, pair.b) >= 0) free = false;
+    for (size_t m = 0; m < member.size() && free; ++m) free = !backend_.collides(member[m]);
   }
   clip_ = keep;
   apply();
@@ -407,7 +426,7 @@ PlanResult Planner::run(const Clip& clip) {
       continue;
     }
     result.subkeyTimes.push_back(t);
-    now = detectAll(clip_);
+    redetect(now, t, correction.changedJoints);
   }
   std::sort(result.subkeyTimes.begin(), result.subkeyTimes.end());
   result.after = now;

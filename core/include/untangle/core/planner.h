@@ -22,6 +22,7 @@ struct PlannerOptions {
   int planes = 7;        ///< candidate planes between the previous and next end points (4.2)
   int pointsPerCircle = 24;
   int maxCandidates = 20000;  ///< candidate positions tried per sub-keyframe before giving up
+  int childCandidates = 16;   ///< nearest positions tried for a limb moved below another (Fig. 2's inner Move)
   /// Joints without limits (glTF files carry none) may turn at most this far (radians) from their
   /// plain interpolation at the corrected frame: the default that keeps solved poses believable
   /// when no --limits file is given. Limited joints obey their limits instead.
