@@ -97,6 +97,12 @@ const std::vector<HumanoidScenario>& humanoidScenarios() {
         {2.0, {{"waist", {0, 0.85, -0.55}}, {"torso", {0, 1, 0.15}}, {"left_thigh", {0.55, 0.3, 0.8}}, {"right_thigh", {-0.55, 0.0, 0.85}},
                {"left_shin", {-0.9, 0.05, -0.4}}, {"right_shin", {0.9, 0.05, -0.4}}},
          {0, -0.86, 0}}}},
+      {"hand-across-face",
+       "right hand from behind the right ear to beside the left ear; plain interpolation sweeps the forearm and "
+       "hand through the head",
+       10.0,
+       {{0.0, {{"right_upper_arm", {-0.857, 0.087, -0.66}}, {"right_forearm", {0.724, 0.526, 0.527}}}},
+        {1.0, {{"right_upper_arm", {0.538, 0.296, 1.539}}, {"right_forearm", {0.474, 0.225, -0.324}}}}}},
       {"long-sequence",
        "the right hand goes behind the back and returns, then the legs cross: three separate collision periods",
        10.0,
