@@ -31,7 +31,7 @@ int run(const std::string& out) {
     std::cerr << "untangle: " << asset.error().message << "\n";
     return kBadInput;
   }
-  std::printf("%-18s %10s %13s %10s %10s  %s\n", "scenario", "before", "sub-keyframes", "after", "ms", "expected");
+  std::printf("%-24s %8s %13s %8s %8s  %s\n", "scenario", "before", "sub-keyframes", "after", "ms", "expected");
   bool asExpected = true;
   for (size_t i = 0; i < humanoidScenarios().size(); ++i) {
     const HumanoidScenario& scenario = humanoidScenarios()[i];
@@ -46,7 +46,7 @@ int run(const std::string& out) {
     if (code == kBadInput) return kBadInput;
     const bool ok = scenario.solvable ? code == kOk : code == kProblem;
     asExpected = asExpected && ok;
-    std::printf("%-18s %10lld %13zu %10lld %10.1f  %s\n", scenario.name.c_str(), summary.before, summary.subkeys, summary.after,
+    std::printf("%-24s %8lld %13zu %8lld %8.1f  %s\n", scenario.name.c_str(), summary.before, summary.subkeys, summary.after,
                 summary.planMs, scenario.solvable ? (ok ? "solved" : "NOT SOLVED") : (ok ? "needs a key (reported)" : "UNEXPECTED"));
   }
   std::cout << "collisions counted over every sample (" << 4 << " substeps per frame); files and reports in " << out << "/\n";

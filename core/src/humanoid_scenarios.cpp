@@ -103,6 +103,12 @@ const std::vector<HumanoidScenario>& humanoidScenarios() {
        10.0,
        {{0.0, {{"right_upper_arm", {-0.857, 0.087, -0.66}}, {"right_forearm", {0.724, 0.526, 0.527}}}},
         {1.0, {{"right_upper_arm", {0.538, 0.296, 1.539}}, {"right_forearm", {0.474, 0.225, -0.324}}}}}},
+      {"belly-to-shoulder-blade",
+       "right hand from in front of the belly behind the back up to the left shoulder blade (the left arm down); "
+       "plain interpolation drives the right forearm and hand through the trunk",
+       10.0,
+       {{0.0, {{"right_upper_arm", {-0.35, -1.0, 0.45}}, {"right_forearm", {0.9, 0.1, 0.45}}, {"left_upper_arm", {0.25, -1.0, -0.05}}}},
+        {1.0, {{"right_upper_arm", {-0.394, -0.833, -0.827}}, {"right_forearm", {1.033, 0.33, 0.105}}, {"left_upper_arm", {0.25, -1.0, -0.05}}}}}},
       {"long-sequence",
        "the right hand goes behind the back and returns, then the legs cross: three separate collision periods",
        10.0,
