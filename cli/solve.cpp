@@ -1,5 +1,6 @@
 // `untangle solve IN -o OUT`: adds the sub-keyframes that take the limbs around each other.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <set>
@@ -20,7 +21,7 @@ using json = nlohmann::ordered_json;
 
 
 json collisionsJson(const PlanResult& r, const std::vector<std::vector<LimbPair>>& perSample, const std::vector<std::string>& names,
-                    const LimbTree& tree) {
+                    const LimbTree& tree, int substeps) {
   long long collisions = 0, colliding = 0;
   json samples = json::array();
   for (size_t s = 0; s < perSample.size(); ++s) {
@@ -35,7 +36,7 @@ json collisionsJson(const PlanResult& r, const std::vector<std::vector<LimbPair>
           members.push_back(names[static_cast<size_t>(tree.members()[m].back())]);
       pairs.push_back({{"limbs", {names[static_cast<size_t>(p.a)], names[static_cast<size_t>(p.b)]}}, {"members", members}});
     }
-    samples.push_back({{"sample", s}, {"time", r.times[s]}, {"pairs", pairs}});
+    samples.push_back({{"sample", s}, {"frame", static_cast<double>(s) / substeps}, {"time", r.times[s]}, {"pairs", pairs}});
   }
   json periods = json::array();
   for (const IntersectionPeriod& p : intersectionPeriods(perSample))
@@ -78,7 +79,9 @@ void printSummary(const SolveArgs& args, const PlanResult& result, std::string_v
             << backend << "\n";
   std::cout << "  collisions before: " << countCollisions(result.before) << "\n";
   std::cout << "  sub-keyframes: " << result.subkeyTimes.size();
-  for (size_t i = 0; i < result.subkeyTimes.size(); ++i) std::cout << (i ? ", " : " at t=") << result.subkeyTimes[i];
+  const double t0 = result.times.front();
+  for (size_t i = 0; i < result.subkeyTimes.size(); ++i)
+    std::cout << (i ? ", " : " at ") << "frame " << std::lround((result.subkeyTimes[i] - t0) * args.fps) << " (t=" << result.subkeyTimes[i] << ")";
   std::cout << "\n  collisions after: " << countCollisions(result.after) << "\n";
   if (!result.collisionFree()) {
     std::set<double> frames;
@@ -159,16 +162,19 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
                              {"fixed_limbs", fixed}, {"candidates_tried", k.candidatesTried}, {"changed_joints", changed},
                              {"result", k.success ? "sub-keyframe" : "failed"}});
     }
+    json subkeys = json::array();
+    for (double t : result.subkeyTimes)
+      subkeys.push_back({{"time", t}, {"frame", std::lround((t - result.times.front()) * args.fps)}});
     const json report = {
         {"input", args.input}, {"output", args.output},
         {"options", {{"animation", clip.name}, {"fps", args.fps}, {"substeps", args.substeps}, {"backend", backend->name()},
                      {"interpolation", args.interpolation}, {"skin", setup->skin()}, {"max_subkeys", args.maxSubkeys},
                      {"limits", args.limits.empty() ? "as the file gives (joints without limits: free within max_free_turn_deg)" : args.limits},
                      {"max_free_turn_deg", degrees(options.maxFreeTurn)}}},
-        {"before", collisionsJson(result, result.before, names, tree)},
+        {"before", collisionsJson(result, result.before, names, tree, args.substeps)},
         {"corrections", corrections},
-        {"subkeyframes", result.subkeyTimes},
-        {"after", collisionsJson(result, result.after, names, tree)},
+        {"subkeyframes", subkeys},
+        {"after", collisionsJson(result, result.after, names, tree, args.substeps)},
         {"collision_free", result.collisionFree()},
         {"quality", qualityJson(c, clip, result.clip, result.times, tree)},
         {"timings", {{"plan_ms", planMs}, {"total_ms", totalMs}}}};
