@@ -33,6 +33,7 @@ find_package(glm REQUIRED)
 add_subdirectory(core)
 add_subdirectory(collision)
 add_subdirectory(io)
+add_subdirectory(render)
 add_subdirectory(cli)
 
 if(UNTANGLE_BUILD_TESTS)

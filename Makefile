@@ -14,7 +14,7 @@ build: setup
 
 # The main job: the built-in humanoid's scenarios written and solved into out/ (files and reports).
 demo: build
-	@$(BUILD)/cli/untangle demo --out out
+	@$(BUILD)/cli/untangle demo --out out --docs docs
 
 # The whole test suite (what .ci/run runs).
 test: build

@@ -16,5 +16,5 @@ if(UNTANGLE_WITH_FCL AND fcl_FOUND)
 endif()
 
 add_executable(planner_bench planner_bench.cpp)
-target_link_libraries(planner_bench PRIVATE untangle_collision untangle_io benchmark::benchmark untangle_warnings)
+target_link_libraries(planner_bench PRIVATE untangle_render untangle_collision untangle_io benchmark::benchmark untangle_warnings)
 target_compile_definitions(planner_bench PRIVATE UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

@@ -10,6 +10,7 @@
 #include "untangle/core/humanoid_scenarios.h"
 #include "untangle/core/planner.h"
 #include "untangle/io/gltf.h"
+#include "untangle/render/sheet.h"
 
 namespace untangle {
 namespace {
@@ -39,7 +40,29 @@ void solve(benchmark::State& state, Case c, const std::string& backendName) {
   state.counters["subkeys"] = static_cast<double>(result.subkeyTimes.size());
 }
 
+// A 17-frame contact sheet of the 20k-triangle humanoid (the lotus), 1,600 px wide.
+void sheet(benchmark::State& state) {
+  const Character humanoid = makeHumanoid(34);
+  const HumanoidScenario* lotus = &humanoidScenarios().front();
+  for (const HumanoidScenario& s : humanoidScenarios())
+    if (s.name == "lotus") lotus = &s;
+  const Clip clip = scenarioClip(humanoid, *lotus);
+  auto setup = CollisionSetup::create(humanoid, {});
+  auto backend = makeMeshBackend(setup);
+  SheetOptions options;
+  options.fps = lotus->fps;
+  const std::vector<SheetRow> rows = {{&clip, {}, {}}};
+  Image image;
+  for (auto _ : state) {
+    image = renderSheet(*setup, *backend, rows, options);
+    benchmark::DoNotOptimize(image.rgb.data());
+  }
+  state.counters["cells"] = static_cast<double>(sheetLayout(clip, options).times.size());
+  state.counters["pixels"] = static_cast<double>(image.width) * image.height;
+}
+
 void registerAll() {
+  benchmark::RegisterBenchmark("sheet/humanoid-20k/lotus-17-frames", sheet)->Unit(benchmark::kMillisecond);
   auto humanoid = std::make_shared<Character>(makeHumanoid(34));
   for (const HumanoidScenario& s : humanoidScenarios())
     for (const char* b : {"mesh", "capsule", "reference"})

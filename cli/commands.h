@@ -4,6 +4,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "untangle/core/clip.h"
+
 namespace untangle::cli {
 
 /// Exit codes shared by every command.
@@ -18,5 +20,9 @@ void addHumanoid(CLI::App& app, int& exitCode);
 void addCheck(CLI::App& app, int& exitCode);
 void addSolve(CLI::App& app, int& exitCode);
 void addDemo(CLI::App& app, int& exitCode);
+void addSheet(CLI::App& app, int& exitCode);
+
+/// Every key time of a clip, sorted, once each.
+std::vector<double> keyTimesOf(const Clip& clip);
 
 }  // namespace untangle::cli

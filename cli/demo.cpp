@@ -11,7 +11,7 @@
 namespace untangle::cli {
 namespace {
 
-int run(const std::string& out) {
+int run(const std::string& out, const std::string& docs) {
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) {
@@ -41,6 +41,7 @@ int run(const std::string& out) {
     args.report = (std::filesystem::path(out) / (scenario.name + ".json")).string();
     args.fps = scenario.fps;
     args.quiet = true;
+    args.sheet = (std::filesystem::path(out) / (scenario.name + ".png")).string();
     SolveSummary summary;
     const int code = solveAsset(*asset, static_cast<int>(i), args, &summary);
     if (code == kBadInput) return kBadInput;
@@ -49,7 +50,16 @@ int run(const std::string& out) {
     std::printf("%-24s %8lld %13zu %8lld %8.1f  %s\n", scenario.name.c_str(), summary.before, summary.subkeys, summary.after,
                 summary.planMs, scenario.solvable ? (ok ? "solved" : "NOT SOLVED") : (ok ? "needs a key (reported)" : "UNEXPECTED"));
   }
-  std::cout << "collisions counted over every sample (" << 4 << " substeps per frame); files and reports in " << out << "/\n";
+  std::cout << "collisions counted over every sample (4 substeps per frame); files, reports and sheets in " << out << "/\n";
+  if (!docs.empty()) {  // the README's picture
+    std::filesystem::create_directories(docs, ec);
+    std::filesystem::copy_file(std::filesystem::path(out) / "lotus.png", std::filesystem::path(docs) / "lotus-sheet.png",
+                               std::filesystem::copy_options::overwrite_existing, ec);
+    if (ec) {
+      std::cerr << "untangle: " << docs << ": cannot write lotus-sheet.png: " << ec.message() << "\n";
+      return kBadInput;
+    }
+  }
   return asExpected ? kOk : kProblem;
 }
 
@@ -58,8 +68,10 @@ int run(const std::string& out) {
 void addDemo(CLI::App& app, int& exitCode) {
   auto* cmd = app.add_subcommand("demo", "Write the humanoid's scenarios and solve them (files and reports in --out)");
   auto out = std::make_shared<std::string>("out");
+  auto docs = std::make_shared<std::string>();
   cmd->add_option("--out", *out, "output folder (default out/)");
-  cmd->callback([out, &exitCode] { exitCode = run(*out); });
+  cmd->add_option("--docs", *docs, "also copy the lotus sheet there as lotus-sheet.png (make demo: docs/)");
+  cmd->callback([out, docs, &exitCode] { exitCode = run(*out, *docs); });
 }
 
 }  // namespace untangle::cli

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   untangle::cli::addCheck(app, exitCode);
   untangle::cli::addSolve(app, exitCode);
   untangle::cli::addDemo(app, exitCode);
+  untangle::cli::addSheet(app, exitCode);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

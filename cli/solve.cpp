@@ -12,6 +12,7 @@
 #include "commands.h"
 #include "untangle/collision/backends.h"
 #include "untangle/core/planner.h"
+#include "untangle/render/sheet.h"
 #include "untangle/io/files.h"
 
 namespace untangle::cli {
@@ -183,6 +184,16 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
       return kBadInput;
     }
   }
+  if (!args.sheet.empty()) {
+    const std::vector<double> keys = keyTimesOf(clip);
+    const std::vector<SheetRow> rows = {{&clip, keys, {}}, {&result.clip, keys, result.subkeyTimes}};
+    SheetOptions sheet;
+    sheet.fps = args.fps;
+    if (auto s = writePng(args.sheet, renderSheet(*setup, *backend, rows, sheet)); !s) {
+      std::cerr << "untangle: " << s.error().message << "\n";
+      return kBadInput;
+    }
+  }
   return result.collisionFree() ? kOk : kProblem;
 }
 
@@ -200,6 +211,7 @@ void addSolve(CLI::App& app, int& exitCode) {
   cmd->add_option("--report", args->report, "write the report (JSON) to this file");
   cmd->add_option("--limits", args->limits, "joint limits JSON: {joint name: \"free\" | \"fixed\" | [{axis, min, max}...]}");
   cmd->add_flag("--in-place", args->inPlace, "allow OUT to be IN");
+  cmd->add_option("--sheet", args->sheet, "also write a PNG contact sheet: plain interpolation above, solved below");
   addCollisionOptions(*cmd, args->collision);
   cmd->callback([args, &exitCode] { exitCode = run(*args); });
 }

@@ -10,6 +10,7 @@ namespace untangle::cli {
 
 struct SolveArgs {
   bool quiet = false;  ///< no summary on stdout
+  std::string sheet;   ///< also draw the plain (above) and solved (below) frames into this PNG
   std::string input, output, animation, report, interpolation = "keep", limits;
   double fps = 30.0;
   int substeps = 4;

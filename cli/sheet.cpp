@@ -1,0 +1,76 @@
+// `untangle sheet FILE`: a contact sheet of the frames, colliding limbs red.
+#include <iostream>
+
+#include "commands.h"
+#include "common.h"
+#include "untangle/collision/backends.h"
+#include "untangle/render/sheet.h"
+
+namespace untangle::cli {
+
+std::vector<double> keyTimesOf(const Clip& clip) {
+  std::vector<double> times;
+  for (const Track& t : clip.tracks) times.insert(times.end(), t.times.begin(), t.times.end());
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  return times;
+}
+
+namespace {
+
+struct SheetArgs {
+  std::string file, animation, out = "sheet.png", compare, view = "auto";
+  double fps = 30.0;
+};
+
+int run(const SheetArgs& args) {
+  auto input = loadInput(args.file, args.animation);
+  if (!input) return kBadInput;
+  const auto& [asset, animation] = *input;
+  if (animation < 0) {
+    std::cerr << "untangle: " << args.file << ": animations: the file has no animation to draw\n";
+    return kBadInput;
+  }
+  const Clip& clip = asset.animations[static_cast<size_t>(animation)];
+  std::vector<SheetRow> rows = {{&clip, keyTimesOf(clip), {}}};
+  std::optional<std::pair<io::Asset, int>> other;
+  if (!args.compare.empty()) {
+    other = loadInput(args.compare, clip.name.empty() ? args.animation : clip.name);
+    if (!other) return kBadInput;
+    const Clip& solved = other->first.animations[static_cast<size_t>(other->second)];
+    // Keys in the other file that the first does not have are its sub-keyframes.
+    std::vector<double> subkeys;
+    for (double t : keyTimesOf(solved))
+      if (std::none_of(rows[0].keyTimes.begin(), rows[0].keyTimes.end(), [&](double k) { return std::abs(k - t) < 1e-6; })) subkeys.push_back(t);
+    rows.push_back({&solved, rows[0].keyTimes, subkeys});
+  }
+  auto setup = CollisionSetup::create(asset.character, {});
+  auto backend = makeMeshBackend(setup);
+  SheetOptions options;
+  options.fps = args.fps;
+  options.view = args.view;
+  const Image image = renderSheet(*setup, *backend, rows, options);
+  if (auto s = writePng(args.out, image); !s) {
+    std::cerr << "untangle: " << s.error().message << "\n";
+    return kBadInput;
+  }
+  std::cout << args.out << ": " << image.width << " x " << image.height << " px, " << sheetLayout(clip, options).times.size()
+            << " frames" << (rows.size() > 1 ? ", plain above, solved below" : "") << "\n";
+  return kOk;
+}
+
+}  // namespace
+
+void addSheet(CLI::App& app, int& exitCode) {
+  auto* cmd = app.add_subcommand("sheet", "Draw the frames of an animation as a PNG contact sheet, colliding limbs in red");
+  auto args = std::make_shared<SheetArgs>();
+  cmd->add_option("FILE", args->file, ".gltf or .glb file")->required();
+  cmd->add_option("--animation", args->animation, "animation name or index (default: the first)");
+  cmd->add_option("--fps", args->fps, "frame rate (default 30); long clips show every k-th frame, at most 48")->check(CLI::Range(0.001, 100000.0));
+  cmd->add_option("--out", args->out, "PNG to write (default sheet.png)");
+  cmd->add_option("--compare", args->compare, "a second file (e.g. the solved one) drawn below, same animation");
+  cmd->add_option("--view", args->view, "camera: auto (front three-quarters), front, side, top")->check(CLI::IsMember({"auto", "front", "side", "top"}));
+  cmd->callback([args, &exitCode] { exitCode = run(*args); });
+}
+
+}  // namespace untangle::cli
