@@ -1,4 +1,6 @@
 // `untangle sheet FILE`: a contact sheet of the frames, colliding limbs red.
+#include <algorithm>
+#include <cmath>
 #include <iostream>
 
 #include "commands.h"

@@ -31,8 +31,8 @@ TEST(Sheet, CellsLabelsAndRedLimbs) {
   const Image img = renderSheet(*setup, *mesh, rows, options);
   const SheetLayout layout = sheetLayout(clip, options);
   ASSERT_EQ(layout.times.size(), 10u);  // frames 0..9 at 10 fps
-  EXPECT_EQ(img.width, layout.columns * layout.cellWidth);
-  EXPECT_GE(img.width, 1590);
+  EXPECT_EQ(img.width, 1600);
+  EXPECT_EQ(layout.columns, 10);
   EXPECT_EQ(img.height, layout.strips * layout.cellHeight);
   // Frames 3 to 6 collide (forearm through the trunk): red pixels there, none in frame 0.
   auto redIn = [&](int cell) {

@@ -76,7 +76,7 @@ Image renderSheet(const CollisionSetup& setup, CollisionBackend& backend, std::s
   const SheetLayout layout = sheetLayout(*rows[0].clip, o);
   const int rowCount = static_cast<int>(rows.size());
   Image img;
-  img.width = layout.columns * layout.cellWidth;
+  img.width = std::max(o.width, layout.columns * layout.cellWidth);  // the remainder stays background
   img.height = layout.strips * rowCount * layout.cellHeight;
   img.rgb.assign(static_cast<size_t>(img.width) * static_cast<size_t>(img.height) * 3, 255);
 

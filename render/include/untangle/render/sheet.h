@@ -28,7 +28,7 @@ struct SheetRow {
 };
 
 struct SheetOptions {
-  int width = 1600;            ///< pixels
+  int width = 1600;            ///< pixels (columns of width / columns; the remainder is margin)
   double fps = 30.0;           ///< cells are frames t0 + k/fps (every k-th one beyond maxCells)
   std::string view = "auto";   ///< auto (front three-quarters), front, side, top
   int maxCells = 48;
