@@ -4,8 +4,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include "untangle/core/clip.h"
-
 namespace untangle::cli {
 
 /// Exit codes shared by every command.
@@ -21,8 +19,5 @@ void addCheck(CLI::App& app, int& exitCode);
 void addSolve(CLI::App& app, int& exitCode);
 void addDemo(CLI::App& app, int& exitCode);
 void addSheet(CLI::App& app, int& exitCode);
-
-/// Every key time of a clip, sorted, once each.
-std::vector<double> keyTimesOf(const Clip& clip);
 
 }  // namespace untangle::cli

@@ -10,14 +10,6 @@
 
 namespace untangle::cli {
 
-std::vector<double> keyTimesOf(const Clip& clip) {
-  std::vector<double> times;
-  for (const Track& t : clip.tracks) times.insert(times.end(), t.times.begin(), t.times.end());
-  std::sort(times.begin(), times.end());
-  times.erase(std::unique(times.begin(), times.end()), times.end());
-  return times;
-}
-
 namespace {
 
 struct SheetArgs {
@@ -34,7 +26,7 @@ int run(const SheetArgs& args) {
     return kBadInput;
   }
   const Clip& clip = asset.animations[static_cast<size_t>(animation)];
-  std::vector<SheetRow> rows = {{&clip, keyTimesOf(clip), {}}};
+  std::vector<SheetRow> rows = {{&clip, clip.keyTimes(), {}}};
   std::optional<std::pair<io::Asset, int>> other;
   if (!args.compare.empty()) {
     other = loadInput(args.compare, clip.name.empty() ? args.animation : clip.name);
@@ -42,8 +34,8 @@ int run(const SheetArgs& args) {
     const Clip& solved = other->first.animations[static_cast<size_t>(other->second)];
     // Keys in the other file that the first does not have are its sub-keyframes.
     std::vector<double> subkeys;
-    for (double t : keyTimesOf(solved))
-      if (std::none_of(rows[0].keyTimes.begin(), rows[0].keyTimes.end(), [&](double k) { return std::abs(k - t) < 1e-6; })) subkeys.push_back(t);
+    for (double t : solved.keyTimes())
+      if (!containsTime(rows[0].keyTimes, t)) subkeys.push_back(t);
     rows.push_back({&solved, rows[0].keyTimes, subkeys});
   }
   auto setup = CollisionSetup::create(asset.character, {});

@@ -185,7 +185,7 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
     }
   }
   if (!args.sheet.empty()) {
-    const std::vector<double> keys = keyTimesOf(clip);
+    const std::vector<double> keys = clip.keyTimes();
     const std::vector<SheetRow> rows = {{&clip, keys, {}}, {&result.clip, keys, result.subkeyTimes}};
     SheetOptions sheet;
     sheet.fps = args.fps;

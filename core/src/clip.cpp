@@ -164,6 +164,18 @@ double Clip::endTime() const {
   return std::isinf(t) ? 0.0 : t;
 }
 
+std::vector<double> Clip::keyTimes() const {
+  std::vector<double> times;
+  for (const Track& t : tracks) times.insert(times.end(), t.times.begin(), t.times.end());
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  return times;
+}
+
+bool containsTime(std::span<const double> times, double t) {
+  return std::any_of(times.begin(), times.end(), [&](double k) { return std::abs(k - t) < 1e-6; });
+}
+
 int Clip::findTrack(int node, TrackPath path) const {
   for (size_t i = 0; i < tracks.size(); ++i)
     if (tracks[i].node == node && tracks[i].path == path) return static_cast<int>(i);

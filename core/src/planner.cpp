@@ -358,14 +358,12 @@ PlanResult Planner::run(const Clip& clip) {
     for (const auto& p : periods)
       if (p.length() > longest->length() || (p.length() == longest->length() && p.first < longest->first)) longest = &p;
     // The frame (every `substeps`-th sample) nearest the centre that holds no key and was not given up.
-    std::vector<double> keyTimes;
-    for (const Track& t : clip_.tracks) keyTimes.insert(keyTimes.end(), t.times.begin(), t.times.end());
+    const std::vector<double> keyTimes = clip_.keyTimes();
     const double centre = times_[static_cast<size_t>((longest->first + longest->last) / 2)];
     int bestSample = -1;
     for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps)) {
       const double t = times_[i];
-      // Key times are stored as float: a frame within 1 µs of a key is that key.
-      const bool keyed = std::any_of(keyTimes.begin(), keyTimes.end(), [&](double k) { return std::abs(k - t) < 1e-6; });
+      const bool keyed = containsTime(keyTimes, t);
       const bool given = std::find(excluded.begin(), excluded.end(), static_cast<int>(i)) != excluded.end();
       if (keyed || given || t < times_[static_cast<size_t>(longest->first)] - frameStep || t > times_[static_cast<size_t>(longest->last)] + frameStep) continue;
       if (bestSample < 0 || std::abs(t - centre) < std::abs(times_[static_cast<size_t>(bestSample)] - centre)) bestSample = static_cast<int>(i);

@@ -42,10 +42,6 @@ void drawText(Image& img, int x, int y, const std::string& text, int scale, cons
   }
 }
 
-bool near(const std::vector<double>& times, double t) {
-  return std::any_of(times.begin(), times.end(), [&](double k) { return std::abs(k - t) < 1e-6; });
-}
-
 // The direction from the figure towards the camera.
 Vec3 viewDirection(const std::string& view) {
   if (view == "front") return {0, 0.05, 1};
@@ -193,8 +189,8 @@ Image renderSheet(const CollisionSetup& setup, CollisionBackend& backend, std::s
     const SheetRow& row = rows[static_cast<size_t>(rowIndex)];
     std::string label = std::to_string(layout.frames[static_cast<size_t>(index)]);
     const uint8_t* color = black;
-    if (near(row.keyTimes, t)) label += " K";
-    else if (near(row.subkeyTimes, t)) label += " S", color = blue;
+    if (containsTime(row.keyTimes, t)) label += " K";
+    else if (containsTime(row.subkeyTimes, t)) label += " S", color = blue;
     drawText(img, x0 + 6, y0 + 6, label, std::max(2, layout.cellWidth / 60), color);
   }
   rtcReleaseDevice(device);

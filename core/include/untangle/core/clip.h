@@ -66,9 +66,15 @@ struct Clip {
   /// Smallest / largest key time over all tracks (0 for a clip without keys).
   double startTime() const;
   double endTime() const;
+  /// Every key time of every track, sorted, each once.
+  std::vector<double> keyTimes() const;
   /// Index of the track driving (node, path), -1 when there is none.
   int findTrack(int node, TrackPath path) const;
 };
+
+/// True when `times` holds t to within 1 µs (key times are stored as float: a time that close to a
+/// key is that key).
+bool containsTime(std::span<const double> times, double t);
 
 /// The pose at time t: every node at its rest TRS, then each translation, rotation, scale and
 /// weights track applied to its node. `pose` is resized as needed.
