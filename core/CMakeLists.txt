@@ -7,6 +7,7 @@ add_library(untangle_core
   src/character.cpp
   src/collision.cpp
   src/planner.cpp
+  src/detect.cpp
   src/humanoid_scenarios.cpp
   src/humanoid.cpp
 )
