@@ -1,20 +1,52 @@
 #include "common.h"
 
+#include <cmath>
+#include <cstdio>
 #include <iostream>
 
+#include "commands.h"
 #include "untangle/collision/backends.h"
 
 namespace untangle::cli {
+namespace {
 
-std::optional<std::pair<io::Asset, int>> loadInput(const std::string& file, const std::string& animation) {
-  auto asset = io::load(file);
+std::string num(double x) {
+  char s[32];
+  std::snprintf(s, sizeof s, "%g", x);
+  return s;
+}
+
+}  // namespace
+
+int fail(const std::string& message) {
+  std::cerr << "untangle: " << message << "\n";
+  return kBadInput;
+}
+int fail(const io::Error& error) { return fail(error.message); }
+
+const CLI::Validator kFinite(
+    [](std::string& value) {
+      double x = 0.0;
+      return CLI::detail::lexical_cast(value, x) && std::isfinite(x) ? std::string() : "not a finite number: " + value;
+    },
+    "FINITE");
+
+const CLI::Validator kPath([](std::string& value) { return value.empty() ? std::string("an empty path") : std::string(); }, "PATH");
+
+void addInputOptions(CLI::App& cmd, InputArgs& args) {
+  cmd.add_flag("--allow-outside-uris", args.allowOutsideUris,
+               "read buffers and images that the file references outside its own folder (refused by default)");
+}
+
+std::optional<std::pair<io::Asset, int>> loadInput(const std::string& file, const std::string& animation, const InputArgs& args) {
+  auto asset = io::load(file, {.allowOutsideUris = args.allowOutsideUris});
   if (!asset) {
-    std::cerr << "untangle: " << asset.error().message << "\n";
+    fail(asset.error());
     return std::nullopt;
   }
   auto index = asset->findAnimation(animation);
   if (!index) {
-    std::cerr << "untangle: " << index.error().message << "\n";
+    fail(index.error());
     return std::nullopt;
   }
   for (const std::string& w : asset->warnings) std::cerr << "warning: " << w << "\n";
@@ -22,13 +54,20 @@ std::optional<std::pair<io::Asset, int>> loadInput(const std::string& file, cons
 }
 
 void addCollisionOptions(CLI::App& cmd, CollisionArgs& args) {
-  cmd.add_option("--backend", args.backend, "collision backend")->check(CLI::IsMember({"mesh", "capsule", "reference"}));
-  cmd.add_option("--ignore", args.ignore, "limb pair never checked, as A:B (limb names); repeatable");
+  std::vector<std::string> names;
+  std::string help = "collision backend:";
+  for (const BackendInfo& b : backendRegistry()) {
+    names.emplace_back(b.name);
+    help += "\n  " + std::string(b.name) + ": " + std::string(b.summary);
+  }
+  cmd.add_option("--backend", args.backend, help)->check(CLI::IsMember(names));
+  cmd.add_option("--ignore", args.ignore, "limb pair never checked, as A:B (limb names); repeatable")->default_str("");
   auto* skin = cmd.add_option("--skin", args.skin, "skin offset D in metres: contacts shallower than about 2D are not collisions")
-                   ->check(CLI::NonNegativeNumber);
-  cmd.add_option("--skin-rel", args.skinRel, "skin offset as a fraction of the character's largest rest extent")
-      ->check(CLI::NonNegativeNumber)
-      ->excludes(skin);
+                   ->check(CLI::NonNegativeNumber & kFinite);
+  cmd.add_option("--skin-rel", args.skinRel, "skin offset as a fraction of the character's largest rest extent (instead of --skin)")
+      ->check(CLI::NonNegativeNumber & kFinite)
+      ->excludes(skin)
+      ->default_str("");
 }
 
 std::vector<std::string> limbNames(const Character& character) {
@@ -53,8 +92,7 @@ std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const C
     const int a = colon == std::string::npos ? -1 : find(pair.substr(0, colon));
     const int b = colon == std::string::npos ? -1 : find(pair.substr(colon + 1));
     if (a < 0 || b < 0 || a == b) {
-      std::cerr << "untangle: " << file << ": --ignore " << pair << ": expected two different limb names as A:B"
-                << " (see `untangle info " << file << "`)\n";
+      fail(file + ": --ignore " + pair + ": expected two different limb names as A:B (see `untangle info " + file + "`)");
       return nullptr;
     }
     options.ignore.push_back({std::min(a, b), std::max(a, b)});
@@ -62,9 +100,20 @@ std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const C
   return CollisionSetup::create(character, options);
 }
 
-std::vector<double> checkTimes(const Clip* clip, double fps, int substeps) {
-  if (!clip || clip->tracks.empty()) return {0.0};
-  return sampleTimes(clip->startTime(), clip->endTime(), fps, substeps);
+io::Result<std::vector<double>> checkTimes(const std::string& file, const Clip* clip, double fps, int substeps, double from, double to) {
+  if (!clip || clip->tracks.empty()) return std::vector<double>{0.0};
+  const double start = clip->startTime(), end = clip->endTime();
+  // Key times are stored as float: a time within 1 µs of the range counts as its end.
+  if (from > to || from > end + 1e-6 || to < start - 1e-6)
+    return io::Error{file + ": --from " + num(from) + " --to " + num(to) + " lies outside the animation (" +
+                     num(start) + " to " + num(end) + " s)"};
+  const double first = std::clamp(from, start, end), last = std::clamp(to, start, end);
+  const double samples = (last - first) * fps * substeps + 1.0;
+  if (!(samples <= kMaxSamples))
+    return io::Error{file + ": animation '" + clip->name + "': " + num(last - first) + " s at " + num(fps) +
+                     " fps x " + std::to_string(substeps) + " substeps is " + num(samples) +
+                     " samples, more than the 2,000,000 one run checks; lower --fps or --substeps, or check a part with --from/--to"};
+  return sampleTimes(first, last, fps, substeps);
 }
 
 }  // namespace untangle::cli

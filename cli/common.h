@@ -1,7 +1,9 @@
-// What several commands share: loading the input, choosing the animation, collision options.
+// What several commands share: loading the input, choosing the animation, collision options,
+// the sample times, and printing errors.
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,8 +14,22 @@
 
 namespace untangle::cli {
 
+/// Prints "untangle: MESSAGE" on stderr and returns kBadInput.
+int fail(const io::Error& error);
+int fail(const std::string& message);
+
+/// A finite number (CLI11's ranges let NaN through: every comparison with it is false).
+extern const CLI::Validator kFinite;
+/// A path that is not empty (`-o ''` is a mistake, not "no output").
+extern const CLI::Validator kPath;
+
+struct InputArgs {
+  bool allowOutsideUris = false;  ///< read buffers and images outside the file's folder
+};
+void addInputOptions(CLI::App& cmd, InputArgs& args);
+
 /// Loads `file` and picks `animation`; prints the error (or the warnings) to stderr.
-std::optional<std::pair<io::Asset, int>> loadInput(const std::string& file, const std::string& animation);
+std::optional<std::pair<io::Asset, int>> loadInput(const std::string& file, const std::string& animation, const InputArgs& args);
 
 struct CollisionArgs {
   std::string backend = "mesh";
@@ -26,10 +42,17 @@ void addCollisionOptions(CLI::App& cmd, CollisionArgs& args);
 /// The collision setup for `character` with the user's options; null after printing an error.
 std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const Character& character, const CollisionArgs& args);
 
-/// Limb names per node (COLLISION_POLICY.md rule 4), "" for nodes that are not limbs.
+/// Limb names per node (docs/COLLISION_POLICY.md rule 4), "" for nodes that are not limbs.
 std::vector<std::string> limbNames(const Character& character);
 
-/// The times checked for `clip` (rule 1): its key range at fps·substeps, or t = 0 without keys.
-std::vector<double> checkTimes(const Clip* clip, double fps, int substeps);
+/// The most samples one run checks: 2,000,000 (over 4 hours at 30 fps × 4 substeps), so that a
+/// huge key time or frame rate is refused before the sample list is allocated.
+constexpr double kMaxSamples = 2e6;
+
+/// The times checked for `clip` (rule 1) from `from` to `to` (clamped to its key range) at
+/// fps·substeps, or t = 0 without keys; an error (naming `file`) when the range lies outside the
+/// keys or holds more than kMaxSamples samples.
+io::Result<std::vector<double>> checkTimes(const std::string& file, const Clip* clip, double fps, int substeps,
+                                           double from = -INFINITY, double to = INFINITY);
 
 }  // namespace untangle::cli

@@ -69,7 +69,7 @@ void addDemo(CLI::App& app, int& exitCode) {
   auto* cmd = app.add_subcommand("demo", "Write the humanoid's scenarios and solve them (files and reports in --out)");
   auto out = std::make_shared<std::string>("out");
   auto docs = std::make_shared<std::string>();
-  cmd->add_option("--out", *out, "output folder (default out/)");
+  cmd->add_option("-o,--output,--out", *out, "output folder")->check(kPath);
   cmd->add_option("--docs", *docs, "also copy the lotus sheet there as lotus-sheet.png (make demo: docs/)");
   cmd->callback([out, docs, &exitCode] { exitCode = run(*out, *docs); });
 }

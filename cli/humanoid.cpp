@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "common.h"
 #include "untangle/core/humanoid.h"
 #include "untangle/core/humanoid_scenarios.h"
 #include "untangle/io/gltf.h"
@@ -18,13 +19,15 @@ void addHumanoid(CLI::App& app, int& exitCode) {
     std::string out;
   };
   auto options = std::make_shared<Options>();
-  cmd->add_option("--resolution", options->resolution, "segments around each limb (even, >= 6); 34 gives about 20k triangles")
-      ->check(CLI::Range(6, 2000));
-  cmd->add_option("--triangles", options->triangles, "choose the resolution for at least this many triangles instead")
-      ->check(CLI::Range(1LL, 100'000'000LL));
+  // Bounded before anything is built: 460 segments are 4.0M triangles (about 1 GB while writing).
+  cmd->add_option("--resolution", options->resolution, "segments around each limb (even, 6 to 460); 34 gives about 20k triangles")
+      ->check(CLI::Range(6, 460) & CLI::Validator([](std::string& v) { return v.empty() || (v.back() - '0') % 2 ? "the resolution must be even" : ""; }, "EVEN"));
+  cmd->add_option("--triangles", options->triangles, "choose the resolution for at least this many triangles instead (at most 4,000,000)")
+      ->check(CLI::Range(1LL, 4'000'000LL))
+      ->default_str("");
   cmd->add_flag("--skinned", options->skinned, "one skinned mesh with smooth weights instead of rigid limb meshes");
   cmd->add_flag("--scenarios", options->scenarios, "add the built-in scenarios as animations (those `untangle demo` solves)");
-  cmd->add_option("-o,--output", options->out, "output file (.glb or .gltf)")->required();
+  cmd->add_option("-o,--output", options->out, "output file (.glb or .gltf)")->check(kPath)->required();
   cmd->callback([options, &exitCode] {
     const int segments = options->triangles > 0 ? humanoidSegmentsFor(options->triangles) : options->resolution;
     const Character figure = options->skinned ? makeSkinnedHumanoid(segments) : makeHumanoid(segments);
@@ -32,8 +35,7 @@ void addHumanoid(CLI::App& app, int& exitCode) {
     if (options->scenarios)
       for (const HumanoidScenario& scenario : humanoidScenarios()) clips.push_back(scenarioClip(figure, scenario));
     if (const auto status = io::write(figure, clips, options->out); !status) {
-      std::cerr << "untangle: " << status.error().message << "\n";
-      exitCode = kBadInput;
+      exitCode = fail(status.error());
       return;
     }
     std::cout << options->out << ": " << (options->skinned ? "skinned" : "rigid") << " humanoid, "

@@ -64,17 +64,10 @@ void printPairPolicy(const Character& c, const std::vector<std::string>& names) 
   }
 }
 
-int run(const std::string& file, const std::string& animation) {
-  auto asset = io::load(file);
-  if (!asset) {
-    std::cerr << "untangle: " << asset.error().message << "\n";
-    return kBadInput;
-  }
-  if (auto a = asset->findAnimation(animation); !a) {
-    std::cerr << "untangle: " << a.error().message << "\n";
-    return kBadInput;
-  }
-  for (const std::string& w : asset->warnings) std::cerr << "warning: " << w << "\n";
+int run(const std::string& file, const std::string& animation, const InputArgs& args) {
+  auto input = loadInput(file, animation, args);
+  if (!input) return kBadInput;
+  const io::Asset* asset = &input->first;
   const Character& c = asset->character;
   const Skeleton& s = c.skeleton;
   const LimbTree tree = c.limbTree();
@@ -116,11 +109,15 @@ int run(const std::string& file, const std::string& animation) {
 
 void addInfo(CLI::App& app, int& exitCode) {
   auto* cmd = app.add_subcommand("info", "Print the nodes, limbs, limb tree, members, animations and pair policy of a glTF file");
-  auto file = std::make_shared<std::string>();
-  auto animation = std::make_shared<std::string>();
-  cmd->add_option("FILE", *file, ".gltf or .glb file")->required();
-  cmd->add_option("--animation", *animation, "only this animation (name or index)");
-  cmd->callback([file, animation, &exitCode] { exitCode = run(*file, *animation); });
+  struct Args {
+    std::string file, animation;
+    InputArgs input;
+  };
+  auto args = std::make_shared<Args>();
+  cmd->add_option("FILE", args->file, ".gltf or .glb file")->required();
+  cmd->add_option("--animation", args->animation, "only this animation (name or index)");
+  addInputOptions(*cmd, args->input);
+  cmd->callback([args, &exitCode] { exitCode = run(args->file, args->animation, args->input); });
 }
 
 }  // namespace untangle::cli

@@ -15,22 +15,24 @@ namespace {
 struct SheetArgs {
   std::string file, animation, out = "sheet.png", compare, view = "auto";
   double fps = 30.0;
+  InputArgs input;
+  CollisionArgs collision;
 };
 
 int run(const SheetArgs& args) {
-  auto input = loadInput(args.file, args.animation);
+  auto input = loadInput(args.file, args.animation, args.input);
   if (!input) return kBadInput;
   const auto& [asset, animation] = *input;
-  if (animation < 0) {
-    std::cerr << "untangle: " << args.file << ": animations: the file has no animation to draw\n";
-    return kBadInput;
-  }
+  if (animation < 0) return fail(args.file + ": animations: the file has no animation to draw");
+  std::vector<std::filesystem::path> inputs = io::sourceFiles(asset);
   const Clip& clip = asset.animations[static_cast<size_t>(animation)];
+  if (auto frames = checkTimes(args.file, &clip, args.fps, 1); !frames) return fail(frames.error());  // bounds the frame count
   std::vector<SheetRow> rows = {{&clip, clip.keyTimes(), {}}};
   std::optional<std::pair<io::Asset, int>> other;
   if (!args.compare.empty()) {
-    other = loadInput(args.compare, clip.name.empty() ? args.animation : clip.name);
+    other = loadInput(args.compare, clip.name.empty() ? args.animation : clip.name, args.input);
     if (!other) return kBadInput;
+    for (auto& p : io::sourceFiles(other->first)) inputs.push_back(std::move(p));
     const Clip& solved = other->first.animations[static_cast<size_t>(other->second)];
     // Keys in the other file that the first does not have are its sub-keyframes.
     std::vector<double> subkeys;
@@ -38,18 +40,18 @@ int run(const SheetArgs& args) {
       if (!containsTime(rows[0].keyTimes, t)) subkeys.push_back(t);
     rows.push_back({&solved, rows[0].keyTimes, subkeys});
   }
-  auto setup = CollisionSetup::create(asset.character, {});
-  auto backend = makeMeshBackend(setup);
+  if (auto s = io::checkOutputPath(args.out, inputs); !s) return fail(s.error());
+  auto setup = makeSetup(args.file, asset.character, args.collision);
+  if (!setup) return kBadInput;
+  auto backend = makeBackend(args.collision.backend, setup);
   SheetOptions options;
   options.fps = args.fps;
   options.view = args.view;
   const Image image = renderSheet(*setup, *backend, rows, options);
-  if (auto s = writePng(args.out, image); !s) {
-    std::cerr << "untangle: " << s.error().message << "\n";
-    return kBadInput;
-  }
+  if (auto s = writePng(args.out, image, inputs); !s) return fail(s.error());
   std::cout << args.out << ": " << image.width << " x " << image.height << " px, " << sheetLayout(clip, options).times.size()
-            << " frames" << (rows.size() > 1 ? ", plain above, solved below" : "") << "\n";
+            << " frames" << (rows.size() > 1 ? ", plain above, solved below" : "") << ", colliding limbs red (backend "
+            << backend->name() << ")\n";
   return kOk;
 }
 
@@ -60,10 +62,12 @@ void addSheet(CLI::App& app, int& exitCode) {
   auto args = std::make_shared<SheetArgs>();
   cmd->add_option("FILE", args->file, ".gltf or .glb file")->required();
   cmd->add_option("--animation", args->animation, "animation name or index (default: the first)");
-  cmd->add_option("--fps", args->fps, "frame rate (default 30); long clips show every k-th frame, at most 48")->check(CLI::Range(0.001, 100000.0));
-  cmd->add_option("--out", args->out, "PNG to write (default sheet.png)");
+  cmd->add_option("--fps", args->fps, "frame rate; long clips show every k-th frame, at most 48")->check(CLI::Range(0.001, 100000.0) & kFinite);
+  cmd->add_option("-o,--output,--out", args->out, "PNG to write")->check(kPath);
   cmd->add_option("--compare", args->compare, "a second file (e.g. the solved one) drawn below, same animation");
   cmd->add_option("--view", args->view, "camera: auto (front three-quarters), front, side, top")->check(CLI::IsMember({"auto", "front", "side", "top"}));
+  addInputOptions(*cmd, args->input);
+  addCollisionOptions(*cmd, args->collision);
   cmd->callback([args, &exitCode] { exitCode = run(*args); });
 }
 

@@ -16,6 +16,7 @@ struct SolveArgs {
   int substeps = 4;
   int maxSubkeys = 32;
   bool inPlace = false;
+  InputArgs inputOptions;
   CollisionArgs collision;
 };
 

@@ -9,6 +9,8 @@ add_library(untangle_io
   src/save.cpp
   src/write_character.cpp
   src/writer.cpp
+  src/files.cpp
+  src/report.cpp
 )
 target_include_directories(untangle_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(untangle_io PUBLIC untangle_core PRIVATE nlohmann_json::nlohmann_json untangle_warnings)

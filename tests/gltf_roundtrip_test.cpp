@@ -54,7 +54,9 @@ TEST(RoundTrip, UnchangedClipSamplesIdenticallyAndKeepsTheDocument) {
     const int animation = asset->animations.empty() ? -1 : 0;
     const Clip clip = animation < 0 ? Clip{} : asset->animations[0];
     ASSERT_TRUE(io::save(*asset, animation, clip, out).ok());
-    auto again = io::load(out);
+    // A .gltf written to another folder reaches its input's external buffers through "../": to
+    // read it back is to ask for URIs outside its folder.
+    auto again = io::load(out, {.allowOutsideUris = true});
     ASSERT_TRUE(again.ok()) << again.error().message;
     ASSERT_EQ(again->animations.size(), asset->animations.size());
     for (size_t a = 0; a < asset->animations.size(); ++a) expectSameSamples(asset->animations[a], again->animations[a]);

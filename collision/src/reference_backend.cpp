@@ -31,10 +31,18 @@ std::unique_ptr<CollisionBackend> makeReferenceBackend(std::shared_ptr<const Col
   return std::make_unique<ReferenceBackend>(std::move(setup));
 }
 
+std::span<const BackendInfo> backendRegistry() {
+  static const BackendInfo backends[] = {
+      {"mesh", "Embree BVH per limb, edge rays, exact triangle confirmation (default)", makeMeshBackend},
+      {"capsule", "one capsule per limb: fast and approximate", makeCapsuleBackend},
+      {"reference", "every triangle pair whose bounds overlap, exact test: slow, the oracle", makeReferenceBackend},
+  };
+  return backends;
+}
+
 std::unique_ptr<CollisionBackend> makeBackend(std::string_view name, std::shared_ptr<const CollisionSetup> setup) {
-  if (name == "reference") return makeReferenceBackend(std::move(setup));
-  if (name == "mesh") return makeMeshBackend(std::move(setup));
-  if (name == "capsule") return makeCapsuleBackend(std::move(setup));
+  for (const BackendInfo& b : backendRegistry())
+    if (b.name == name) return b.make(std::move(setup));
   return nullptr;
 }
 

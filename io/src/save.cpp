@@ -2,6 +2,7 @@
 #include <algorithm>
 
 #include "document.h"
+#include "untangle/io/files.h"
 #include "untangle/io/gltf.h"
 #include "writer.h"
 
@@ -59,15 +60,16 @@ std::pair<int, int> addTrackData(DocumentBuilder& builder, const Track& track, i
 // Relative URIs of buffers and images point at files beside the input; when the output goes to
 // another folder they are rewritten to reach the same files from there.
 void rebaseUris(json& j, const std::filesystem::path& from, const std::filesystem::path& to) {
-  const auto fromDir = std::filesystem::absolute(from).parent_path(), toDir = std::filesystem::absolute(to).parent_path();
-  if (std::filesystem::equivalent(fromDir, toDir)) return;
+  std::error_code e1, e2;
+  const auto fromDir = std::filesystem::absolute(from, e1).parent_path(), toDir = std::filesystem::absolute(to, e2).parent_path();
+  if (e1 || e2 || fromDir.lexically_normal() == toDir.lexically_normal()) return;
   for (const char* kind : {"buffers", "images"}) {
     if (!j.contains(kind) || !j[kind].is_array()) continue;
     for (auto& item : j[kind]) {
       if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) continue;
       const std::string uri = item["uri"].get<std::string>();
       if (uri.rfind("data:", 0) == 0 || uri.find("://") != std::string::npos || (!uri.empty() && uri[0] == '/')) continue;
-      item["uri"] = std::filesystem::relative(fromDir / uri, toDir).generic_string();
+      item["uri"] = (fromDir / uri).lexically_normal().lexically_relative(toDir).generic_string();
     }
   }
 }
@@ -113,11 +115,36 @@ void writeTracks(const Document& doc, const std::vector<int>& gltfNode, const Cl
 
 }  // namespace
 
-Status save(const Asset& asset, int animation, const Clip& clip, const std::filesystem::path& out, const SaveOptions& options) {
+std::vector<std::filesystem::path> sourceFiles(const Asset& asset) {
+  std::vector<std::filesystem::path> files = {asset.path};
+  const json& j = asset.document->json;
+  for (const char* kind : {"buffers", "images"}) {
+    if (!j.contains(kind) || !j[kind].is_array()) continue;
+    for (const auto& item : j[kind])
+      if (item.is_object() && item.contains("uri") && item["uri"].is_string()) {
+        const std::string uri = item["uri"].get<std::string>();
+        if (uri.rfind("data:", 0) != 0 && uri.find("://") == std::string::npos) files.push_back(asset.path.parent_path() / decodeUri(uri));
+      }
+  }
+  return files;
+}
+
+std::vector<std::filesystem::path> reservedFor(const Asset& asset, const SaveOptions& options) {
+  std::vector<std::filesystem::path> reserved = sourceFiles(asset);
+  if (options.inPlace) reserved.erase(reserved.begin());  // the input itself may be replaced, its buffers never
+  return reserved;
+}
+
+Result<OutputFile> saveFile(const Asset& asset, int animation, const Clip& clip, const std::filesystem::path& out,
+                            const SaveOptions& options) {
   const Document& doc = *asset.document;
-  std::error_code ec;
-  if (!options.inPlace && std::filesystem::equivalent(asset.path, out, ec))
+  // A .glb is written as GLB bytes, a .gltf as JSON text: a name that says otherwise is refused.
+  const std::string ext = out.extension().string();
+  if ((doc.binary && ext == ".gltf") || (!doc.binary && ext == ".glb"))
+    return Error{out.string() + ": the input " + asset.path.string() + " is " + (doc.binary ? "binary glTF; name the output .glb" : "glTF JSON; name the output .gltf")};
+  if (!options.inPlace && sameFile(out, asset.path))
     return Error{out.string() + ": is the input file; choose another output or pass --in-place"};
+  if (auto s = checkOutputPath(out, reservedFor(asset, options)); !s) return s.error();
   json j = doc.json;
   // New data goes after the GLB's own binary chunk (buffers[0] without a uri), else into a new
   // data-URI buffer.
@@ -158,7 +185,13 @@ Status save(const Asset& asset, int animation, const Clip& clip, const std::file
   }
   rebaseUris(j, asset.path, out);
   if (doc.binary && !intoChunk) bin = doc.bin;  // the BIN chunk as it was
-  return writeAtomically(out, serialize(j, bin, doc.binary));
+  return OutputFile{out, serialize(j, bin, doc.binary)};
+}
+
+Status save(const Asset& asset, int animation, const Clip& clip, const std::filesystem::path& out, const SaveOptions& options) {
+  auto file = saveFile(asset, animation, clip, out, options);
+  if (!file) return file.error();
+  return writeFiles({&*file, 1}, reservedFor(asset, options));
 }
 
 }  // namespace untangle::io

@@ -4,8 +4,6 @@
 
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <system_error>
 
 #include <tiny_gltf.h>
 
@@ -133,34 +131,8 @@ std::vector<uint8_t> serialize(const nlohmann::ordered_json& json, const std::ve
 }
 
 Status writeAtomically(const std::filesystem::path& out, const std::vector<uint8_t>& bytes) {
-  std::filesystem::path tmp = out;
-  tmp += ".untangle-tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) return Error{out.string() + ": cannot write (the folder must exist and be writable)"};
-    f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    f.close();
-    if (!f) {
-      std::error_code ignored;
-      std::filesystem::remove(tmp, ignored);
-      return Error{out.string() + ": write failed"};
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, out, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    return Error{out.string() + ": cannot replace the file: " + ec.message()};
-  }
-  return Ok{};
-}
-
-}  // namespace untangle::io
-
-namespace untangle::io {
-
-Status writeTextFile(const std::filesystem::path& out, const std::string& text) {
-  return writeAtomically(out, std::vector<uint8_t>(text.begin(), text.end()));
+  const OutputFile file{out, bytes};
+  return writeFiles({&file, 1});
 }
 
 }  // namespace untangle::io

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <memory>
+#include <span>
 #include <string_view>
 
 #include "untangle/collision/setup.h"
@@ -16,7 +17,16 @@ std::unique_ptr<CollisionBackend> makeReferenceBackend(std::shared_ptr<const Col
 std::unique_ptr<CollisionBackend> makeMeshBackend(std::shared_ptr<const CollisionSetup> setup);
 std::unique_ptr<CollisionBackend> makeCapsuleBackend(std::shared_ptr<const CollisionSetup> setup);
 
-/// By name ("mesh", "capsule", "reference"); null for an unknown name.
+/// One backend as the command line and the benchmarks offer it.
+struct BackendInfo {
+  std::string_view name;     ///< what --backend takes
+  std::string_view summary;  ///< one line for help texts
+  std::unique_ptr<CollisionBackend> (*make)(std::shared_ptr<const CollisionSetup> setup);
+};
+/// Every backend, the default (mesh) first. Adding a backend here adds it to every command.
+std::span<const BackendInfo> backendRegistry();
+
+/// By name (a backendRegistry() entry); null for an unknown name.
 std::unique_ptr<CollisionBackend> makeBackend(std::string_view name, std::shared_ptr<const CollisionSetup> setup);
 
 }  // namespace untangle

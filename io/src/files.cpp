@@ -1,0 +1,199 @@
+// Output files: checked paths, exclusive temporary files, all-or-nothing renames (files.h).
+#include "untangle/io/files.h"
+
+#include <array>
+#include <atomic>
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <mutex>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace untangle::io {
+namespace fs = std::filesystem;
+namespace {
+
+std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string lastError() { return std::strerror(errno); }
+
+// Temporary files being written, removed by the SIGINT/SIGTERM/SIGHUP handler. A fixed table of
+// fixed buffers: the handler may only call async-signal-safe functions (unlink, signal, raise).
+constexpr size_t kPendingSlots = 64;
+constexpr size_t kPathBytes = 4096;
+std::array<std::array<char, kPathBytes>, kPendingSlots> gPending{};
+std::array<std::atomic<bool>, kPendingSlots> gPendingUsed{};
+
+extern "C" void removePendingAndExit(int signal) {
+  for (size_t i = 0; i < kPendingSlots; ++i)
+    if (gPendingUsed[i].load()) ::unlink(gPending[i].data());
+  std::signal(signal, SIG_DFL);  // then die of the signal as the process would have
+  std::raise(signal);
+}
+
+// Installs the handler once, for signals whose disposition is still the default (a program that
+// handles them itself keeps its handler).
+void installSignalCleanup() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    for (int s : {SIGINT, SIGTERM, SIGHUP}) {
+      struct sigaction old {};
+      if (::sigaction(s, nullptr, &old) != 0 || old.sa_handler != SIG_DFL) continue;
+      struct sigaction act {};
+      act.sa_handler = removePendingAndExit;
+      sigemptyset(&act.sa_mask);
+      ::sigaction(s, &act, nullptr);
+    }
+  });
+}
+
+// A temporary file beside its target, registered for removal on a signal until released.
+class TempFile {
+ public:
+  TempFile() = default;
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  ~TempFile() { discard(); }
+
+  Status create(const fs::path& target) {
+    // The name starts with a dot and is cut short so that a long target name still fits NAME_MAX.
+    const std::string base = target.filename().string().substr(0, 100);
+    path_ = (target.parent_path().empty() ? fs::path(".") : target.parent_path()) / ("." + base + ".untangle-XXXXXX");
+    std::string name = path_.string();
+    if (name.size() >= kPathBytes) return Error{target.string() + ": cannot write: the path is too long"};
+    for (size_t i = 0; i < kPendingSlots && slot_ < 0; ++i) {
+      bool expected = false;
+      if (gPendingUsed[i].load() || !gPendingUsed[i].compare_exchange_strong(expected, true)) continue;
+      slot_ = static_cast<int>(i);
+    }
+    fd_ = ::mkstemp(name.data());  // O_CREAT | O_EXCL, mode 0600: never an existing file or link
+    if (fd_ < 0) {
+      releaseSlot();
+      return Error{target.string() + ": cannot write: " + lastError()};
+    }
+    path_ = name;
+    if (slot_ >= 0) {
+      std::memcpy(gPending[static_cast<size_t>(slot_)].data(), name.c_str(), name.size() + 1);
+      gPendingUsed[static_cast<size_t>(slot_)].store(true);
+    }
+    return Ok{};
+  }
+
+  // Writes `bytes` and gives the file `target`'s permissions (and owner, where allowed) when the
+  // target exists, else those of a new file under the process umask.
+  Status write(const fs::path& target, const std::vector<uint8_t>& bytes) {
+    for (size_t done = 0; done < bytes.size();) {
+      const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) return Error{target.string() + ": cannot write: " + lastError()};
+      done += static_cast<size_t>(n);
+    }
+    struct stat existing {};
+    if (::stat(target.c_str(), &existing) == 0) {
+      if (::fchown(fd_, existing.st_uid, existing.st_gid) != 0) {
+        // Not the owner's to give (not root): the file becomes ours, as any editor's save would.
+      }
+      ::fchmod(fd_, existing.st_mode & 07777);
+    } else {
+      ::fchmod(fd_, 0666 & ~processUmask());
+    }
+    const int fd = fd_;
+    fd_ = -1;
+    if (::close(fd) != 0) return Error{target.string() + ": cannot write: " + lastError()};
+    return Ok{};
+  }
+
+  Status renameTo(const fs::path& target) {
+    if (::rename(path_.c_str(), target.c_str()) != 0) return Error{target.string() + ": cannot replace the file: " + lastError()};
+    path_.clear();
+    releaseSlot();
+    return Ok{};
+  }
+
+ private:
+  static mode_t processUmask() {
+    static const mode_t mask = [] {  // read once: umask can only be read by setting it
+      const mode_t m = ::umask(022);
+      ::umask(m);
+      return m;
+    }();
+    return mask;
+  }
+  void releaseSlot() {
+    if (slot_ >= 0) gPendingUsed[static_cast<size_t>(slot_)].store(false);
+    slot_ = -1;
+  }
+  void discard() {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+    if (!path_.empty()) ::unlink(path_.c_str());
+    path_.clear();
+    releaseSlot();
+  }
+
+  fs::path path_;
+  int fd_ = -1;
+  int slot_ = -1;
+};
+
+}  // namespace
+
+bool sameFile(const fs::path& a, const fs::path& b) {
+  struct stat sa {}, sb {};
+  const bool ea = ::stat(a.c_str(), &sa) == 0, eb = ::stat(b.c_str(), &sb) == 0;
+  if (ea && eb) return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+  if (ea || eb) return false;
+  std::error_code e1, e2;
+  const fs::path ca = fs::weakly_canonical(a, e1), cb = fs::weakly_canonical(b, e2);
+  return !e1 && !e2 && ca == cb;
+}
+
+Status checkOutputPath(const fs::path& out, std::span<const fs::path> reserved) {
+  if (out.empty()) return Error{"untangle: an output path is empty"};
+  const std::string name = out.string();
+  if (!out.has_filename()) return Error{name + ": names a folder, not a file"};
+  struct stat st {};
+  if (::lstat(out.c_str(), &st) == 0) {
+    if (S_ISLNK(st.st_mode))
+      return Error{name + ": is a symbolic link; untangle does not write through links (name the file itself, or another path)"};
+    if (S_ISDIR(st.st_mode)) return Error{name + ": is a folder, not a file"};
+    if (!S_ISREG(st.st_mode)) return Error{name + ": is not a regular file (a device, FIFO or socket); it is not replaced"};
+  } else if (errno != ENOENT) {
+    return Error{name + ": cannot write: " + lastError()};
+  }
+  const fs::path folder = out.parent_path().empty() ? fs::path(".") : out.parent_path();
+  struct stat fst {};
+  if (::stat(folder.c_str(), &fst) != 0 || !S_ISDIR(fst.st_mode))
+    return Error{name + ": the folder " + quoted(folder) + " does not exist"};
+  if (::access(folder.c_str(), W_OK) != 0) return Error{name + ": the folder " + quoted(folder) + " is not writable: " + lastError()};
+  for (const fs::path& r : reserved)
+    if (sameFile(out, r)) return Error{name + ": is the same file as " + quoted(r) + ", which this run reads or writes; choose another output"};
+  return Ok{};
+}
+
+Status writeFiles(std::span<const OutputFile> files, std::span<const fs::path> reserved) {
+  for (size_t i = 0; i < files.size(); ++i) {
+    std::vector<fs::path> others(reserved.begin(), reserved.end());
+    for (size_t k = 0; k < files.size(); ++k)
+      if (k != i) others.push_back(files[k].path);
+    if (auto s = checkOutputPath(files[i].path, others); !s) return s;
+  }
+  installSignalCleanup();
+  std::vector<TempFile> temps(files.size());
+  for (size_t i = 0; i < files.size(); ++i) {
+    if (auto s = temps[i].create(files[i].path); !s) return s;
+    if (auto s = temps[i].write(files[i].path, files[i].bytes); !s) return s;
+  }
+  for (size_t i = 0; i < files.size(); ++i)
+    if (auto s = temps[i].renameTo(files[i].path); !s) return s;
+  return Ok{};
+}
+
+Status writeTextFile(const fs::path& out, const std::string& text, std::span<const fs::path> reserved) {
+  const OutputFile file{out, {text.begin(), text.end()}};
+  return writeFiles({&file, 1}, reserved);
+}
+
+}  // namespace untangle::io

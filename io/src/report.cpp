@@ -1,0 +1,115 @@
+#include "untangle/io/report.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+namespace untangle::io {
+namespace {
+
+using json = nlohmann::ordered_json;
+
+std::string text(const json& j) { return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n"; }
+
+// Limb names per node, "" for nodes that are not limbs.
+std::vector<std::string> limbNames(const Character& c, const LimbTree& tree) {
+  std::vector<std::string> names(static_cast<size_t>(c.skeleton.nodeCount()));
+  for (int limb : tree.limbs()) names[static_cast<size_t>(limb)] = c.limbName(limb);
+  return names;
+}
+
+// A pair's names in alphabetical order (as the scenarios' checker prints them).
+json pairJson(const std::vector<std::string>& names, const LimbPair& p) {
+  const std::string& a = names[static_cast<size_t>(p.a)];
+  const std::string& b = names[static_cast<size_t>(p.b)];
+  return a <= b ? json{a, b} : json{b, a};
+}
+
+json collisionsJson(const Character& c, std::span<const double> times, std::span<const std::vector<LimbPair>> perSample, int substeps) {
+  const LimbTree tree = c.limbTree();
+  const std::vector<std::string> names = limbNames(c, tree);
+  long long collisions = 0, colliding = 0;
+  json samples = json::array();
+  for (size_t s = 0; s < perSample.size(); ++s) {
+    if (perSample[s].empty()) continue;
+    ++colliding;
+    collisions += static_cast<long long>(perSample[s].size());
+    json pairs = json::array();
+    for (const LimbPair& p : perSample[s]) {
+      json members = json::array();  // named by their last limb
+      for (const auto& member : tree.members())
+        if (LimbTree::positionInMember(member, p.a) >= 0 || LimbTree::positionInMember(member, p.b) >= 0)
+          members.push_back(names[static_cast<size_t>(member.back())]);
+      pairs.push_back({{"limbs", pairJson(names, p)}, {"members", members}});
+    }
+    samples.push_back({{"sample", s}, {"frame", static_cast<double>(s) / substeps}, {"time", times[s]}, {"pairs", pairs}});
+  }
+  json periods = json::array();
+  for (const IntersectionPeriod& p : intersectionPeriods(perSample))
+    periods.push_back({{"limbs", pairJson(names, p.pair)}, {"from", times[static_cast<size_t>(p.first)]},
+                       {"to", times[static_cast<size_t>(p.last)]}, {"samples", p.length()}});
+  return {{"samples", perSample.size()}, {"colliding_samples", colliding}, {"collisions", collisions},
+          {"periods", periods}, {"colliding", samples}};
+}
+
+json detectionJson(const DetectionInfo& d) {
+  return {{"fps", d.fps}, {"substeps", d.substeps}, {"backend", d.backend}, {"skin", d.skin}, {"ignored", d.ignored}};
+}
+
+json correctionJson(const Character& c, const Correction& k) {
+  const LimbTree tree = c.limbTree();
+  const std::vector<std::string> names = limbNames(c, tree);
+  json fixed = json::array(), changed = json::array();
+  for (int f : k.fixedLimbs) fixed.push_back(names[static_cast<size_t>(f)]);
+  for (int j : k.changedJoints) changed.push_back(c.skeleton.node(j).name);
+  const json member = k.member < 0 ? json() : json(names[static_cast<size_t>(tree.members()[static_cast<size_t>(k.member)].back())]);
+  return {{"time", k.inReach ? json(k.time) : json()},
+          {"frame", k.inReach ? json(k.frame) : json()},
+          {"period", {{"limbs", pairJson(names, k.pair)}, {"from", k.periodFrom}, {"to", k.periodTo}}},
+          {"member", member},
+          {"starting_limb", k.startLimb < 0 ? json() : json(names[static_cast<size_t>(k.startLimb)])},
+          {"fixed_limbs", fixed},
+          {"candidates_tried", k.candidatesTried},
+          {"changed_joints", changed},
+          {"result", k.success ? "sub-keyframe" : k.inReach ? "failed" : "no frame in reach"},
+          {"reason", k.reason.empty() ? json() : json(k.reason)}};
+}
+
+}  // namespace
+
+std::string checkReport(const std::string& file, const Character& character, const Clip* clip, const DetectionInfo& detection,
+                        std::span<const double> times, std::span<const std::vector<LimbPair>> perSample) {
+  json report = {{"file", file}, {"animation", clip ? json(clip->name) : json()}};
+  report.update(detectionJson(detection));
+  report.update(collisionsJson(character, times, perSample, detection.substeps));
+  return text(report);
+}
+
+std::string solveReport(const Character& c, const Clip& plain, const PlanResult& r, const MotionDeviation& quality,
+                        const SolveReportInfo& info) {
+  json options = {{"animation", plain.name}};
+  options.update(detectionJson(info.detection));
+  options["interpolation"] = info.interpolation;
+  options["max_subkeys"] = info.maxSubkeys;
+  options["limits"] = info.limits.empty() ? "as the file gives (joints without limits: free within max_free_turn_deg)" : info.limits;
+  options["max_free_turn_deg"] = info.maxFreeTurnDeg;
+  json corrections = json::array();
+  for (const Correction& k : r.corrections) corrections.push_back(correctionJson(c, k));
+  json subkeys = json::array();
+  const double fps = info.detection.fps;
+  for (double t : r.subkeyTimes) subkeys.push_back({{"time", t}, {"frame", std::lround((t - r.times.front()) * fps)}});
+  const json report = {
+      {"input", info.input}, {"output", info.output}, {"options", options},
+      {"before", collisionsJson(c, r.times, r.before, info.detection.substeps)},
+      {"corrections", corrections},
+      {"subkeyframes", subkeys},
+      {"after", collisionsJson(c, r.times, r.after, info.detection.substeps)},
+      {"collision_free", r.collisionFree()},
+      {"quality", {{"max_joint_angle_change_deg", quality.maxAngleDeg}, {"mean_joint_angle_change_deg", quality.meanAngleDeg},
+                   {"max_joint_displacement_m", quality.maxDisplacement}}},
+      {"timings", {{"plan_ms", info.planMs}, {"total_ms", info.totalMs}}}};
+  return text(report);
+}
+
+}  // namespace untangle::io
