@@ -2,16 +2,10 @@
 
 #include <cmath>
 
+#include "untangle/core/posed_geometry.h"
+
 namespace untangle {
 namespace {
-
-// Stored position plus morph target deltas.
-Vec3 morphed(const MeshInstance& m, const std::vector<double>& weights, size_t v) {
-  Vec3 p(m.mesh.positions[v]);
-  for (size_t t = 0; t < weights.size() && t < m.morphTargets.size(); ++t)
-    if (weights[t] != 0.0) p += weights[t] * Vec3(m.morphTargets[t][v]);
-  return p;
-}
 
 // σ = |det|^(1/3) when the linear part is a rotation times a uniform scale, else −1.
 double similarityScale(const Mat4& m) {
@@ -28,17 +22,10 @@ double similarityScale(const Mat4& m) {
 
 void offsetAlongNormals(const MeshInstance& mesh, std::span<const uint32_t> weld, std::span<Vec3> positions,
                         std::span<const double> distance) {
-  std::vector<Vec3> sum(positions.size(), Vec3(0.0));
-  const auto& idx = mesh.mesh.indices;
-  for (size_t t = 0; t + 2 < idx.size(); t += 3) {
-    const Vec3 n = glm::cross(positions[idx[t + 1]] - positions[idx[t]], positions[idx[t + 2]] - positions[idx[t]]);
-    for (size_t k = 0; k < 3; ++k) sum[weld[idx[t + k]]] += n;
-  }
+  const std::vector<Vec3> normals = vertexNormals(mesh.mesh.indices, weld, positions);
   for (size_t v = 0; v < positions.size(); ++v) {
-    const Vec3& s = sum[weld[v]];
-    const double len = glm::length(s);
-    if (len == 0.0) continue;
-    positions[v] -= (distance.size() == 1 ? distance[0] : distance[v]) * (s / len);
+    if (normals[v] == Vec3(0.0)) continue;  // a zero sum: no normal, the vertex stays
+    positions[v] -= (distance.size() == 1 ? distance[0] : distance[v]) * normals[v];
   }
 }
 
@@ -63,7 +50,7 @@ void PosedMeshes::setPose(std::span<const Mat4> world, const Pose* pose) {
       s.jointMoved.assign(m.joints.size(), all);
       s.jointStale.resize(m.joints.size(), true);
       for (size_t j = 0; j < m.joints.size(); ++j) {
-        const Mat4 jm = world[static_cast<size_t>(m.joints[j])] * m.inverseBind[j];
+        const Mat4 jm = skinningMatrix(m, world, j);
         if (jm != s.joints[j]) moved = true, s.joints[j] = jm, s.jointMoved[j] = true;
         if (s.jointMoved[j]) s.jointStale[j] = true;
       }
@@ -84,10 +71,7 @@ void PosedMeshes::setBindPose() {
   std::vector<Mat4> rest(static_cast<size_t>(skeleton.nodeCount()));
   computeWorld(skeleton, Pose::rest(skeleton), rest);
   restJoints_.assign(state_.size(), {});
-  for (size_t i = 0; i < state_.size(); ++i) {
-    const MeshInstance& m = setup_.character().meshes[i];
-    for (size_t j = 0; j < m.joints.size(); ++j) restJoints_[i].push_back(rest[static_cast<size_t>(m.joints[j])] * m.inverseBind[j]);
-  }
+  for (size_t i = 0; i < state_.size(); ++i) skinningMatrices(setup_.character().meshes[i], rest, restJoints_[i]);
   for (State& s : state_) {
     s.bind = true;
     s.allStale = true;
@@ -103,7 +87,7 @@ void PosedMeshes::updateLocal(int instance, double sigma) {
   if (s.localValid && (skin_ == 0.0 || std::abs(s.localSigma - sigma) <= 1e-9 * sigma)) return;
   const MeshInstance& m = setup_.character().meshes[static_cast<size_t>(instance)];
   s.local.resize(m.mesh.positions.size());
-  for (size_t v = 0; v < s.local.size(); ++v) s.local[v] = morphed(m, s.weights, v);
+  for (size_t v = 0; v < s.local.size(); ++v) s.local[v] = morphedPosition(m, s.weights, v);
   if (skin_ > 0.0) {
     const double d = skin_ / sigma;
     offsetAlongNormals(m, setup_.weld(instance), s.local, std::span(&d, 1));
@@ -139,11 +123,7 @@ void PosedMeshes::computeSkinned(int instance) {
       for (uint32_t i = m.influenceStart[v]; i < m.influenceStart[v + 1] && !stale; ++i) stale = s.jointStale[m.influenceJoint[i]];
       if (!stale) continue;
     }
-    const Vec4 p(morphed(m, s.weights, v), 1.0);
-    Vec3 q(0.0);
-    for (uint32_t i = m.influenceStart[v]; i < m.influenceStart[v + 1]; ++i)
-      q += static_cast<double>(m.influenceWeight[i]) * Vec3(s.joints[m.influenceJoint[i]] * p);
-    s.world[v] = q;
+    s.world[v] = skinVertex(m, s.joints, v, morphedPosition(m, s.weights, v));
   }
   s.allStale = false;
   std::fill(s.jointStale.begin(), s.jointStale.end(), false);
@@ -163,12 +143,8 @@ void PosedMeshes::computeBind(int instance) {
   if (skin_ <= 0.0) return;
   std::vector<double> distance(s.world.size(), skin_);
   if (m.skinned()) {
-    for (size_t v = 0; v < s.world.size(); ++v) {
-      Mat4 sum(0.0);
-      for (uint32_t i = m.influenceStart[v]; i < m.influenceStart[v + 1]; ++i)
-        sum += static_cast<double>(m.influenceWeight[i]) * restJoints_[static_cast<size_t>(instance)][m.influenceJoint[i]];
-      distance[v] /= std::cbrt(std::abs(glm::determinant(Mat3(sum))));
-    }
+    for (size_t v = 0; v < s.world.size(); ++v)
+      distance[v] /= std::cbrt(std::abs(glm::determinant(Mat3(blendedSkinningMatrix(m, restJoints_[static_cast<size_t>(instance)], v)))));
   }
   offsetAlongNormals(m, setup_.weld(instance), s.world, distance);
 }
@@ -188,7 +164,7 @@ std::span<const Vec3> PosedMeshes::positions(int instance) {
     for (size_t v = 0; v < s.local.size(); ++v) s.world[v] = transformPoint(s.matrix, s.local[v]);
   } else {
     s.world.resize(m.mesh.positions.size());
-    for (size_t v = 0; v < s.world.size(); ++v) s.world[v] = transformPoint(s.matrix, morphed(m, s.weights, v));
+    for (size_t v = 0; v < s.world.size(); ++v) s.world[v] = transformPoint(s.matrix, morphedPosition(m, s.weights, v));
     if (skin_ > 0.0) {
       const double d = (glm::determinant(Mat3(s.matrix)) < 0.0 ? -1.0 : 1.0) * skin_;  // mirrored: sum negated
       offsetAlongNormals(m, setup_.weld(instance), s.world, std::span(&d, 1));

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "untangle/core/pose.h"
+#include "untangle/core/posed_geometry.h"
 
 namespace untangle {
 namespace {
@@ -184,8 +185,7 @@ Character makeSkinnedHumanoid(int segments) {
     for (int c = 0; c < skeleton.nodeCount(); ++c)
       if (skeleton.parent(c) == own && rigid.limits[static_cast<size_t>(c)].dofCount() > 0)
         neighbours.emplace_back(c, Vec3(world[static_cast<size_t>(c)][3]));
-    for (const glm::vec3& local : limb.mesh.positions) {
-      const Vec3 p = transformPoint(world[static_cast<size_t>(own)], Vec3(local));
+    for (const Vec3& p : posedPositions(limb, world)) {  // the rigid limb at rest: the bind pose
       skin.mesh.positions.emplace_back(p);
       double ownWeight = 1.0;
       for (const auto& [other, centre] : neighbours) {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <set>
 
+#include "untangle/core/posed_geometry.h"
+
 namespace untangle {
 namespace {
 
@@ -26,8 +28,7 @@ Pose keyPose(const Character& h, const ScenarioKey& key) {
     if (it == key.bones.end()) continue;
     computeWorld(s, pose, world);
     const int parent = s.parent(node);
-    const Mat3 p = parent < 0 ? Mat3(1.0) : Mat3(world[static_cast<size_t>(parent)]);
-    const Quat parentRotation = glm::quat_cast(Mat3(glm::normalize(p[0]), glm::normalize(p[1]), glm::normalize(p[2])));
+    const Quat parentRotation = parent < 0 ? Quat(1, 0, 0, 0) : rotationOf(world[static_cast<size_t>(parent)]);
     const Vec3 target = glm::conjugate(parentRotation) * glm::normalize(it->direction);  // in the parent's frame
     const Vec3 bone = s.node(node).rest.rotation * boneDirection(s, node);
     Quat local = axisAngle(target, radians(it->twist)) * swingBetween(bone, target) * s.node(node).rest.rotation;
@@ -46,9 +47,7 @@ Pose keyPose(const Character& h, const ScenarioKey& key) {
     }
     const JointLimits& limits = h.limits[static_cast<size_t>(node)];
     if (!limits.isFree()) {  // onto the joint's axes: the nearest reachable direction
-      std::array<double, 3> angles = limits.angles(glm::conjugate(s.node(node).rest.rotation) * local);
-      for (int k = limits.dofCount(); k < 3; ++k) angles[static_cast<size_t>(k)] = 0.0;
-      local = s.node(node).rest.rotation * limits.rotation(angles);
+      local = s.node(node).rest.rotation * projectOntoAxes(limits, glm::conjugate(s.node(node).rest.rotation) * local);
     }
     pose.rotations[static_cast<size_t>(node)] = glm::normalize(local);
   }

@@ -23,11 +23,6 @@ std::array<double, 3> eulerXyz(const Mat3& m) {
   return {std::atan2(-m[2][1], m[2][2]), b, std::atan2(-m[1][0], m[0][0])};
 }
 
-Vec3 anyPerpendicular(const Vec3& a) {
-  const Vec3 helper = std::abs(a.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
-  return glm::normalize(glm::cross(a, helper));
-}
-
 // How far `angles` lie outside the box of `limits` (0 inside), squared radians.
 double excess(const JointLimits& limits, const std::array<double, 3>& angles) {
   double e = 0.0;

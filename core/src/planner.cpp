@@ -5,12 +5,10 @@
 #include <limits>
 #include <optional>
 
+#include "untangle/core/posed_geometry.h"
+
 namespace untangle {
 namespace {
-Quat rotationOf(const Mat4& m) {
-  return glm::quat_cast(Mat3(glm::normalize(Vec3(m[0])), glm::normalize(Vec3(m[1])), glm::normalize(Vec3(m[2]))));
-}
-
 // For each limb, the point of its rest geometry farthest from its joint, in the limb's frame: the
 // end point E of a leaf limb (DESIGN.md "Words").
 std::vector<Vec3> leafTips(const Character& c) {
@@ -19,20 +17,12 @@ std::vector<Vec3> leafTips(const Character& c) {
   std::vector<Vec3> tip(rest.size(), Vec3(0.0));
   std::vector<double> best(rest.size(), -1.0);
   for (const MeshInstance& m : c.meshes) {
+    const std::vector<Vec3> posed = posedPositions(m, rest);  // stored positions: morph weights not applied
     for (size_t t = 0; t < m.triangleLimb.size(); ++t) {
       const size_t limb = static_cast<size_t>(m.triangleLimb[t]);
       const Mat4 toLimb = glm::inverse(rest[limb]);
       for (size_t k = 0; k < 3; ++k) {
-        const uint32_t v = m.mesh.indices[3 * t + k];
-        Vec3 p(0.0);
-        if (m.skinned()) {
-          for (uint32_t i = m.influenceStart[v]; i < m.influenceStart[v + 1]; ++i)
-            p += static_cast<double>(m.influenceWeight[i]) *
-                 transformPoint(rest[static_cast<size_t>(m.joints[m.influenceJoint[i]])] * m.inverseBind[m.influenceJoint[i]], Vec3(m.mesh.positions[v]));
-        } else {
-          p = transformPoint(rest[static_cast<size_t>(m.node)], Vec3(m.mesh.positions[v]));
-        }
-        const Vec3 local = transformPoint(toLimb, p);
+        const Vec3 local = transformPoint(toLimb, posed[m.mesh.indices[3 * t + k]]);
         if (glm::length(local) > best[limb]) best[limb] = glm::length(local), tip[limb] = local;
       }
     }
@@ -203,7 +193,7 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
   } else {
     u /= span;
   }
-  const Vec3 v = glm::normalize(glm::cross(u, std::abs(u.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0))), w = glm::cross(u, v);
+  const Vec3 v = anyPerpendicular(u), w = glm::cross(u, v);
   struct Sample {
     double score;
     Vec3 point;
@@ -235,9 +225,7 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
     const Quat swing = swingBetween(from, glm::normalize(sample.point - b));
     Quat local = glm::normalize(glm::conjugate(parentRotation) * swing * parentRotation * current);
     if (!limits.isFree()) {
-      std::array<double, 3> angles = limits.angles(glm::conjugate(rest) * local);
-      for (int k = limits.dofCount(); k < 3; ++k) angles[static_cast<size_t>(k)] = 0.0;  // onto the joint's axes
-      const Quat offset = limits.rotation(angles);
+      const Quat offset = projectOntoAxes(limits, glm::conjugate(rest) * local);
       if (!limits.contains(offset)) continue;
       local = glm::normalize(rest * offset);
     }

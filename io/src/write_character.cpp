@@ -1,6 +1,7 @@
 // A Character built in code (the humanoid) written as a new glTF file.
 #include "document.h"
 #include "limits_extras.h"
+#include "untangle/core/posed_geometry.h"
 #include "untangle/io/gltf.h"
 #include "writer.h"
 
@@ -9,20 +10,15 @@ namespace {
 
 using json = nlohmann::ordered_json;
 
-// Smooth vertex normals: area-weighted face normals summed over vertices at one position.
-std::vector<float> vertexNormals(const TriangleMesh& mesh) {
-  const std::vector<uint32_t> weld = weldByPosition(mesh.positions);
-  std::vector<glm::dvec3> sum(mesh.positions.size(), glm::dvec3(0.0));
-  for (size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
-    const glm::dvec3 a(mesh.positions[mesh.indices[t]]), b(mesh.positions[mesh.indices[t + 1]]), c(mesh.positions[mesh.indices[t + 2]]);
-    const glm::dvec3 n = glm::cross(b - a, c - a);
-    for (size_t k = 0; k < 3; ++k) sum[weld[mesh.indices[t + k]]] += n;
-  }
+// NORMAL: the smooth vertex normals of the stored positions (core's vertexNormals, the ones the
+// skin offset uses), +Y where a vertex has none.
+std::vector<float> normalsOf(const TriangleMesh& mesh) {
+  const std::vector<Vec3> positions(mesh.positions.begin(), mesh.positions.end());
+  const std::vector<Vec3> normals = vertexNormals(mesh.indices, weldByPosition(mesh.positions), positions);
   std::vector<float> out;
-  out.reserve(mesh.positions.size() * 3);
-  for (size_t v = 0; v < mesh.positions.size(); ++v) {
-    const glm::dvec3 s = sum[weld[v]];
-    const glm::dvec3 n = glm::length(s) > 0.0 ? glm::normalize(s) : glm::dvec3(0, 1, 0);
+  out.reserve(normals.size() * 3);
+  for (const Vec3& normal : normals) {
+    const Vec3 n = normal == Vec3(0.0) ? Vec3(0, 1, 0) : normal;
     out.insert(out.end(), {static_cast<float>(n.x), static_cast<float>(n.y), static_cast<float>(n.z)});
   }
   return out;
@@ -36,7 +32,7 @@ json primitiveOf(DocumentBuilder& builder, const MeshInstance& inst) {
   for (const glm::vec3& p : mesh.positions) positions.insert(positions.end(), {p.x, p.y, p.z});
   json attributes;
   attributes["POSITION"] = builder.addFloats(positions, n, "VEC3", true, TINYGLTF_TARGET_ARRAY_BUFFER);
-  attributes["NORMAL"] = builder.addFloats(vertexNormals(mesh), n, "VEC3", false, TINYGLTF_TARGET_ARRAY_BUFFER);
+  attributes["NORMAL"] = builder.addFloats(normalsOf(mesh), n, "VEC3", false, TINYGLTF_TARGET_ARRAY_BUFFER);
   if (inst.skinned()) {
     // Influences in sets of four: JOINTS_k (unsigned short) and WEIGHTS_k (float).
     uint32_t most = 0;

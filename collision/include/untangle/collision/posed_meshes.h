@@ -72,9 +72,9 @@ class PosedMeshes {
   std::vector<std::vector<Mat4>> restJoints_;  // per instance, for setBindPose
 };
 
-/// Moves each position inward along its vertex normal (rule 8): n = the normalized sum of the
-/// cross products of the instance's triangles around the weld group; `distance[v]` per vertex
-/// (or one value for all when the span has one element). Zero sums leave the vertex in place.
+/// Moves each position inward along its vertex normal (rule 8): n = vertexNormals() of the
+/// instance's triangles at `positions` (core/posed_geometry.h); `distance[v]` per vertex (or one
+/// value for all when the span has one element). Zero sums leave the vertex in place.
 void offsetAlongNormals(const MeshInstance& mesh, std::span<const uint32_t> weld, std::span<Vec3> positions,
                         std::span<const double> distance);
 

@@ -47,13 +47,18 @@ inline Mat4 Transform::matrix() const {
 /// Rotation by `angle` radians about the unit vector `axis` (right-hand rule).
 inline Quat axisAngle(const Vec3& axis, double angle) { return glm::angleAxis(angle, axis); }
 
+/// A unit vector perpendicular to the non-zero vector `a`: a × X, or a × Y when `a` is within
+/// about 26° of ±X, normalized. Deterministic (the same `a` always gives the same vector), not
+/// continuous in `a`.
+inline Vec3 anyPerpendicular(const Vec3& a) {
+  const Vec3 helper = std::abs(a.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+  return glm::normalize(glm::cross(a, helper));
+}
+
 /// The minimal rotation (swing) taking unit vector `from` onto unit vector `to`.
 inline Quat swingBetween(const Vec3& from, const Vec3& to) {
   const double d = glm::dot(from, to);
-  if (d < -1.0 + 1e-12) {  // opposite: half a turn about any perpendicular
-    const Vec3 helper = std::abs(from.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
-    return glm::angleAxis(kPi, glm::normalize(glm::cross(from, helper)));
-  }
+  if (d < -1.0 + 1e-12) return glm::angleAxis(kPi, anyPerpendicular(from));  // opposite: half a turn
   const Vec3 axis = glm::cross(from, to);
   return glm::normalize(Quat(1.0 + d, axis.x, axis.y, axis.z));
 }
@@ -63,6 +68,14 @@ inline Quat swingBetween(const Vec3& from, const Vec3& to) {
 inline double angleBetween(const Quat& a, const Quat& b) {
   const Quat d = glm::conjugate(a) * b;
   return 2.0 * std::atan2(glm::length(Vec3(d.x, d.y, d.z)), std::abs(d.w));
+}
+
+/// The rotation of a world (or local) matrix: its first three columns normalized, as a quaternion.
+/// Exact for rotation · positive per-axis scale (what T·R·S chains give without non-uniform
+/// parent scales); for a sheared linear part it is an approximation. Mirrored matrices
+/// (negative determinant) have no rotation: do not pass them.
+inline Quat rotationOf(const Mat4& m) {
+  return glm::quat_cast(Mat3(glm::normalize(Vec3(m[0])), glm::normalize(Vec3(m[1])), glm::normalize(Vec3(m[2]))));
 }
 
 /// Transforms a point by an affine matrix.
