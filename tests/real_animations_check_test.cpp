@@ -4,6 +4,7 @@
 
 #include "support.h"
 #include "untangle/collision/backends.h"
+#include "untangle/core/detect.h"
 #include "untangle/io/gltf.h"
 
 namespace untangle {
@@ -18,22 +19,17 @@ void checkFile(const char* file) {
     options.skinRel = skinRel;
     const auto setup = CollisionSetup::create(c, options);
     auto mesh = makeMeshBackend(setup), reference = makeReferenceBackend(setup);
-    Pose pose = Pose::rest(c.skeleton);
-    std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
-    std::vector<LimbPair> a, b;
     for (size_t k = 0; k < asset->animations.size(); ++k) {
       const Clip& clip = asset->animations[k];
       long long collisions = 0;
       const auto times = sampleTimes(clip.startTime(), clip.endTime(), 30.0);
-      for (const double t : times) {
-        samplePose(clip, c.skeleton, t, pose);
-        computeWorld(c.skeleton, pose, world);
-        mesh->setPose(world, pose);
-        reference->setPose(world, pose);
-        mesh->collidingPairs(a);
-        reference->collidingPairs(b);
-        ASSERT_EQ(a, b) << file << " animation " << k << " t=" << t << " skin-rel " << skinRel;
-        collisions += static_cast<long long>(a.size());
+      const SampleDetection a = detectSamples(c, &clip, times, *mesh), b = detectSamples(c, &clip, times, *reference);
+      ASSERT_EQ(a.fault, "") << file << " animation " << k;
+      ASSERT_EQ(b.fault, "") << file << " animation " << k;
+      ASSERT_EQ(a.perSample.size(), times.size());
+      for (size_t i = 0; i < times.size(); ++i) {
+        ASSERT_EQ(a.perSample[i], b.perSample[i]) << file << " animation " << k << " t=" << times[i] << " skin-rel " << skinRel;
+        collisions += static_cast<long long>(a.perSample[i].size());
       }
       std::printf("%s animation %zu '%s', skin %.4f m: samples=%zu collisions=%lld\n", file, k, clip.name.c_str(), setup->skin(),
                   times.size(), collisions);

@@ -5,6 +5,7 @@
 #include <limits>
 #include <optional>
 
+#include "untangle/core/detect.h"
 #include "untangle/core/posed_geometry.h"
 
 namespace untangle {
@@ -44,8 +45,9 @@ class Planner {
   };
 
   // A key at t changes the motion only between the keys around it on the tracks it was added to
-  // (existing keys and tangents stay): detect again at those samples only.
-  void redetect(std::vector<std::vector<LimbPair>>& now, double t, const std::vector<int>& joints) {
+  // (existing keys and tangents stay): detect again at those samples only. On a faulty pose,
+  // `now` ends before it and the fault is returned.
+  std::string redetect(std::vector<std::vector<LimbPair>>& now, double t, const std::vector<int>& joints) {
     double lo = t, hi = t;
     for (int node : joints) {
       const Track& track = clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))];
@@ -53,25 +55,12 @@ class Planner {
       lo = std::min(lo, at == track.times.begin() ? times_.front() : *(at - 1));
       hi = std::max(hi, at + 1 >= track.times.end() ? times_.back() : *(at + 1));
     }
-    Pose pose;
-    for (size_t i = 0; i < times_.size(); ++i) {
-      if (times_[i] < lo || times_[i] > hi) continue;
-      samplePose(clip_, s_, times_[i], pose);
-      computeWorld(s_, pose, world_);
-      backend_.setPose(world_, pose);
-      backend_.collidingPairs(now[i]);
-    }
-  }
-  std::vector<std::vector<LimbPair>> detectAll(const Clip& clip) {
-    std::vector<std::vector<LimbPair>> out(times_.size());
-    Pose pose;
-    for (size_t i = 0; i < times_.size(); ++i) {
-      samplePose(clip, s_, times_[i], pose);
-      computeWorld(s_, pose, world_);
-      backend_.setPose(world_, pose);
-      backend_.collidingPairs(out[i]);
-    }
-    return out;
+    const auto first = std::lower_bound(times_.begin(), times_.end(), lo), last = std::upper_bound(first, times_.end(), hi);
+    const size_t offset = static_cast<size_t>(first - times_.begin());
+    SampleDetection d = detectSamples(c_, &clip_, std::span<const double>(first, last), backend_);
+    for (size_t i = 0; i < d.perSample.size(); ++i) now[offset + i] = std::move(d.perSample[i]);
+    if (!d.fault.empty()) now.resize(offset + d.perSample.size());
+    return d.fault;
   }
   void apply() {
     computeWorld(s_, pose_, world_);
@@ -334,8 +323,15 @@ PlanResult Planner::run(const Clip& clip) {
   times_ = sampleTimes(clip.startTime(), clip.endTime(), o_.fps, o_.substeps);
   const double frameStep = 1.0 / o_.fps;
   result.times = times_;
-  std::vector<std::vector<LimbPair>> now = detectAll(clip_);
-  result.before = now;
+  SampleDetection detected = detectSamples(c_, &clip_, times_, backend_);
+  result.before = detected.perSample;
+  if (!detected.fault.empty()) {  // nothing to plan on: a pose overflows
+    result.fault = detected.fault;
+    result.after = result.before;
+    result.clip = clip_;
+    return result;
+  }
+  std::vector<std::vector<LimbPair>> now = std::move(detected.perSample);
   const auto members = tree_.members();
   std::vector<int> excluded;  // frames (sample indices) where a correction failed or changed nothing
   while (static_cast<int>(result.subkeyTimes.size()) < o_.maxSubkeys) {
@@ -412,7 +408,8 @@ PlanResult Planner::run(const Clip& clip) {
       continue;
     }
     result.subkeyTimes.push_back(t);
-    redetect(now, t, correction.changedJoints);
+    result.fault = redetect(now, t, correction.changedJoints);
+    if (!result.fault.empty()) break;
   }
   std::sort(result.subkeyTimes.begin(), result.subkeyTimes.end());
   result.after = now;
@@ -423,7 +420,7 @@ PlanResult Planner::run(const Clip& clip) {
 }  // namespace
 
 bool PlanResult::collisionFree() const {
-  return std::all_of(after.begin(), after.end(), [](const auto& s) { return s.empty(); });
+  return fault.empty() && std::all_of(after.begin(), after.end(), [](const auto& s) { return s.empty(); });
 }
 
 PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options) {

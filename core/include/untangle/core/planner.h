@@ -7,6 +7,7 @@
 // keys are never changed; sub-keyframes add keys only to the tracks of the joints they changed.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "untangle/core/character.h"
@@ -50,6 +51,12 @@ struct PlanResult {
   std::vector<std::vector<LimbPair>> after;   ///< and after planning
   std::vector<Correction> corrections;        ///< in the order they were made (failed last)
   std::vector<double> subkeyTimes;            ///< sorted
+  /// Empty: planning ran to its end. Else why it stopped: a sampled pose overflows (worldFault in
+  /// core/detect.h: a non-finite or huge world matrix, naming the node and the time); the pose was
+  /// not given to the backend. Then `before` (fault at the first detection) or `after` (fault
+  /// while re-detecting after a sub-keyframe) holds only the samples before the faulty one.
+  std::string fault;
+  /// No collision at any sample after planning (false when `fault` is set).
   bool collisionFree() const;
 };
 
