@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cerrno>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <mutex>
 
@@ -113,13 +114,18 @@ class TempFile {
   }
 
  private:
+  // The process umask, from /proc (reading it with umask() means setting it, which would race
+  // with other threads creating files); 022 when /proc is not there.
   static mode_t processUmask() {
-    static const mode_t mask = [] {  // read once: umask can only be read by setting it
-      const mode_t m = ::umask(022);
-      ::umask(m);
-      return m;
-    }();
-    return mask;
+    std::FILE* f = std::fopen("/proc/self/status", "r");
+    unsigned mask = 022;
+    if (f) {
+      char line[256];
+      while (std::fgets(line, sizeof line, f))
+        if (std::sscanf(line, "Umask: %o", &mask) == 1) break;
+      std::fclose(f);
+    }
+    return static_cast<mode_t>(mask);
   }
   void releaseSlot() {
     if (slot_ >= 0) gPendingUsed[static_cast<size_t>(slot_)].store(false);

@@ -1,0 +1,179 @@
+// The command line at its boundary: every bad argument or path is exit 2 with one line naming the
+// fault, nothing is written, and no output flag replaces an input (the defects of issue 12).
+#include <nlohmann/json.hpp>
+
+#include <sys/stat.h>
+
+#include "support.h"
+#include "untangle/core/humanoid.h"
+#include "untangle/io/gltf.h"
+
+namespace untangle {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+fs::path scenarios() { return test::sourceDir() / "models" / "humanoid-scenarios.glb"; }
+
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+// Runs `args`; expects exit 2 and stderr containing `message`.
+void expectBadInput(const std::string& args, const std::string& message) {
+  const test::RunResult r = test::untangle(args);
+  EXPECT_EQ(r.exitCode, 2) << args << "\n" << r.err;
+  EXPECT_NE(r.err.find(message), std::string::npos) << args << "\nstderr: " << r.err;
+  EXPECT_EQ(r.err.find("terminate"), std::string::npos) << r.err;
+}
+
+TEST(CliBadInput, NumbersThatDoNotFitOrAreNotFinite) {
+  const std::string in = q(scenarios());
+  expectBadInput("check " + in + " --animation 99999999999999999999", "no animation '99999999999999999999'");
+  expectBadInput("info " + in + " --animation 99999999999999999999", "no animation '99999999999999999999'");
+  expectBadInput("check " + in + " --fps nan", "not a finite number");
+  expectBadInput("check " + in + " --skin nan", "not a finite number");
+  expectBadInput("check " + in + " --skin-rel inf", "not a finite number");
+  expectBadInput("check " + in + " --from nan", "not a finite number");
+  expectBadInput("solve " + in + " -o x.glb --fps nan", "not a finite number");
+  expectBadInput("check " + in + " --fps 100000 --substeps 1000", "more than the 2,000,000");
+  expectBadInput("humanoid --resolution 7 -o x.glb", "even");
+  expectBadInput("humanoid --resolution 2000 -o x.glb", "not in range");
+  expectBadInput("humanoid --triangles 100000000 -o x.glb", "not in range");
+  expectBadInput("frobnicate " + in, "unknown command 'frobnicate'");
+}
+
+TEST(CliBadInput, HugeKeyTimesAreRefusedBeforeTheSamplesAreAllocated) {
+  test::TempDir dir;
+  Clip clip;
+  clip.name = "forever";
+  clip.tracks.push_back({.node = 1, .path = TrackPath::Rotation, .interpolation = Interpolation::Linear, .components = 4,
+                         .times = {0.0, 1e30}, .values = {0, 0, 0, 1, 0, 0, 0, 1}, .inTangents = {}, .outTangents = {}});
+  ASSERT_TRUE(io::write(makeHumanoid(12), {&clip, 1}, dir / "forever.glb").ok());
+  expectBadInput("check " + q(dir / "forever.glb"), "more than the 2,000,000");
+  expectBadInput("solve " + q(dir / "forever.glb") + " -o " + q(dir / "out.glb"), "more than the 2,000,000");
+  expectBadInput("sheet " + q(dir / "forever.glb") + " -o " + q(dir / "out.png"), "more than the 2,000,000");
+  EXPECT_FALSE(fs::exists(dir / "out.glb"));
+  EXPECT_FALSE(fs::exists(dir / "out.png"));
+}
+
+// Every output flag of every command, pointed at the input: refused, the input unchanged.
+TEST(CliBadInput, NoOutputFlagReplacesTheInput) {
+  test::TempDir dir;
+  const fs::path in = dir / "in.glb";
+  fs::copy_file(scenarios(), in);
+  const std::vector<uint8_t> original = test::readBytes(in);
+  const std::string i = q(in), out = q(dir / "out.glb");
+  for (const std::string& args : {"check " + i + " -o " + i, "check " + i + " --json " + i, "sheet " + i + " -o " + i,
+                                  "sheet " + i + " --out " + i, "solve " + i + " -o " + i, "solve " + i + " -o " + out + " --report " + i,
+                                  "solve " + i + " -o " + out + " --sheet " + i, "solve " + i + " -o " + out + " --report " + out,
+                                  "solve " + i + " -o " + out + " --sheet " + q(dir / "r.json") + " --report " + q(dir / "r.json")}) {
+    const test::RunResult r = test::untangle(args);
+    EXPECT_EQ(r.exitCode, 2) << args << "\n" << r.err;
+    EXPECT_TRUE(r.err.find("same file") != std::string::npos || r.err.find("is the input file") != std::string::npos)
+        << args << "\n" << r.err;
+  }
+  EXPECT_EQ(test::readBytes(in), original);
+  EXPECT_FALSE(fs::exists(dir / "out.glb"));
+  EXPECT_FALSE(fs::exists(dir / "r.json"));
+}
+
+TEST(CliBadInput, NoOutputReplacesTheInputsExternalBuffer) {
+  UNTANGLE_REQUIRE_SHARED();
+  test::TempDir dir;
+  const fs::path model = test::sharedDir() / "models" / "SimpleSkin";
+  ASSERT_TRUE(fs::is_directory(model)) << model;
+  fs::copy(model, dir.path(), fs::copy_options::recursive);
+  const fs::path bin = dir / "skinGeometry.bin";
+  ASSERT_TRUE(fs::exists(bin));
+  const std::vector<uint8_t> original = test::readBytes(bin);
+  const std::string in = q(dir / "SimpleSkin.gltf");
+  for (const std::string& args : {"solve " + in + " -o " + q(bin), "solve " + in + " -o " + q(bin) + " --in-place",
+                                  "check " + in + " -o " + q(bin), "sheet " + in + " -o " + q(bin)}) {
+    const test::RunResult r = test::untangle(args);
+    EXPECT_EQ(r.exitCode, 2) << args << "\n" << r.err;
+  }
+  EXPECT_EQ(test::readBytes(bin), original);
+}
+
+TEST(CliBadInput, SolveWritesNothingWhenAnyOutputIsUnusable) {
+  test::TempDir dir;
+  const std::string in = q(scenarios()), out = q(dir / "out.glb");
+  expectBadInput("solve " + in + " -o " + out + " --report " + q(dir / "missing" / "r.json"), "does not exist");
+  expectBadInput("solve " + in + " -o " + out + " --sheet " + q(dir / "missing" / "s.png"), "does not exist");
+  expectBadInput("solve " + in + " -o " + out + " --report " + q(dir.path()), "folder");
+  expectBadInput("solve " + in + " -o " + q(dir / "out.gltf"), "name the output .glb");
+  expectBadInput("solve " + in + " -o ''", "empty path");
+  expectBadInput("solve " + in + " -o " + q(dir / std::string(300, 'd') / "out.glb"), "out.glb");
+  EXPECT_TRUE(fs::is_empty(dir.path()));
+}
+
+TEST(CliBadInput, LinksDevicesAndFifosAreNotReplaced) {
+  test::TempDir dir;
+  test::writeText(dir / "victim.txt", "victim");
+  fs::create_symlink(dir / "victim.txt", dir / "link.glb");
+  fs::create_symlink(dir / "loop.glb", dir / "loop.glb");
+  ASSERT_EQ(::mkfifo((dir / "fifo.glb").c_str(), 0644), 0);
+  const std::string in = q(scenarios());
+  expectBadInput("solve " + in + " -o " + q(dir / "link.glb"), "symbolic link");
+  expectBadInput("solve " + in + " -o " + q(dir / "loop.glb"), "symbolic link");
+  expectBadInput("solve " + in + " -o " + q(dir / "fifo.glb"), "not a regular file");
+  expectBadInput("solve " + in + " -o /dev/null", "not a regular file");
+  EXPECT_EQ(test::readText(dir / "victim.txt"), "victim");
+  EXPECT_TRUE(fs::is_fifo(dir / "fifo.glb"));
+}
+
+TEST(CliBadInput, AFileKeepsItsPermissionsWhenReplaced) {
+  test::TempDir dir;
+  const fs::path out = dir / "out.glb";
+  test::writeText(out, "old");
+  ::chmod(out.c_str(), 0600);
+  const test::RunResult r = test::untangle("solve " + q(scenarios()) + " --animation lotus -o " + q(out));
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  struct stat st {};
+  ASSERT_EQ(::stat(out.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+  EXPECT_TRUE(io::load(out).ok());
+}
+
+TEST(CliBadInput, ANonUtf8PathStillGetsItsReport) {
+  test::TempDir dir;
+  const fs::path in = dir / "caf\xe9.glb";  // Latin-1 é: not UTF-8
+  fs::copy_file(scenarios(), in);
+  const test::RunResult r =
+      test::untangle("solve " + q(in) + " --animation lotus -o " + q(dir / "out.glb") + " --report " + q(dir / "r.json"));
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const json report = json::parse(test::readText(dir / "r.json"));
+  EXPECT_NE(report["input"].get<std::string>().find("caf\xef\xbf\xbd.glb"), std::string::npos);  // U+FFFD
+  const test::RunResult check = test::untangle("check " + q(in) + " --animation lotus -o " + q(dir / "c.json"));
+  EXPECT_EQ(check.exitCode, 1) << check.err;
+  EXPECT_TRUE(json::accept(test::readText(dir / "c.json")));
+}
+
+TEST(CliBadInput, AFailedCorrectionWithoutAFrameNamesThePeriodAndTheReason) {
+  test::TempDir dir;
+  const test::RunResult r = test::untangle("solve " + q(scenarios()) + " --animation no-frame-between --fps 10 -o " + q(dir / "out.glb") +
+                                           " --report " + q(dir / "r.json"));
+  ASSERT_EQ(r.exitCode, 1) << r.err;
+  const json report = json::parse(test::readText(dir / "r.json"));
+  ASSERT_FALSE(report["corrections"].empty());
+  const json& last = report["corrections"].back();
+  EXPECT_EQ(last["result"], "no frame in reach");
+  EXPECT_TRUE(last["time"].is_null());
+  EXPECT_TRUE(last["frame"].is_null());
+  EXPECT_NE(last["reason"].get<std::string>().find("add a key"), std::string::npos);
+  EXPECT_LT(last["period"]["from"].get<double>(), last["period"]["to"].get<double>());
+  EXPECT_EQ(last["period"]["limbs"].size(), 2u);
+}
+
+TEST(CliBadInput, SheetTakesTheDetectionOptionsOfCheck) {
+  test::TempDir dir;
+  const std::string in = q(scenarios()) + " --animation lotus";
+  const test::RunResult r = test::untangle("sheet " + in + " --backend reference --skin 0.001 -o " + q(dir / "s.png"));
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.out.find("backend reference"), std::string::npos) << r.out;
+  expectBadInput("sheet " + in + " --ignore nope:nada -o " + q(dir / "t.png"), "--ignore nope:nada");
+  expectBadInput("sheet " + in + " --backend fcl -o " + q(dir / "t.png"), "--backend");
+}
+
+}  // namespace
+}  // namespace untangle
