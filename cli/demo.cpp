@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "solve.h"
+#include "untangle/io/files.h"
 #include "untangle/core/humanoid.h"
 #include "untangle/core/humanoid_scenarios.h"
 
@@ -14,23 +15,14 @@ namespace {
 int run(const std::string& out, const std::string& docs) {
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
-  if (ec) {
-    std::cerr << "untangle: " << out << ": cannot create the folder: " << ec.message() << "\n";
-    return kBadInput;
-  }
+  if (ec) return fail(out + ": cannot create the folder: " + ec.message());
   const Character humanoid = makeHumanoid(34);
   std::vector<Clip> clips;
   for (const HumanoidScenario& s : humanoidScenarios()) clips.push_back(scenarioClip(humanoid, s));
   const std::string scenes = (std::filesystem::path(out) / "humanoid-scenarios.glb").string();
-  if (auto s = io::write(humanoid, clips, scenes); !s) {
-    std::cerr << "untangle: " << s.error().message << "\n";
-    return kBadInput;
-  }
+  if (auto s = io::write(humanoid, clips, scenes); !s) return fail(s.error());
   auto asset = io::load(scenes);
-  if (!asset) {
-    std::cerr << "untangle: " << asset.error().message << "\n";
-    return kBadInput;
-  }
+  if (!asset) return fail(asset.error());
   std::printf("%-24s %8s %13s %8s %8s  %s\n", "scenario", "before", "sub-keyframes", "after", "ms", "expected");
   bool asExpected = true;
   for (size_t i = 0; i < humanoidScenarios().size(); ++i) {
@@ -51,14 +43,12 @@ int run(const std::string& out, const std::string& docs) {
                 summary.planMs, scenario.solvable ? (ok ? "solved" : "NOT SOLVED") : (ok ? "needs a key (reported)" : "UNEXPECTED"));
   }
   std::cout << "collisions counted over every sample (4 substeps per frame); files, reports and sheets in " << out << "/\n";
-  if (!docs.empty()) {  // the README's picture
+  if (!docs.empty()) {  // the README's picture, written as every output is (io/files.h)
     std::filesystem::create_directories(docs, ec);
-    std::filesystem::copy_file(std::filesystem::path(out) / "lotus.png", std::filesystem::path(docs) / "lotus-sheet.png",
-                               std::filesystem::copy_options::overwrite_existing, ec);
-    if (ec) {
-      std::cerr << "untangle: " << docs << ": cannot write lotus-sheet.png: " << ec.message() << "\n";
-      return kBadInput;
-    }
+    auto png = io::readFile(std::filesystem::path(out) / "lotus.png");
+    if (!png) return fail(png.error());
+    const io::OutputFile copy{std::filesystem::path(docs) / "lotus-sheet.png", std::move(*png)};
+    if (auto s = io::writeFiles({&copy, 1}); !s) return fail(s.error());
   }
   return asExpected ? kOk : kProblem;
 }

@@ -37,6 +37,9 @@ Status checkOutputPath(const std::filesystem::path& out, std::span<const std::fi
 /// against the other files.
 Status writeFiles(std::span<const OutputFile> files, std::span<const std::filesystem::path> reserved = {});
 
+/// The bytes of `path` (an error naming it when it cannot be read, or is a folder).
+Result<std::vector<uint8_t>> readFile(const std::filesystem::path& path);
+
 Status writeTextFile(const std::filesystem::path& out, const std::string& text,
                      std::span<const std::filesystem::path> reserved = {});
 
