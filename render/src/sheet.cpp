@@ -203,7 +203,7 @@ Image renderSheet(const CollisionSetup& setup, CollisionBackend& backend, std::s
   arrange(layout, o.width, std::clamp(static_cast<int>(o.width / std::max(wantedWidth, 1.0)), kMinColumns, kMaxColumns));
   const int w = layout.cellWidth, band = labelBand(layout.labelScale), pad = std::max(3, w / 30);
   double ppm = (w - 2 * pad) / boxW;  // pixels per metre
-  const int h = std::clamp(band + pad + static_cast<int>(std::ceil(boxH * ppm)), (3 * w + 3) / 4, (12 * w) / 5);
+  const int h = static_cast<int>(std::clamp(band + pad + std::ceil(boxH * ppm), (3.0 * w + 3.0) / 4.0, 12.0 * w / 5.0));
   ppm = std::min(ppm, (h - band - pad) / boxH);
   layout.cellHeight = h;
   const double centreX = 0.5 * (lo.x + hi.x), centreY = 0.5 * (lo.y + hi.y);
