@@ -115,7 +115,7 @@ class CapsuleBackend final : public PairBackend {
     for (int limb : setup_->limbs()) {
       const Mat4& m = world[static_cast<size_t>(limb)];
       const Capsule& c = capsules_[static_cast<size_t>(limb)];
-      const double scale = std::cbrt(std::abs(glm::determinant(Mat3(m))));
+      const double scale = volumeScale(Mat3(m));
       world_[static_cast<size_t>(limb)] = {transformPoint(m, c.p0), transformPoint(m, c.p1), std::max(0.0, c.radius * scale - setup_->skin())};
     }
     ++stats_.poses;

@@ -144,7 +144,7 @@ void PosedMeshes::computeBind(int instance) {
   std::vector<double> distance(s.world.size(), skin_);
   if (m.skinned()) {
     for (size_t v = 0; v < s.world.size(); ++v)
-      distance[v] /= std::cbrt(std::abs(glm::determinant(Mat3(blendedSkinningMatrix(m, restJoints_[static_cast<size_t>(instance)], v)))));
+      distance[v] /= volumeScale(Mat3(blendedSkinningMatrix(m, restJoints_[static_cast<size_t>(instance)], v)));
   }
   offsetAlongNormals(m, setup_.weld(instance), s.world, distance);
 }

@@ -78,6 +78,11 @@ inline Quat rotationOf(const Mat4& m) {
   return glm::quat_cast(Mat3(glm::normalize(Vec3(m[0])), glm::normalize(Vec3(m[1])), glm::normalize(Vec3(m[2]))));
 }
 
+/// The mean length scale of a linear map, |det m|^(1/3): σ for a rotation times a uniform scale σ
+/// (mirrored or not), the geometric mean of the axis scales otherwise. Used to turn the skin offset
+/// D into a local distance and to scale capsule radii.
+inline double volumeScale(const Mat3& m) { return std::cbrt(std::abs(glm::determinant(m))); }
+
 /// Transforms a point by an affine matrix.
 inline Vec3 transformPoint(const Mat4& m, const Vec3& p) { return Vec3(m * Vec4(p, 1.0)); }
 
