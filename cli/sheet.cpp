@@ -30,8 +30,14 @@ int run(const SheetArgs& args) {
   std::vector<SheetRow> rows = {{&clip, clip.keyTimes(), {}}};
   std::optional<std::pair<io::Asset, int>> other;
   if (!args.compare.empty()) {
-    other = loadInput(args.compare, clip.name.empty() ? args.animation : clip.name, args.input);
+    // The animation of the same name, else the other file's only one (a solution saved under
+    // another name).
+    other = loadInput(args.compare, "", args.input);
     if (!other) return kBadInput;
+    auto same = other->first.findAnimation(clip.name.empty() ? args.animation : clip.name);
+    if (!same && other->first.animations.size() != 1) return fail(same.error());
+    other->second = same ? *same : 0;
+    if (other->second < 0) return fail(args.compare + ": animations: the file has no animation to compare");
     for (auto& p : io::sourceFiles(other->first)) inputs.push_back(std::move(p));
     const Clip& solved = other->first.animations[static_cast<size_t>(other->second)];
     // Keys in the other file that the first does not have are its sub-keyframes.

@@ -236,5 +236,18 @@ TEST(Sheet, SolveWritesAComparisonSheet) {
   EXPECT_NE(sheet.out.find("17 frames, plain above, solved below"), std::string::npos) << sheet.out;
 }
 
+// A solution saved under another animation name (the shared hand solutions are NAME_solution)
+// is compared with its only animation.
+TEST(Sheet, ComparesWithASolutionSavedUnderAnotherName) {
+  UNTANGLE_REQUIRE_SHARED();
+  test::TempDir dir;
+  const std::filesystem::path scenarios = test::sharedDir() / "scenarios";
+  const auto sheet = test::untangle("sheet '" + (scenarios / "cesium_lotus.glb").string() + "' --fps 8 --compare '" +
+                                    (scenarios / "solutions" / "cesium_lotus_solution.glb").string() + "' -o '" +
+                                    (dir / "s.png").string() + "'");
+  EXPECT_EQ(sheet.exitCode, 0) << sheet.err;
+  EXPECT_NE(sheet.out.find("plain above, solved below"), std::string::npos) << sheet.out;
+}
+
 }  // namespace
 }  // namespace untangle
