@@ -7,6 +7,7 @@ add_library(untangle_core
   src/character.cpp
   src/collision.cpp
   src/planner.cpp
+  src/motion_quality.cpp
   src/detect.cpp
   src/posed_geometry.cpp
   src/humanoid_scenarios.cpp

@@ -357,6 +357,9 @@ PlanResult Planner::run(const Clip& clip) {
     correction.periodFrom = times_[static_cast<size_t>(longest->first)];
     correction.periodTo = times_[static_cast<size_t>(longest->last)];
     if (bestSample < 0) {  // no frame left in reach: the animator needs a key here
+      correction.inReach = false;
+      correction.reason = excluded.empty() ? "no frame without a key lies within one frame of the period: add a key there"
+                                           : "every frame within one frame of the period holds a key or could not be corrected: add a key there";
       result.corrections.push_back(correction);
       break;
     }
@@ -402,6 +405,9 @@ PlanResult Planner::run(const Clip& clip) {
     correction.candidatesTried = tried_;
     if (success) addSubkey(t, correction);
     correction.success = success && !correction.changedJoints.empty();
+    if (!correction.success)
+      correction.reason = success ? "the collision-free pose found needs no joint change (the frame is free, the motion around it is not)"
+                                  : "no collision-free position among the " + std::to_string(tried_) + " candidates tried for the member";
     result.corrections.push_back(correction);
     if (!correction.success) {
       excluded.push_back(bestSample);

@@ -32,8 +32,9 @@ struct PlannerOptions {
 
 /// One correction (one sub-keyframe), as the report shows it.
 struct Correction {
-  double time = 0.0;  ///< the frame corrected (a frame time)
+  double time = 0.0;  ///< the frame corrected (a frame time); meaningless when !inReach
   int frame = 0;      ///< its frame index
+  bool inReach = true;  ///< false: no frame was left to correct near the period (see `reason`)
   LimbPair pair;      ///< the pair whose longest period chose this frame
   double periodFrom = 0.0, periodTo = 0.0;
   int member = -1;              ///< index into LimbTree::members()
@@ -42,6 +43,7 @@ struct Correction {
   std::vector<int> changedJoints;
   int candidatesTried = 0;
   bool success = false;
+  std::string reason;  ///< why it failed, one sentence (empty on success)
 };
 
 struct PlanResult {
