@@ -406,7 +406,7 @@ PlanResult Planner::run(const Clip& clip) {
     if (success) addSubkey(t, correction);
     correction.success = success && !correction.changedJoints.empty();
     if (!correction.success)
-      correction.reason = success ? "the collision-free pose found needs no joint change (the frame is free, the motion around it is not)"
+      correction.reason = success ? "the free pose found is the plain interpolation itself (no joint changed), so it adds nothing"
                                   : "no collision-free position among the " + std::to_string(tried_) + " candidates tried for the member";
     result.corrections.push_back(correction);
     if (!correction.success) {
