@@ -1,9 +1,11 @@
 // The mesh backend finds exactly the reference backend's colliding pairs on 2,000 random poses
-// per model (fixed seeds); the capsule backend's disagreement is printed, not asserted.
+// per model (fixed seeds); the capsule backend's disagreement is printed, not asserted, and so is
+// how often the triangle test's orientation predicates needed their exact stage.
 #include <cstdio>
 
 #include "support.h"
 #include "untangle/collision/backends.h"
+#include "untangle/collision/triangle_test.h"
 #include "untangle/core/humanoid.h"
 #include "untangle/io/gltf.h"
 
@@ -21,6 +23,7 @@ void crossValidate(const Character& c, const char* label, uint64_t seed, double 
   std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
   std::vector<LimbPair> m, r, k;
   long long colliding = 0, falsePositive = 0, falseNegative = 0, pairs = 0;
+  const long long exactBefore = exactOrientationCount();
   for (int i = 0; i < kPoses; ++i) {
     const Pose pose = randomPose(c, random, amplitude);
     computeWorld(c.skeleton, pose, world);
@@ -47,6 +50,8 @@ void crossValidate(const Character& c, const char* label, uint64_t seed, double 
               "%.2f%% false positives, %.2f%% false negatives\n",
               label, kPoses, colliding, pairs, 100.0 * static_cast<double>(falsePositive) / static_cast<double>(pairs),
               100.0 * static_cast<double>(falseNegative) / static_cast<double>(pairs));
+  std::printf("%s: %lld exact triangle tests (mesh and reference), %lld orientations decided by the exact stage\n", label,
+              mesh->stats().exactTests + reference->stats().exactTests, exactOrientationCount() - exactBefore);
   EXPECT_GT(colliding, kPoses / 20) << "the poses should exercise collisions";
   EXPECT_LT(colliding, kPoses) << "and free poses";
 }
