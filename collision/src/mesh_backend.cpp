@@ -1,14 +1,49 @@
 // The mesh backend: one Embree BVH per limb part, the narrow phase by ray queries along triangle
-// edges, every candidate confirmed by the exact triangle test (DESIGN.md "The mesh backend").
+// edges, every candidate confirmed by the exact triangle test (DESIGN.md "The mesh backend",
+// docs/COLLISION_POLICY.md rule 7).
 //
-// Why it is exact: two closed triangles intersect only if an edge of one meets the other, so for
-// a limb pair every intersecting triangle pair is found by casting the edges of A into B's BVH and
-// the edges of B into A's. The BVH holds user primitives whose bounds are the triangles' bounds
-// widened by a margin, and rays are lengthened by a margin, so traversal in float never misses a
-// triangle an edge reaches; each primitive the traversal reports is then decided by
-// trianglesIntersect() in double on the same world positions the reference backend uses. Coplanar
-// contact is decided the same way. A limb entirely inside another without any surface crossing is
-// not a collision (COLLISION_POLICY.md rule 7), and is not reported.
+// The exactness argument. Two closed triangles intersect only if an edge of one meets the other
+// (a degenerate triangle is the union of its edges), so for a limb pair every intersecting
+// triangle pair is found by casting the edges of A into B's BVH and the edges of B into A's —
+// provided each cast reports at least every triangle its edge meets. Each reported triangle is
+// decided by trianglesIntersect(), exact for the double inputs (coplanar and degenerate cases
+// included), on the same world positions the reference backend uses. Whether the proviso holds
+// depends on the target part's BVH:
+//
+// - Node frame (rigid parts whose node transform is a rotation and uniform scale, possibly
+//   mirrored): exact. The BVH holds user primitives whose bounds are the triangle's bounds widened
+//   by kMargin·(1 + the corner's distance from the node origin), kMargin = 1e-6, and rounded
+//   outwards to float; each ray is the edge lengthened by kMargin·(1 + |start|) at both ends, and
+//   the edges are culled in double against the target's box widened the same way. Embree calls
+//   occluded() for every primitive whose box its robust traversal reaches (RTC_SCENE_FLAG_ROBUST:
+//   "avoids optimizations that reduce arithmetic accuracy"), with no float triangle test in
+//   between. Rounding the ray to float moves it by at most 2^-24 ≈ 6e-8 of its coordinates and
+//   length, which stays inside the margin for every edge shorter than about 8·(1 + the target's
+//   distance from its node origin) node-frame units — any character mesh. So casts into rigid
+//   parts miss nothing, and a pair of two such parts is decided exactly.
+// - World space (skinned parts, and rigid parts whose node transform has a non-uniform scale or
+//   a shear): not exact at grazing contact. These BVHs hold native Embree triangles over the posed
+//   positions rounded to float, so Embree's float ray/triangle test chooses the candidates and only
+//   the triangles it reports reach the exact test (occludedFilter()). That test is watertight
+//   along the edges neighbouring triangles share, but works on vertices and rays that are off by
+//   up to 2^-24 of their world coordinates, in float arithmetic, and Embree's own issue tracker
+//   reports rays slipping through at vertices even in robust mode (embree issues #181, #387). So
+//   an edge crossing may be missed when its point lies within about 2^-24·C/sin θ of the crossed
+//   triangle's boundary (C: the largest world-coordinate magnitude involved, θ: the angle between
+//   the edge and the triangle), and an edge lying in the triangle's plane (coplanar contact) gets
+//   no reliable hit at all. A contact is missed only when every crossing of it, in both cast
+//   directions, is such a case: a contact grazing within float precision — about 1e-7 m for a
+//   character within 1 m of the origin, 6e-6 m at 100 m — or coplanar contact between two
+//   world-space parts (against a rigid part the coplanar edge is confirmed exactly). The ray's
+//   ends are lengthened by the margin, so crossings at an edge's ends are not the issue. The
+//   reference backend has no such exception; the cross-validation test (tests/) finds both
+//   backends' pairs identical on 14,000 random poses of the humanoid and the shared models.
+// - Either: an edge of zero length (coincident posed vertices) is not cast, so a triangle posed
+//   into a single point is found only from the other limb's edges, i.e. not when that point
+//   touches the inside of a triangle.
+//
+// A limb entirely inside another without any surface crossing is not a collision
+// (docs/COLLISION_POLICY.md rule 7), and is not reported.
 //
 // Rigid parts (node transform a rotation and uniform scale) keep a BVH in their node's frame, built
 // once; rays are moved into that frame. Skinned parts (and rigid ones under non-uniform scale) keep

@@ -1,6 +1,14 @@
-// The collision backends, all on one CollisionSetup (same limbs, same pair policy):
-//   mesh       Embree BVH per limb, ray queries along triangle edges, exact confirmation
-//   reference  every triangle pair whose bounds overlap, exact test (the oracle in tests)
+// The collision backends, all on one CollisionSetup (same limbs, same pair policy,
+// docs/COLLISION_POLICY.md):
+//   mesh       Embree BVH per limb part, ray queries along triangle edges, every candidate
+//              confirmed by the exact triangle test. Exact for rigid parts (BVH in the node's
+//              frame, widened bounds, no float triangle test). For skinned parts, and rigid ones
+//              under a non-uniform scale, Embree's float ray/triangle test picks the candidates:
+//              a contact grazing a triangle's boundary within float precision (about 2^-24 of
+//              the world coordinates, divided by the sine of the crossing angle) or coplanar
+//              contact between two such parts can be missed (details atop mesh_backend.cpp)
+//   reference  every triangle pair whose bounds overlap, exact test: exact without exception
+//              (the oracle in tests)
 //   capsule    one capsule per limb fitted to its vertices (fast, approximate)
 // A backend is not thread-safe; use one per thread (they can share the setup).
 #pragma once
@@ -13,8 +21,11 @@
 
 namespace untangle {
 
+/// Exact (docs/COLLISION_POLICY.md rule 7): every triangle pair whose bounds overlap.
 std::unique_ptr<CollisionBackend> makeReferenceBackend(std::shared_ptr<const CollisionSetup> setup);
+/// Exact for rigid parts; for skinned parts up to contacts grazing within float precision (above).
 std::unique_ptr<CollisionBackend> makeMeshBackend(std::shared_ptr<const CollisionSetup> setup);
+/// Approximate: enclosing capsules, false positives expected.
 std::unique_ptr<CollisionBackend> makeCapsuleBackend(std::shared_ptr<const CollisionSetup> setup);
 
 /// One backend as the command line and the benchmarks offer it.
