@@ -1,5 +1,6 @@
 // Broken files, built here from a valid one, one fault each: every one is declined with exit 2 and
 // one line naming the file, the glTF object and the fault.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -138,6 +139,374 @@ TEST_F(BadInput, EachFaultIsNamedAndDeclined) {
     EXPECT_EQ(r.err, "untangle: " + message + "\n");
     EXPECT_EQ(r.out, "");
   }
+}
+
+// The message of a file declined by the loader: "FILE: OBJECT: fault", one line.
+::testing::AssertionResult declined(const fs::path& file, const std::string& object, const std::string& fault,
+                                    const io::LoadOptions& options = {}) {
+  const auto asset = io::load(file, options);
+  if (asset.ok()) return ::testing::AssertionFailure() << file << " was accepted";
+  const std::string& m = asset.error().message;
+  if (m.rfind(file.string() + ": ", 0) != 0 || m.find(object) == std::string::npos || m.find(fault) == std::string::npos ||
+      m.find('\n') != std::string::npos)
+    return ::testing::AssertionFailure() << "message: " << m;
+  return ::testing::AssertionSuccess() << m;
+}
+
+// `rigid.gltf`'s JSON, edited by `edit`, written as `name`.
+fs::path editedGltf(const test::TempDir& dir, const std::string& name, const std::function<void(json&)>& edit) {
+  json j = json::parse(test::readText(dir / "rigid.gltf"));
+  edit(j);
+  test::writeText(dir / name, j.dump());
+  return dir / name;
+}
+
+TEST_F(BadInput, AHugeAnimationIndexIsNoAnimation) {
+  auto asset = io::load(dir / "rigid.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  for (const char* choice : {"99999999999999999999", "1", "+0", "-0", " 0", "0x0"}) {
+    const auto index = asset->findAnimation(choice);  // std::stoul threw std::out_of_range for the first
+    ASSERT_FALSE(index.ok()) << choice;
+    EXPECT_NE(index.error().message.find("no animation '" + std::string(choice) + "'"), std::string::npos) << index.error().message;
+  }
+  EXPECT_EQ(asset->findAnimation("0").value(), 0);
+  EXPECT_EQ(asset->findAnimation("bend").value(), 0);
+  EXPECT_EQ(test::untangle("info '" + (dir / "rigid.glb").string() + "' --animation 99999999999999999999").exitCode, 2);
+}
+
+TEST_F(BadInput, AccessorCountsAreBoundedBeforeAnythingIsAllocated) {
+  int position = -1;
+  mutate("rigid.glb", "probe.glb", [&](json& j, std::vector<uint8_t>&) { position = j["meshes"][0]["primitives"][0]["attributes"]["POSITION"]; });
+  const std::string name = "accessors[" + std::to_string(position) + "]";
+  // With a bufferView: the range is checked first (2^31 elements were allocated before: bad_alloc).
+  const auto big = mutate("rigid.glb", "big.glb", [&](json& j, std::vector<uint8_t>&) { j["accessors"][static_cast<size_t>(position)]["count"] = 1u << 31; });
+  EXPECT_TRUE(declined(big, name, "runs past bufferViews"));
+  // Without one (zeros): the count itself is bounded (2^26 VEC3 took 1.5 GB and 12 s before).
+  const auto zeros = mutate("rigid.glb", "zeros.glb", [&](json& j, std::vector<uint8_t>&) {
+    j["accessors"][static_cast<size_t>(position)].erase("bufferView");
+    j["accessors"][static_cast<size_t>(position)]["count"] = 1u << 26;
+  });
+  EXPECT_TRUE(declined(zeros, name, "values an accessor may hold"));
+  // A stride that runs far past its view.
+  const auto stride = mutate("rigid.glb", "stride.glb", [&](json& j, std::vector<uint8_t>&) {
+    const size_t view = j["accessors"][static_cast<size_t>(position)]["bufferView"];
+    j["bufferViews"][view]["byteStride"] = 252;
+    j["accessors"][static_cast<size_t>(position)]["count"] = (1u << 26) / 3;
+  });
+  EXPECT_TRUE(declined(stride, name, "runs past bufferViews"));
+  // A sparse accessor whose sparse count exceeds its count.
+  const auto sparse = mutate("rigid.glb", "sparse.glb", [&](json& j, std::vector<uint8_t>&) {
+    json& a = j["accessors"][static_cast<size_t>(position)];
+    const int view = a["bufferView"];
+    a["sparse"] = {{"count", 1u << 30}, {"indices", {{"bufferView", view}, {"componentType", 5125}}}, {"values", {{"bufferView", view}}}};
+    a["count"] = 3;
+  });
+  EXPECT_TRUE(declined(sparse, name, "sparse count"));
+}
+
+TEST_F(BadInput, DeepJsonIsDeclinedBeforeAnyParserRecursesIntoIt) {
+  const std::string deep = std::string(200000, '[') + std::string(200000, ']');
+  const auto gltf = editedGltf(dir, "deep.gltf", [](json& j) { j["nodes"][3]["extras"] = "DEEP"; });
+  std::string text = test::readText(gltf);
+  text.replace(text.find("\"DEEP\""), 6, deep);
+  test::writeText(gltf, text);  // overflowed the stack inside tinygltf before
+  EXPECT_TRUE(declined(gltf, "JSON", "nested deeper than 512 levels"));
+  auto parts = test::splitGlb(test::readBytes(dir / "rigid.glb"));
+  parts.json.insert(parts.json.rfind('}'), ",\"extras\":" + deep);
+  test::writeBytes(dir / "deep.glb", test::joinGlb(parts.json, parts.bin));
+  EXPECT_TRUE(declined(dir / "deep.glb", "JSON", "nested deeper than 512 levels"));
+  // Brackets inside strings do not count; 500 levels of extras are fine.
+  const auto strings = editedGltf(dir, "strings.gltf", [&](json& j) {
+    j["nodes"][3]["name"] = deep;
+    json nested = json::array();
+    for (int i = 0; i < 500; ++i) nested = json::array({nested});
+    j["extras"] = nested;
+  });
+  const auto asset = io::load(strings);
+  EXPECT_TRUE(asset.ok()) << asset.error().message;
+  // A --limits file too.
+  test::writeText(dir / "deep-limits.json", "{\"head\": " + deep + "}");
+  Character character = makeHumanoid(6);
+  const auto limits = io::applyLimitsFile(dir / "deep-limits.json", character);
+  ASSERT_FALSE(limits.ok());
+  EXPECT_EQ(limits.error().message, (dir / "deep-limits.json").string() + ": JSON: nested deeper than 512 levels");
+}
+
+TEST_F(BadInput, UrisLeavingTheFilesFolderAreRefusedUnlessAllowed) {
+  json j = json::parse(test::readText(dir / "rigid.gltf"));
+  // The humanoid's buffer as an external file outside the model's folder.
+  const std::string dataUri = j["buffers"][0]["uri"];
+  fs::create_directories(dir / "model/sub");
+  {
+    const std::string base64 = dataUri.substr(dataUri.find(',') + 1);
+    // Decode the data URI into outside.bin (so that an allowed outside URI loads for real).
+    std::vector<uint8_t> bytes;
+    int value = 0, bits = 0;
+    for (char c : base64) {
+      const auto at = std::string("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/").find(c);
+      if (at == std::string::npos) break;
+      value = (value << 6) | static_cast<int>(at);
+      if ((bits += 6) >= 8) bytes.push_back(static_cast<uint8_t>((value >> (bits -= 8)) & 0xFF));
+    }
+    test::writeBytes(dir / "outside.bin", bytes);
+    test::writeBytes(dir / "model/inside.bin", bytes);
+  }
+  const auto withUri = [&](const std::string& name, const std::string& uri) {
+    json k = j;
+    k["buffers"][0]["uri"] = uri;
+    test::writeText(dir / "model" / name, k.dump());
+    return dir / "model" / name;
+  };
+  EXPECT_TRUE(io::load(withUri("inside.gltf", "inside.bin")).ok());
+  EXPECT_TRUE(io::load(withUri("inside2.gltf", "./sub/../inside.bin")).ok());
+  const auto up = withUri("up.gltf", "../outside.bin");  // was opened and read before
+  EXPECT_TRUE(declined(up, "buffers[0]", "URI '../outside.bin' leads outside the file's folder"));
+  EXPECT_TRUE(declined(withUri("encoded.gltf", "%2E%2E/outside.bin"), "buffers[0]", "leads outside the file's folder"));
+  EXPECT_TRUE(declined(withUri("passwd.gltf", "../../../../../../../../etc/passwd"), "buffers[0]", "leads outside"));
+  EXPECT_TRUE(declined(withUri("absolute.gltf", (dir / "outside.bin").string()), "buffers[0]", "is an absolute path"));
+  EXPECT_TRUE(declined(withUri("scheme.gltf", "file:///etc/passwd"), "buffers[0]", "is not a relative file name"));
+  std::error_code ec;
+  fs::create_symlink(dir / "outside.bin", dir / "model/link.bin", ec);
+  if (!ec) {
+    EXPECT_TRUE(declined(withUri("link.gltf", "link.bin"), "buffers[0]", "leads outside"));
+  }
+  // Asked for: read.
+  io::LoadOptions allow;
+  allow.allowOutsideUris = true;
+  auto asset = io::load(up, allow);
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  EXPECT_EQ(asset->character.triangleCount(), io::load(dir / "rigid.gltf")->character.triangleCount());
+  // Images too, although their pixels are never needed.
+  json k = j;
+  k["images"] = json::array({{{"uri", "../../../../../../../../etc/hostname"}}});
+  test::writeText(dir / "model/image.gltf", k.dump());
+  EXPECT_TRUE(declined(dir / "model/image.gltf", "images[0]", "leads outside"));
+  // The command line says so too, in one line.
+  const auto r = test::untangle("info '" + up.string() + "'");
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_EQ(r.out, "");
+}
+
+TEST_F(BadInput, StringsQuotedFromTheFileAreCut) {
+  const std::string huge(16384, 'x');
+  // A 16 KB buffer URI (also crashed: std::filesystem threw "File name too long").
+  const auto uri = editedGltf(dir, "long-uri.gltf", [&](json& j) { j["buffers"][0]["uri"] = "data;" + huge; });
+  const auto a = io::load(uri);
+  ASSERT_FALSE(a.ok());
+  EXPECT_LT(a.error().message.size(), uri.string().size() + 200) << a.error().message;
+  EXPECT_NE(a.error().message.find("xxx…'"), std::string::npos) << a.error().message;
+  // The same in a GLB, where tinygltf reports it.
+  const auto missing = editedGltf(dir, "missing-long.gltf", [&](json& j) { j["buffers"][0]["uri"] = huge.substr(0, 200) + ".bin"; });
+  const auto b = io::load(missing);
+  ASSERT_FALSE(b.ok());
+  EXPECT_LT(b.error().message.size(), missing.string().size() + 200) << b.error().message;
+  // An interpolation name with a line break: cut and kept on one line.
+  const auto interpolation = mutate("rigid.glb", "interpolation.glb", [&](json& j, std::vector<uint8_t>&) {
+    j["animations"][0]["samplers"][0]["interpolation"] = "LINEAR\n" + huge;
+  });
+  const auto c = io::load(interpolation);
+  ASSERT_FALSE(c.ok());
+  EXPECT_EQ(c.error().message.find('\n'), std::string::npos);
+  EXPECT_LT(c.error().message.size(), interpolation.string().size() + 200) << c.error().message;
+  EXPECT_NE(c.error().message.find("'LINEAR\\nxxx"), std::string::npos) << c.error().message;
+  // Animation names listed as choices.
+  const auto named = mutate("rigid.glb", "named.glb", [&](json& j, std::vector<uint8_t>&) { j["animations"][0]["name"] = huge; });
+  auto d = io::load(named);
+  ASSERT_TRUE(d.ok()) << d.error().message;
+  const auto none = d->findAnimation(huge + "y");
+  ASSERT_FALSE(none.ok());
+  EXPECT_LT(none.error().message.size(), named.string().size() + 300) << none.error().message;
+  // UTF-8 is cut between characters, never inside one.
+  std::string accents;
+  for (int i = 0; i < 100; ++i) accents += "é";
+  const auto e = d->findAnimation(accents);
+  ASSERT_FALSE(e.ok());
+  const std::string& m = e.error().message;
+  const size_t at = m.find("'é");
+  ASSERT_NE(at, std::string::npos);
+  const size_t end = m.find("…'", at);
+  ASSERT_NE(end, std::string::npos) << m;
+  EXPECT_EQ((end - at - 1) % 2, 0u) << m;  // whole two-byte characters
+}
+
+TEST_F(BadInput, ParserWarningsReachTheAssetOnceEachNamingTheFile) {
+  const auto image = editedGltf(dir, "image.gltf", [](json& j) {
+    j["images"] = json::array({{{"uri", "missing.png"}}, {{"uri", "missing.png"}}});
+  });
+  auto asset = io::load(image);
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  std::vector<std::string> parser;
+  for (const std::string& w : asset->warnings) {
+    EXPECT_EQ(w.rfind(image.string() + ": ", 0), 0u) << w;
+    EXPECT_EQ(w.find('\n'), std::string::npos) << w;
+    if (w.rfind(image.string() + ": glTF parser: ", 0) == 0) parser.push_back(w);
+  }
+  ASSERT_FALSE(parser.empty());  // tinygltf's "File not found" was dropped before
+  EXPECT_NE(parser[0].find("missing.png"), std::string::npos) << parser[0];
+  std::sort(parser.begin(), parser.end());
+  EXPECT_EQ(std::adjacent_find(parser.begin(), parser.end()), parser.end());
+  const auto r = test::untangle("info '" + image.string() + "'");
+  EXPECT_EQ(r.exitCode, 0);
+  EXPECT_NE(r.err.find("warning: " + image.string() + ": glTF parser: "), std::string::npos) << r.err;
+}
+
+TEST_F(BadInput, TenThousandNodesLoadInLinearTime) {
+  // Joint limits were read by copying the nodes array once per node, and cycles were looked for
+  // by walking up from every node: this file took 50 s to load before, 0.12 s after (Release,
+  // measured once by hand). 5,000 more root nodes and a chain 5,000 deep.
+  const auto many = editedGltf(dir, "many.gltf", [](json& j) {
+    json& nodes = j["nodes"];
+    const size_t first = nodes.size();
+    for (size_t i = 0; i < 10000; ++i) {
+      json node = {{"name", "extra" + std::to_string(i)}, {"translation", {0.0, 0.001, 0.0}}};
+      node["extras"] = {{"untangle", {{"joint", "free"}}}};
+      nodes.push_back(node);
+    }
+    for (size_t i = 0; i < 5000; ++i) j["scenes"][0]["nodes"].push_back(first + i);
+    for (size_t i = 5000; i + 1 < 10000; ++i) nodes[first + i]["children"] = json::array({first + i + 1});
+    j["scenes"][0]["nodes"].push_back(first + 5000);
+  });
+  auto asset = io::load(many);
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  EXPECT_EQ(asset->character.skeleton.nodeCount(), 19 + 10000);
+}
+
+TEST_F(BadInput, WhatTheSpecificationForbidsIsDeclined) {
+  std::vector<Broken> cases;
+  const auto gltf = [&](const std::string& name, const std::string& object, const std::string& fault, const std::function<void(json&)>& edit) {
+    editedGltf(dir, name, edit);
+    cases.push_back({name, object, fault});
+  };
+  const auto glb = [&](const std::string& base, const std::string& name, const std::string& object, const std::string& fault,
+                       const std::function<void(json&, std::vector<uint8_t>&)>& edit) {
+    mutate(base, name, edit);
+    cases.push_back({name, object, fault});
+  };
+  int position = -1, input = -1, output = -1;
+  mutate("rigid.glb", "probe.glb", [&](json& j, std::vector<uint8_t>&) {
+    position = j["meshes"][0]["primitives"][0]["attributes"]["POSITION"];
+    input = j["animations"][0]["samplers"][0]["input"];
+    output = j["animations"][0]["samplers"][0]["output"];
+  });
+  const auto accessor = [](int i) { return "accessors[" + std::to_string(i) + "]"; };
+  gltf("version3.gltf", "asset.version", "'3.0' is not supported", [](json& j) { j["asset"]["version"] = "3.0"; });
+  gltf("no-asset.gltf", "asset", "missing", [](json& j) { j.erase("asset"); });
+  gltf("min-version.gltf", "asset.minVersion", "2.1", [](json& j) { j["asset"]["version"] = "2.1"; j["asset"]["minVersion"] = "2.1"; });
+  glb("rigid.glb", "quantized.glb", accessor(position), "KHR_mesh_quantization is not in extensionsUsed", [&](json& j, std::vector<uint8_t>&) {
+    j["accessors"][static_cast<size_t>(position)]["componentType"] = 5122;  // SHORT, the bytes read as shorts
+    j["accessors"][static_cast<size_t>(position)]["count"] = 3;
+  });
+  glb("rigid.glb", "negative-time.glb", accessor(input), "negative", [&](json& j, std::vector<uint8_t>& bin) { poke(bin, offsetOf(j, input), -1.0f); });
+  glb("rigid.glb", "zero-quaternion.glb", accessor(output), "rotation key 1", [&](json& j, std::vector<uint8_t>& bin) {
+    for (int c = 0; c < 4; ++c) poke(bin, offsetOf(j, output) + 16 + 4 * static_cast<size_t>(c), 0.0f);
+  });
+  glb("rigid.glb", "integer-rotation.glb", accessor(output), "must be normalized", [&](json& j, std::vector<uint8_t>&) {
+    j["accessors"][static_cast<size_t>(output)]["componentType"] = 5121;  // UNSIGNED_BYTE, not normalized
+  });
+  glb("rigid.glb", "two-channels.glb", "animations[0].channels[1]", "like channels[0]", [&](json& j, std::vector<uint8_t>&) {
+    j["animations"][0]["channels"].push_back(j["animations"][0]["channels"][0]);
+  });
+  glb("skinned.glb", "joint-twice.glb", "skins[0]", "listed twice", [&](json& j, std::vector<uint8_t>&) {
+    j["skins"][0]["joints"][3] = j["skins"][0]["joints"][2];
+  });
+  gltf("scene-node.gltf", "scenes[0]", "node 99 does not exist", [](json& j) { j["scenes"][0]["nodes"].push_back(99); });
+  gltf("scene-child.gltf", "scenes[0]", "nodes[5] is not a root node", [](json& j) { j["scenes"][0]["nodes"].push_back(5); });
+  gltf("default-scene.gltf", "scene", "7 is not one of the 1 scenes", [](json& j) { j["scene"] = 7; });
+  gltf("translation2.gltf", "nodes[1]", "translation must be 3 numbers", [](json& j) { j["nodes"][1]["translation"] = {1.0, 2.0}; });
+  gltf("rotation3.gltf", "nodes[1]", "rotation must be 4 numbers", [](json& j) { j["nodes"][1]["rotation"] = {0.0, 0.0, 1.0}; });
+  gltf("scale-strings.gltf", "nodes[1]", "scale must be 3 numbers", [](json& j) { j["nodes"][1]["scale"] = {"a", "b", "c"}; });
+  gltf("matrix-and-trs.gltf", "nodes[1]", "both a matrix and", [](json& j) {
+    j["nodes"][1]["matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  });
+  glb("rigid.glb", "animated-matrix.glb", "animations[0].channels[0]", "has a matrix", [&](json& j, std::vector<uint8_t>&) {
+    const int node = j["animations"][0]["channels"][0]["target"]["node"];
+    j["nodes"][static_cast<size_t>(node)].erase("translation");
+    j["nodes"][static_cast<size_t>(node)].erase("rotation");
+    j["nodes"][static_cast<size_t>(node)]["matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  });
+  // Magnitudes that overflow float once posed (Embree asserted: exit 134).
+  glb("rigid.glb", "huge-position.glb", accessor(position), "above the limit 1e+09 for POSITION", [&](json& j, std::vector<uint8_t>& bin) {
+    poke(bin, offsetOf(j, position) + 4, 3e38f);
+  });
+  glb("rigid.glb", "huge-scale.glb", accessor(output), "above the limit 1e+06 for scale output", [&](json& j, std::vector<uint8_t>& bin) {
+    j["animations"][0]["channels"][0]["target"]["path"] = "scale";
+    j["accessors"][static_cast<size_t>(output)]["type"] = "VEC3";
+    poke(bin, offsetOf(j, output), 1e30f);
+  });
+  gltf("huge-translation.gltf", "nodes[2]", "translation of magnitude 1e+10 is above the limit 1e+09", [](json& j) {
+    j["nodes"][2]["translation"] = {0.0, 1e10, 0.0};
+  });
+  gltf("huge-node-scale.gltf", "nodes[2]", "scale of magnitude 1e+30", [](json& j) { j["nodes"][2]["scale"] = {1e30, 1.0, 1.0}; });
+  gltf("scale-chain.gltf", "nodes[", "world transform at rest", [](json& j) {
+    for (int n : {0, 1, 2}) j["nodes"][static_cast<size_t>(n)]["scale"] = {1000.0, 1000.0, 1000.0};
+  });
+
+  for (const Broken& c : cases) {
+    SCOPED_TRACE(c.name);
+    EXPECT_TRUE(declined(dir / c.name, c.object, c.fault));
+  }
+  // The command line: exit 2 and the message (no crash).
+  for (const char* name : {"huge-position.glb", "huge-scale.glb"}) {
+    const auto r = test::untangle("check '" + (dir / name).string() + "'");
+    EXPECT_EQ(r.exitCode, 2) << name << ": " << r.err;
+  }
+}
+
+TEST_F(BadInput, WhatIsMerelyOddIsWarnedAbout) {
+  int output = -1;
+  const auto file = mutate("rigid.glb", "long-quaternion.glb", [&](json& j, std::vector<uint8_t>& bin) {
+    output = j["animations"][0]["samplers"][0]["output"];
+    for (int c = 0; c < 4; ++c) poke(bin, offsetOf(j, output) + 16 + 4 * static_cast<size_t>(c), 1.0f);  // length 2
+    j["asset"]["version"] = "2.1";
+  });
+  auto asset = io::load(file);
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  const auto has = [&](const std::string& text) {
+    return std::any_of(asset->warnings.begin(), asset->warnings.end(), [&](const std::string& w) {
+      return w.rfind(file.string() + ": ", 0) == 0 && w.find(text) != std::string::npos;
+    });
+  };
+  EXPECT_TRUE(has("accessors[" + std::to_string(output) + "]: 1 of 3 rotation keys are not unit quaternions (length 1..2)"));
+  EXPECT_TRUE(has("asset.version: 2.1 is newer than 2.0"));
+  // The keys stay as stored (save writes them back as they were); sampling normalizes them.
+  const Track& track = asset->animations[0].tracks[0];
+  EXPECT_EQ(track.value(1)[0], 1.0);
+}
+
+TEST_F(BadInput, LimitAxesUseTheOneToleranceOfJointLimits) {
+  Character character = makeHumanoid(6);
+  const auto limits = [&](const std::string& name, const std::string& text) {
+    test::writeText(dir / name, text);
+    return io::applyLimitsFile(dir / name, character);
+  };
+  // Slightly off (within kAxisTolerance): accepted and made exactly orthonormal, so that
+  // JointLimits' own checks (the same tolerance) hold; before, 5e-7 passed io's 1e-6 and failed
+  // core's 1e-9.
+  ASSERT_TRUE(limits("near.json", R"({"right_forearm": [{"axis": [1, 0, 0], "min": 0, "max": 90},
+                                                         {"axis": [5e-7, 1, 0], "min": -10, "max": 10}]})").ok());
+  const int forearm = character.skeleton.find("right_forearm");
+  const auto axes = character.limits[static_cast<size_t>(forearm)].axes();
+  ASSERT_EQ(axes.size(), 2u);
+  EXPECT_LE(std::abs(glm::dot(axes[0].axis, axes[1].axis)), 1e-15);
+  EXPECT_LE(std::abs(glm::length(axes[1].axis) - 1.0), 1e-15);
+  // Beyond it: the file, the joint and the axis (pair) named.
+  const auto notUnit = limits("long.json", R"({"right_forearm": [{"axis": [0, 0, 2], "min": 0, "max": 90}]})");
+  ASSERT_FALSE(notUnit.ok());
+  EXPECT_EQ(notUnit.error().message.rfind((dir / "long.json").string() + ": 'right_forearm': axis 0 has length 2, not 1 within 1e-06", 0), 0u)
+      << notUnit.error().message;
+  const auto skew = limits("skew.json", R"({"right_forearm": [{"axis": [1, 0, 0], "min": 0, "max": 90},
+                                                             {"axis": [0, 1, 0], "min": 0, "max": 90},
+                                                             {"axis": [0.001, 0, 0.9999995], "min": 0, "max": 90}]})");
+  ASSERT_FALSE(skew.ok());
+  EXPECT_NE(skew.error().message.find("'right_forearm': axes 0 and 2 are not orthogonal"), std::string::npos) << skew.error().message;
+  const auto huge = limits("inf.json", R"({"right_forearm": [{"axis": [1e400, 0, 0], "min": 0, "max": 90}]})");
+  EXPECT_FALSE(huge.ok());
+  // The same rules for limits stored in a node's extras.
+  const auto extras = mutate("rigid.glb", "extras-limits.glb", [&](json& j, std::vector<uint8_t>&) {
+    j["nodes"][5]["extras"]["untangle"]["joint"] = json::parse(R"([{"axis": [1, 0, 0], "min": 0, "max": 90},
+                                                                   {"axis": [0.01, 0.99995, 0], "min": 0, "max": 90}])");
+  });
+  EXPECT_TRUE(declined(extras, "nodes[5].extras.untangle.joint", "axes 0 and 1 are not orthogonal"));
 }
 
 TEST_F(BadInput, TheValidFilesTheCorpusStartsFromLoad) {

@@ -70,8 +70,8 @@ JointLimits JointLimits::dofs(std::span<const DofAxis> axes) {
   limits.free_ = false;
   limits.dofCount_ = static_cast<int>(axes.size());
   for (size_t i = 0; i < axes.size(); ++i) {
-    assert(std::abs(glm::length(axes[i].axis) - 1.0) < 1e-9 && axes[i].min <= axes[i].max);
-    for (size_t j = 0; j < i; ++j) assert(std::abs(glm::dot(axes[i].axis, axes[j].axis)) < 1e-9);
+    assert(std::abs(glm::length(axes[i].axis) - 1.0) <= kAxisTolerance && axes[i].min <= axes[i].max);
+    for (size_t j = 0; j < i; ++j) assert(std::abs(glm::dot(axes[i].axis, axes[j].axis)) <= kAxisTolerance);
     limits.axes_[i] = axes[i];
   }
   const Vec3 a0 = axes[0].axis;

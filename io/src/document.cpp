@@ -1,6 +1,8 @@
 #include "document.h"
 
+#include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <set>
@@ -31,7 +33,8 @@ bool understoodExtension(const std::string& name) {
   return known.count(name) > 0;
 }
 
-// Percent-decoding of a relative URI (glTF URIs are RFC 3986).
+}  // namespace
+
 std::string decodeUri(const std::string& uri) {
   std::string out;
   for (size_t i = 0; i < uri.size(); ++i) {
@@ -44,6 +47,65 @@ std::string decodeUri(const std::string& uri) {
     }
   }
   return out;
+}
+
+namespace {
+
+// What the URIs of a file may reach: its folder (canonical), unless outside URIs are allowed.
+struct UriScope {
+  std::filesystem::path folder;
+  bool allowOutside = false;
+};
+
+std::filesystem::path folderOf(const std::filesystem::path& file) {
+  const auto parent = file.parent_path();
+  return parent.empty() ? std::filesystem::path(".") : parent;
+}
+
+// True when `file` (weakly canonical, so symbolic links are followed) lies inside `folder`
+// (canonical).
+bool inside(const std::filesystem::path& folder, const std::filesystem::path& file) {
+  std::error_code ec;
+  const auto f = std::filesystem::weakly_canonical(file, ec);
+  if (ec) return false;
+  const auto rel = f.lexically_relative(folder);
+  return !rel.empty() && *rel.begin() != ".." && !rel.is_absolute();
+}
+
+// A URI with a scheme ("http:", "file:", and also "C:"), RFC 3986 section 3.1.
+bool hasScheme(const std::string& uri) {
+  const size_t colon = uri.find(':');
+  if (colon == std::string::npos || colon == 0 || !std::isalpha(static_cast<unsigned char>(uri[0]))) return false;
+  return std::all_of(uri.begin(), uri.begin() + static_cast<std::ptrdiff_t>(colon), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '+' || c == '-' || c == '.';
+  });
+}
+
+// tinygltf's file access, confined to the scope: it looks for a file in the base folder and then
+// in the current directory, and would otherwise read whatever it is pointed at.
+bool scopedFileExists(const std::string& file, void* user) {
+  const auto& scope = *static_cast<const UriScope*>(user);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) return false;
+  return scope.allowOutside || inside(scope.folder, file);
+}
+std::string scopedExpandFilePath(const std::string& file, void*) { return file; }
+bool scopedReadWholeFile(std::vector<unsigned char>* out, std::string* err, const std::string& file, void* user) {
+  if (!scopedFileExists(file, user)) {
+    if (err) *err += "not a readable file inside the file's folder";
+    return false;
+  }
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    if (err) *err += "cannot open";
+    return false;
+  }
+  out->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return !in.bad();
+}
+bool noWriting(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+  if (err) *err += "writing is not allowed while loading";
+  return false;
 }
 
 bool noImageDecoding(tinygltf::Image*, const int, std::string*, std::string*, int, int,
@@ -78,28 +140,133 @@ Status splitGlb(const Document& doc, const std::vector<uint8_t>& bytes, std::str
   return Ok{};
 }
 
-Status checkBeforeParsing(const Document& doc) {
+// "2.0" → {2, 0}; the glTF pattern is ^[0-9]+\.[0-9]+$.
+std::optional<std::pair<unsigned, unsigned>> parseVersion(const std::string& v) {
+  unsigned major = 0, minor = 0;
+  const char* end = v.data() + v.size();
+  auto [p, ec] = std::from_chars(v.data(), end, major);
+  if (ec != std::errc() || p == v.data() || p == end || *p != '.') return std::nullopt;
+  const char* q = p + 1;
+  auto [r, ec2] = std::from_chars(q, end, minor);
+  if (ec2 != std::errc() || r == q || r != end) return std::nullopt;
+  return std::pair{major, minor};
+}
+
+// asset.version is required and names the glTF version: major 2 is read (a newer minor version
+// with a warning, as the specification allows), anything else is declined, as is a minVersion
+// above 2.0.
+Status checkVersion(Document& doc) {
+  const auto& j = doc.json;
+  if (!j.contains("asset") || !j["asset"].is_object()) return doc.error("asset", "missing (glTF requires asset.version)");
+  const auto& asset = j["asset"];
+  if (!asset.contains("version") || !asset["version"].is_string())
+    return doc.error("asset.version", "missing or not a string (glTF requires it)");
+  const std::string version = asset["version"].get<std::string>();
+  const auto v = parseVersion(version);
+  if (!v) return doc.error("asset.version", quote(version) + " is not a version MAJOR.MINOR");
+  if (v->first != 2) return doc.error("asset.version", quote(version) + " is not supported (only glTF 2.x is)");
+  if (asset.contains("minVersion")) {
+    const auto min = asset["minVersion"].is_string() ? parseVersion(asset["minVersion"].get<std::string>()) : std::nullopt;
+    if (!min) return doc.error("asset.minVersion", "is not a version MAJOR.MINOR");
+    if (*min > *v) return doc.error("asset.minVersion", asset["minVersion"].get<std::string>() + " is above asset.version " + version);
+    if (*min > std::pair{2u, 0u}) return doc.error("asset.minVersion", asset["minVersion"].get<std::string>() + ": only glTF 2.0 is supported");
+  }
+  if (v->second != 0) doc.warnings.push_back(doc.file + ": asset.version: " + version + " is newer than 2.0; read as 2.0");
+  return Ok{};
+}
+
+// A buffer or image URI: data: URIs are left to tinygltf; anything else must name a file inside
+// the file's folder (after percent-decoding and following symbolic links) unless outside URIs are
+// allowed. Buffers must exist (a missing image is only a warning, from tinygltf).
+Status checkUri(const Document& doc, const std::string& name, const std::string& uri, const UriScope& scope, bool buffer) {
+  if (uri.rfind("data:", 0) == 0) return Ok{};
+  const std::string decoded = decodeUri(uri);
+  if (decoded.empty()) return doc.error(name, "URI is empty");
+  if (std::any_of(decoded.begin(), decoded.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20; }))
+    return doc.error(name, "URI " + quote(uri) + " holds a control character after percent-decoding");
+  const std::filesystem::path file = std::filesystem::path(decoded);
+  const std::filesystem::path full = scope.folder / file;
+  std::error_code ec;
+  (void)std::filesystem::weakly_canonical(full, ec);
+  if (ec) return doc.error(name, "URI " + quote(uri) + " is not a usable file name (" + ec.message() + ")");
+  if (!scope.allowOutside) {
+    const char* why = hasScheme(decoded) ? "is not a relative file name or a data: URI"
+                      : file.is_absolute() || decoded.front() == '/' ? "is an absolute path"
+                      : !inside(scope.folder, full) ? "leads outside the file's folder"
+                      : nullptr;
+    if (why) return doc.error(name, "URI " + quote(uri) + " " + why + "; refused (--allow-outside-uris allows it)");
+  }
+  if (buffer && !std::filesystem::is_regular_file(full, ec)) return doc.error(name, "file " + quote(uri) + " not found");
+  return Ok{};
+}
+
+Status checkBeforeParsing(Document& doc, const UriScope& scope) {
   const auto& j = doc.json;
   if (!j.is_object()) return doc.error("JSON", "the top level is not an object");
+  if (auto s = checkVersion(doc); !s) return s;
   if (j.contains("extensionsRequired") && j["extensionsRequired"].is_array())
     for (const auto& e : j["extensionsRequired"])
       if (!e.is_string() || !understoodExtension(e.get<std::string>()))
-        return doc.error("extensionsRequired", "required extension " + e.dump() + " is not supported");
-  if (j.contains("buffers") && j["buffers"].is_array()) {
-    const auto& buffers = j["buffers"];
-    for (size_t i = 0; i < buffers.size(); ++i) {
-      if (!buffers[i].is_object() || !buffers[i].contains("uri") || !buffers[i]["uri"].is_string()) continue;
-      const std::string uri = buffers[i]["uri"].get<std::string>();
-      if (uri.rfind("data:", 0) == 0) continue;
-      const auto file = doc.path.parent_path() / decodeUri(uri);
-      if (!std::filesystem::is_regular_file(file))
-        return doc.error(object("buffers", static_cast<int>(i)), "file '" + uri + "' not found");
+        return doc.error("extensionsRequired", "required extension " + excerpt(e.dump()) + " is not supported");
+  for (const char* kind : {"buffers", "images"}) {
+    if (!j.contains(kind) || !j[kind].is_array()) continue;
+    const auto& list = j[kind];
+    for (size_t i = 0; i < list.size(); ++i) {
+      if (!list[i].is_object() || !list[i].contains("uri") || !list[i]["uri"].is_string()) continue;
+      const std::string uri = list[i]["uri"].get<std::string>();
+      if (auto s = checkUri(doc, object(kind, static_cast<int>(i)), uri, scope, kind == std::string("buffers")); !s) return s;
     }
   }
   return Ok{};
 }
 
 }  // namespace
+
+std::string excerpt(std::string_view s, size_t max) {
+  std::string out;
+  size_t i = 0;
+  for (; i < s.size() && out.size() < max; ++i) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c == '\n') out += "\\n";
+    else if (c == '\t') out += "\\t";
+    else if (c < 0x20 || c == 0x7F) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02X", c);
+      out += hex;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  if (i == s.size()) return out;
+  // Cut: drop a UTF-8 sequence left incomplete at the end.
+  size_t lead = out.size();
+  while (lead > 0 && (static_cast<unsigned char>(out[lead - 1]) & 0xC0) == 0x80) --lead;
+  if (lead > 0 && (static_cast<unsigned char>(out[lead - 1]) & 0xC0) == 0xC0) {
+    const auto b = static_cast<unsigned char>(out[lead - 1]);
+    const size_t length = b >= 0xF0 ? 4 : b >= 0xE0 ? 3 : 2;
+    if (out.size() - (lead - 1) < length) out.resize(lead - 1);
+  }
+  return out + "…";
+}
+
+bool nestingWithin(std::string_view text, int limit) {
+  int depth = 0;
+  bool inString = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (inString) {
+      if (c == '\\') ++i;  // the escaped character cannot end the string
+      else if (c == '"') inString = false;
+    } else if (c == '"') {
+      inString = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > limit) return false;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return true;
+}
 
 Result<std::vector<uint8_t>> readFile(const std::filesystem::path& path) {
   std::error_code ec;
@@ -111,7 +278,8 @@ Result<std::vector<uint8_t>> readFile(const std::filesystem::path& path) {
   return bytes;
 }
 
-Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, const std::filesystem::path& path) {
+Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, const std::filesystem::path& path,
+                                               const LoadOptions& options) {
   auto doc = std::make_shared<Document>();
   doc->path = path;
   doc->file = path.string();
@@ -124,12 +292,21 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
   } else {
     json.assign(bytes->begin(), bytes->end());
   }
+  // Both JSON parsers recurse per level: deep nesting would overflow the stack.
+  if (!nestingWithin(json, kMaxJsonDepth))
+    return doc->error("JSON", "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
   doc->json = nlohmann::ordered_json::parse(json, nullptr, false);
   if (doc->json.is_discarded()) return doc->error("JSON", "not valid JSON");
-  if (auto s = checkBeforeParsing(*doc); !s) return s.error();
+  UriScope scope;
+  std::error_code ec;
+  scope.folder = std::filesystem::weakly_canonical(folderOf(path), ec);
+  if (ec) scope.folder = folderOf(path).lexically_normal();
+  scope.allowOutside = options.allowOutsideUris;
+  if (auto s = checkBeforeParsing(*doc, scope); !s) return s.error();
 
   tinygltf::TinyGLTF parser;
   parser.SetImageLoader(noImageDecoding, nullptr);
+  parser.SetFsCallbacks({scopedFileExists, scopedExpandFilePath, scopedReadWholeFile, noWriting, &scope});
   std::string err, warn;
   const std::string base = path.parent_path().string();
   const bool parsed =
@@ -139,7 +316,16 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
                                                static_cast<unsigned>(json.size()), base);
   if (!parsed) {
     std::string first = err.substr(0, err.find('\n'));
-    return doc->error("glTF", first.empty() ? "rejected by the glTF parser" : first);
+    return doc->error("glTF", first.empty() ? "rejected by the glTF parser" : excerpt(first, kMaxParserLine));
+  }
+  // tinygltf's warnings (a missing image, an unknown property...): one line each, once each.
+  std::set<std::string> seen;
+  for (size_t at = 0; at < warn.size();) {
+    const size_t end = std::min(warn.find('\n', at), warn.size());
+    const std::string line = warn.substr(at, end - at);
+    at = end + 1;
+    if (line.empty() || !seen.insert(line).second) continue;
+    doc->warnings.push_back(doc->file + ": glTF parser: " + excerpt(line, kMaxParserLine));
   }
   return doc;
 }
@@ -161,7 +347,6 @@ Result<AccessorData> readAccessor(const Document& doc, int index, const Accessor
 
   AccessorData out;
   out.components = components;
-  out.values.assign(a.count * static_cast<size_t>(components), 0.0);
   const size_t elementSize = static_cast<size_t>(components * size);
 
   // Decodes element `i` of `count` elements at `data` with `stride` into out.values at `dst`.
@@ -195,37 +380,63 @@ Result<AccessorData> readAccessor(const Document& doc, int index, const Accessor
                                    std::to_string(bv.byteLength) + " runs past " + object("buffers", bv.buffer) +
                                    " (" + std::to_string(data.size()) + " bytes)");
     if (count == 0) return data.data();
-    const size_t need = offset + stride * (count - 1) + element;
-    if (offset > bv.byteLength || need > bv.byteLength || stride * (count - 1) / stride != count - 1)
+    // offset + stride·(count − 1) + element ≤ byteLength, without overflowing size_t.
+    const size_t room = offset <= bv.byteLength ? bv.byteLength - offset : 0;
+    if (offset > bv.byteLength || element > room || count - 1 > (room - element) / stride)
       return doc.error(what, "byteOffset " + std::to_string(offset) + " + " + std::to_string(count) +
                                  " elements of " + std::to_string(element) + " bytes (stride " + std::to_string(stride) +
                                  ") runs past " + bvName + " (byteLength " + std::to_string(bv.byteLength) + ")");
     return data.data() + bv.byteOffset + offset;
   };
 
+  // Every range is checked before the values are allocated.
+  const uint8_t* dense = nullptr;
+  size_t stride = elementSize;
   if (a.bufferView >= 0) {
     const auto& bv = m.bufferViews.size() > static_cast<size_t>(a.bufferView) ? m.bufferViews[static_cast<size_t>(a.bufferView)] : tinygltf::BufferView();
-    const size_t stride = bv.byteStride ? bv.byteStride : elementSize;
+    stride = bv.byteStride ? bv.byteStride : elementSize;
     if (stride < elementSize) return doc.error(name, "byteStride " + std::to_string(stride) + " is smaller than an element");
     auto base = viewBytes(a.bufferView, a.byteOffset, a.count, stride, elementSize, name);
     if (!base) return base.error();
-    for (size_t i = 0; i < a.count; ++i) decode(*base + i * stride, &out.values[i * static_cast<size_t>(components)]);
+    dense = *base;
   }
+  const uint8_t* sparseIndices = nullptr;
+  const uint8_t* sparseValues = nullptr;
+  size_t sparseCount = 0, isize = 0;
   if (a.sparse.isSparse) {
-    const auto sparseCount = static_cast<size_t>(std::max(a.sparse.count, 0));
     const int ic = a.sparse.indices.componentType;
-    const size_t isize = static_cast<size_t>(tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(ic)));
     if (ic != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && ic != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT && ic != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
       return doc.error(name, "sparse indices componentType must be unsigned");
+    isize = static_cast<size_t>(tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(ic)));
+    if (a.sparse.count < 1 || static_cast<size_t>(a.sparse.count) > a.count)
+      return doc.error(name, "sparse count " + std::to_string(a.sparse.count) + " is not within 1..count " + std::to_string(a.count));
+    sparseCount = static_cast<size_t>(a.sparse.count);
+    if (a.sparse.indices.byteOffset < 0 || a.sparse.values.byteOffset < 0) return doc.error(name, "sparse byteOffset is negative");
     auto idx = viewBytes(a.sparse.indices.bufferView, static_cast<size_t>(a.sparse.indices.byteOffset), sparseCount, isize, isize, name + ".sparse.indices");
     if (!idx) return idx.error();
     auto val = viewBytes(a.sparse.values.bufferView, static_cast<size_t>(a.sparse.values.byteOffset), sparseCount, elementSize, elementSize, name + ".sparse.values");
     if (!val) return val.error();
+    sparseIndices = *idx;
+    sparseValues = *val;
+  }
+
+  // Bounded before anything is allocated: accessors without a bufferView (zeros, maybe sparse)
+  // have no bytes in the file that would bound their count.
+  if (a.count > kMaxAccessorValues / static_cast<size_t>(components))
+    return doc.error(name, "count " + std::to_string(a.count) + " × " + std::to_string(components) +
+                               " components is more than the " + std::to_string(kMaxAccessorValues) +
+                               " values an accessor may hold here (" + expect.use + ")");
+  out.values.assign(a.count * static_cast<size_t>(components), 0.0);
+  if (dense)
+    for (size_t i = 0; i < a.count; ++i) decode(dense + i * stride, &out.values[i * static_cast<size_t>(components)]);
+  if (sparseIndices) {
+    const uint8_t* const idx = sparseIndices;
+    const uint8_t* const val = sparseValues;
     for (size_t k = 0; k < sparseCount; ++k) {
       uint32_t target = 0;
-      std::memcpy(&target, *idx + k * isize, isize);  // little-endian: the low bytes first
+      std::memcpy(&target, idx + k * isize, isize);  // little-endian: the low bytes first
       if (target >= a.count) return doc.error(name, "sparse index " + std::to_string(target) + " ≥ count " + std::to_string(a.count));
-      decode(*val + k * elementSize, &out.values[target * static_cast<size_t>(components)]);
+      decode(val + k * elementSize, &out.values[target * static_cast<size_t>(components)]);
     }
   }
   if (expect.finite)
@@ -233,6 +444,14 @@ Result<AccessorData> readAccessor(const Document& doc, int index, const Accessor
       if (!std::isfinite(out.values[i]))
         return doc.error(name, std::string("element ") + std::to_string(i / static_cast<size_t>(components)) +
                                    " is not finite (" + expect.use + ")");
+  if (expect.limit > 0.0)
+    for (size_t i = 0; i < out.values.size(); ++i)
+      if (std::abs(out.values[i]) > expect.limit) {
+        char line[160];
+        std::snprintf(line, sizeof line, "element %zu holds %g, above the limit %g for %s (posing would overflow)",
+                      i / static_cast<size_t>(components), out.values[i], expect.limit, expect.use);
+        return doc.error(name, line);
+      }
   return out;
 }
 

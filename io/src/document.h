@@ -5,14 +5,44 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
 
+#include "untangle/io/gltf.h"
+#include "untangle/io/files.h"
 #include "untangle/io/result.h"
 
 namespace untangle::io {
+
+// Limits on what a file may hold, far beyond any real character, so that hostile or broken files
+// are declined with a message instead of exhausting memory or the stack, or overflowing float
+// arithmetic later (Embree, skinning):
+/// JSON nesting (objects and arrays), checked on the text before any parser recurses into it.
+inline constexpr int kMaxJsonDepth = 512;
+/// Values (elements × components) in one accessor: 2^26 = 67,108,864 (22 million VEC3).
+inline constexpr size_t kMaxAccessorValues = size_t{1} << 26;
+/// |coordinate| of positions, morph target deltas and translations (rest, animated, matrices).
+inline constexpr double kMaxCoordinate = 1e9;
+/// |scale| (rest, animated), |entries| of the 3×3 part of matrices, |morph weights|.
+inline constexpr double kMaxScale = 1e6;
+/// Rotations (node and animation keys) whose length differs from 1 by more than this are
+/// normalized with a warning; below 1e-6 they are declined.
+inline constexpr double kUnitQuaternionSlack = 1e-3;
+/// Quoted strings from the file (URIs, names) are cut to this many bytes in messages.
+inline constexpr size_t kMaxQuoted = 80;
+/// A line of tinygltf's (which may itself quote the file) is cut to this many bytes.
+inline constexpr size_t kMaxParserLine = 200;
+
+/// `s` for a message: control characters escaped, cut to `max` bytes (at a UTF-8 character
+/// boundary) with "…" appended when it was longer.
+std::string excerpt(std::string_view s, size_t max = kMaxQuoted);
+/// `'excerpt(s)'`.
+inline std::string quote(std::string_view s) { return "'" + excerpt(s) + "'"; }
+/// True when `text` nests objects and arrays (outside strings) at most `limit` levels deep.
+bool nestingWithin(std::string_view text, int limit);
 
 struct Document {
   std::filesystem::path path;
@@ -21,6 +51,7 @@ struct Document {
   nlohmann::ordered_json json;  ///< the JSON exactly as read (key order kept), patched by save()
   std::vector<uint8_t> bin;     ///< the GLB BIN chunk (empty for .gltf or a GLB without one)
   tinygltf::Model model;        ///< the parsed model (buffers loaded; images not decoded)
+  std::vector<std::string> warnings;  ///< "FILE: OBJECT: ..." lines found while reading
 
   Error error(const std::string& object, const std::string& fault) const {
     return {file + ": " + object + ": " + fault};
@@ -30,8 +61,9 @@ struct Document {
 /// Reads the container (GLB header and chunks, or JSON text), checks what tinygltf would accept
 /// silently or report unclearly (required extensions, missing buffer files), then parses.
 /// `bytes` are the file's content; `path` names it in messages and locates external buffers.
-Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> bytes, const std::filesystem::path& path);
-Result<std::vector<uint8_t>> readFile(const std::filesystem::path& path);
+/// URIs leading outside the file's folder are declined unless `options.allowOutsideUris`.
+Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> bytes, const std::filesystem::path& path,
+                                               const LoadOptions& options = {});
 
 /// Values of one accessor as doubles, `components` per element (normalized integers decoded as
 /// the glTF specification says; sparse substitution applied).
@@ -46,9 +78,13 @@ struct AccessorExpect {
   std::vector<int> componentTypes;  ///< allowed TINYGLTF_COMPONENT_TYPE_* (empty: any)
   bool finite = true;               ///< reject NaN and infinities
   const char* use = "";             ///< what the accessor is read for, e.g. "POSITION"
+  double limit = 0.0;               ///< reject values of larger magnitude (0: no limit)
 };
 
 Result<AccessorData> readAccessor(const Document& doc, int index, const AccessorExpect& expect);
+
+/// Percent-decoding of a relative URI (glTF URIs are RFC 3986).
+std::string decodeUri(const std::string& uri);
 
 /// "accessors[12]" and friends.
 inline std::string object(const char* kind, int index) {

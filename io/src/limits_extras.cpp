@@ -3,8 +3,18 @@
 #include "untangle/io/gltf.h"
 
 #include <cmath>
+#include <cstdio>
 
 namespace untangle::io {
+namespace {
+
+std::string number(double v) {
+  char s[32];
+  std::snprintf(s, sizeof s, "%.9g", v);
+  return s;
+}
+
+}  // namespace
 
 Result<JointLimits> limitsFromJson(const nlohmann::ordered_json& j, const std::string& where) {
   if (j.is_string() && j == "free") return JointLimits::free();
@@ -12,7 +22,9 @@ Result<JointLimits> limitsFromJson(const nlohmann::ordered_json& j, const std::s
   if (!j.is_array() || j.empty() || j.size() > 3)
     return Error{where + ": expected \"free\", \"fixed\" or a list of 1 to 3 axes"};
   std::vector<DofAxis> axes;
+  std::vector<Vec3> given;  // as written, for the orthogonality check
   for (const auto& a : j) {
+    const std::string axisName = "axis " + std::to_string(axes.size());
     if (!a.is_object() || !a.contains("axis") || !a["axis"].is_array() || a["axis"].size() != 3 ||
         !a.value("min", nlohmann::ordered_json()).is_number() || !a.value("max", nlohmann::ordered_json()).is_number())
       return Error{where + ": each axis needs \"axis\": [x, y, z], \"min\" and \"max\" in degrees"};
@@ -22,12 +34,23 @@ Result<JointLimits> limitsFromJson(const nlohmann::ordered_json& j, const std::s
       axis[c] = a["axis"][static_cast<size_t>(c)].get<double>();
     }
     const double lo = a["min"].get<double>(), hi = a["max"].get<double>();
-    if (!(glm::length(axis) > 1e-9) || !std::isfinite(lo) || !std::isfinite(hi) || lo > hi || lo < -180 || hi > 180)
-      return Error{where + ": an axis must be non-zero with -180 <= min <= max <= 180"};
-    axis = glm::normalize(axis);
-    for (const DofAxis& other : axes)
-      if (std::abs(glm::dot(other.axis, axis)) > 1e-6) return Error{where + ": axes must be orthogonal"};
-    axes.push_back({axis, radians(lo), radians(hi)});
+    if (!std::isfinite(axis.x) || !std::isfinite(axis.y) || !std::isfinite(axis.z))
+      return Error{where + ": " + axisName + " is not finite"};
+    if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi || lo < -180 || hi > 180)
+      return Error{where + ": " + axisName + ": needs -180 <= min <= max <= 180"};
+    // One tolerance with core (kAxisTolerance): unit length and orthogonal within it, then made
+    // exactly orthonormal (Gram-Schmidt) so that JointLimits::dofs' checks hold.
+    const double length = glm::length(axis);
+    if (!(std::abs(length - 1.0) <= kAxisTolerance))
+      return Error{where + ": " + axisName + " has length " + number(length) + ", not 1 within " + number(kAxisTolerance)};
+    for (size_t k = 0; k < given.size(); ++k)
+      if (const double d = glm::dot(given[k], axis); !(std::abs(d) <= kAxisTolerance))
+        return Error{where + ": axes " + std::to_string(k) + " and " + std::to_string(given.size()) +
+                     " are not orthogonal (dot product " + number(d) + ", tolerance " + number(kAxisTolerance) + ")"};
+    given.push_back(axis);
+    Vec3 exact = axis;
+    for (const DofAxis& other : axes) exact -= glm::dot(exact, other.axis) * other.axis;
+    axes.push_back({glm::normalize(exact), radians(lo), radians(hi)});
   }
   return JointLimits::dofs(axes);
 }
@@ -42,9 +65,10 @@ nlohmann::ordered_json limitsToJson(const JointLimits& limits) {
 }
 
 Result<JointLimits> limitsFromExtras(const Document& doc, int node) {
-  const auto& nodes = doc.json.value("nodes", nlohmann::ordered_json::array());
-  if (!nodes.is_array() || static_cast<size_t>(node) >= nodes.size()) return JointLimits::free();
-  const auto& n = nodes[static_cast<size_t>(node)];
+  // By reference: json.value("nodes", …) would copy the whole array for every node.
+  const auto it = doc.json.find("nodes");
+  if (it == doc.json.end() || !it->is_array() || node < 0 || static_cast<size_t>(node) >= it->size()) return JointLimits::free();
+  const auto& n = (*it)[static_cast<size_t>(node)];
   if (!n.is_object() || !n.contains("extras") || !n["extras"].is_object()) return JointLimits::free();
   const auto& extras = n["extras"];
   if (!extras.contains("untangle") || !extras["untangle"].is_object() || !extras["untangle"].contains("joint"))
@@ -55,12 +79,14 @@ Result<JointLimits> limitsFromExtras(const Document& doc, int node) {
 Status applyLimitsFile(const std::filesystem::path& file, Character& character) {
   auto bytes = readFile(file);
   if (!bytes) return bytes.error();
+  if (!nestingWithin({reinterpret_cast<const char*>(bytes->data()), bytes->size()}, kMaxJsonDepth))
+    return Error{file.string() + ": JSON: nested deeper than " + std::to_string(kMaxJsonDepth) + " levels"};
   const auto j = nlohmann::ordered_json::parse(bytes->begin(), bytes->end(), nullptr, false);
   if (j.is_discarded() || !j.is_object()) return Error{file.string() + ": JSON: expected an object of joint name: limits"};
   for (const auto& [name, value] : j.items()) {
     const int node = character.skeleton.find(name);
-    if (node < 0) return Error{file.string() + ": " + name + ": no joint of that name"};
-    auto limits = limitsFromJson(value, file.string() + ": " + name);
+    if (node < 0) return Error{file.string() + ": " + quote(name) + ": no joint of that name"};
+    auto limits = limitsFromJson(value, file.string() + ": " + quote(name));
     if (!limits) return limits.error();
     character.limits[static_cast<size_t>(node)] = *limits;
   }

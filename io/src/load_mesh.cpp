@@ -25,13 +25,16 @@ Result<std::vector<Skin>> readSkins(const Document& doc, const std::vector<bool>
     const std::string name = object("skins", static_cast<int>(s));
     Skin skin;
     skin.joints = m.skins[s].joints;
+    std::vector<bool> listed(m.nodes.size(), false);
     for (int j : skin.joints) {
       if (j < 0 || static_cast<size_t>(j) >= m.nodes.size()) return doc.error(name, "joint " + std::to_string(j) + " does not exist");
+      if (listed[static_cast<size_t>(j)]) return doc.error(name, "joint " + object("nodes", j) + " is listed twice (glTF requires unique joints)");
+      listed[static_cast<size_t>(j)] = true;
       if (!inScene[static_cast<size_t>(j)]) return doc.error(name, "joint " + object("nodes", j) + " is not in the scene");
     }
     skin.inverseBind.assign(skin.joints.size(), Mat4(1.0));  // missing IBMs = identity
     if (const int ibm = m.skins[s].inverseBindMatrices; ibm >= 0) {
-      auto data = readAccessor(doc, ibm, {{TINYGLTF_TYPE_MAT4}, {TINYGLTF_COMPONENT_TYPE_FLOAT}, true, "inverseBindMatrices"});
+      auto data = readAccessor(doc, ibm, {{TINYGLTF_TYPE_MAT4}, {TINYGLTF_COMPONENT_TYPE_FLOAT}, true, "inverseBindMatrices", kMaxCoordinate});
       if (!data) return data.error();
       if (data->count() < skin.joints.size())
         return doc.error(name, "inverseBindMatrices has " + std::to_string(data->count()) + " matrices for " +
@@ -59,7 +62,8 @@ struct PrimitiveReader {
       return it == p.attributes.end() ? -1 : it->second;
     };
     if (attr("POSITION") < 0) return doc.error(name, "has no POSITION");
-    auto pos = readAccessor(doc, attr("POSITION"), {{TINYGLTF_TYPE_VEC3}, {}, true, "POSITION"});
+    if (auto s = checkQuantized(attr("POSITION")); !s) return s;
+    auto pos = readAccessor(doc, attr("POSITION"), {{TINYGLTF_TYPE_VEC3}, positionTypes(false), true, "POSITION", kMaxCoordinate});
     if (!pos) return pos.error();
     const size_t base = inst.mesh.positions.size(), n = pos->count();
     for (size_t v = 0; v < n; ++v)
@@ -120,7 +124,7 @@ struct PrimitiveReader {
       deltas.resize(base + n, glm::vec3(0.0f));
       const auto it = p.targets[t].find("POSITION");
       if (it == p.targets[t].end()) continue;
-      auto d = readAccessor(doc, it->second, {{TINYGLTF_TYPE_VEC3}, {}, true, "morph target POSITION"});
+      auto d = readAccessor(doc, it->second, {{TINYGLTF_TYPE_VEC3}, positionTypes(true), true, "morph target POSITION", kMaxCoordinate});
       if (!d) return d.error();
       if (d->count() != n) return doc.error(object("accessors", it->second), "morph target count differs from POSITION count");
       for (size_t v = 0; v < n; ++v)
@@ -130,6 +134,26 @@ struct PrimitiveReader {
     return Ok{};
   }
   int primitivesSeen = 0;
+
+  Status checkQuantized(int accessor) const {
+    const auto& used = doc.model.extensionsUsed;
+    if (accessor < 0 || static_cast<size_t>(accessor) >= doc.model.accessors.size() ||
+        doc.model.accessors[static_cast<size_t>(accessor)].componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+        std::find(used.begin(), used.end(), "KHR_mesh_quantization") != used.end())
+      return Ok{};
+    return doc.error(object("accessors", accessor), "POSITION has integer componentType " +
+                                                       std::to_string(doc.model.accessors[static_cast<size_t>(accessor)].componentType) +
+                                                       " but KHR_mesh_quantization is not in extensionsUsed");
+  }
+
+  // Float only, unless KHR_mesh_quantization is used (its table of component types).
+  std::vector<int> positionTypes(bool morphTarget) const {
+    const auto& used = doc.model.extensionsUsed;
+    if (std::find(used.begin(), used.end(), "KHR_mesh_quantization") == used.end()) return {TINYGLTF_COMPONENT_TYPE_FLOAT};
+    if (morphTarget) return {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_BYTE, TINYGLTF_COMPONENT_TYPE_SHORT};
+    return {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_BYTE, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+            TINYGLTF_COMPONENT_TYPE_SHORT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT};
+  }
 };
 
 // Normalized influences into the instance's flat arrays; warns once when sums are not 1.
@@ -197,7 +221,10 @@ Status loadMeshes(const Document& doc, const std::vector<int>& toSkeleton, const
     MeshInstance inst;
     inst.node = toSkeleton[static_cast<size_t>(g)];
     inst.sourceMesh = node.mesh;
-    inst.label = object("meshes", node.mesh) + (mesh.name.empty() ? "" : " (" + mesh.name + ")") + " on " + nodeName;
+    inst.label = object("meshes", node.mesh) + (mesh.name.empty() ? "" : " (" + excerpt(mesh.name) + ")") + " on " + nodeName;
+    for (double w : mesh.weights)
+      if (!std::isfinite(w) || std::abs(w) > kMaxScale)
+        return doc.error(object("meshes", node.mesh), "a morph weight is not finite or above the limit " + std::to_string(static_cast<int>(kMaxScale)));
     PrimitiveReader reader{doc, skin, node.mesh, {}};
     for (size_t p = 0; p < mesh.primitives.size(); ++p) {
       const int mode = mesh.primitives[p].mode < 0 ? kTriangles : mesh.primitives[p].mode;

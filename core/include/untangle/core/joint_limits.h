@@ -10,6 +10,12 @@
 
 namespace untangle {
 
+/// How far the DOF axes of a joint may be from unit length and from mutually orthogonal
+/// (|length − 1| ≤ kAxisTolerance, |a·b| ≤ kAxisTolerance): JointLimits::dofs asserts it, and
+/// limits read from files are checked against it (then orthonormalized). An axis that far off
+/// moves the Euler angles by about that many radians, within contains()' default slack.
+inline constexpr double kAxisTolerance = 1e-6;
+
 /// One rotational degree of freedom: an axis in the joint frame and its range in radians.
 struct DofAxis {
   Vec3 axis{1.0, 0.0, 0.0};  ///< unit vector in the joint frame (the node's rest frame)
@@ -29,7 +35,8 @@ class JointLimits {
   static JointLimits free() { return JointLimits(); }
   /// Only the rest rotation allowed.
   static JointLimits fixed();
-  /// 1 to 3 degrees of freedom with ranges (asserted: 1..3 orthogonal unit axes, min ≤ max).
+  /// 1 to 3 degrees of freedom with ranges (asserted: 1..3 orthogonal unit axes within
+  /// kAxisTolerance, min ≤ max).
   static JointLimits dofs(std::span<const DofAxis> axes);
 
   bool isFree() const { return free_; }

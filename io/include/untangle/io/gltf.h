@@ -10,6 +10,7 @@
 
 #include "untangle/core/character.h"
 #include "untangle/core/clip.h"
+#include "untangle/io/files.h"
 #include "untangle/io/result.h"
 
 namespace untangle::io {
@@ -35,11 +36,18 @@ struct Asset {
   Result<int> findAnimation(std::string_view nameOrIndex) const;
 };
 
+struct LoadOptions {
+  /// Follow buffer and image URIs that lead outside the file's folder (`../x.bin`, absolute paths,
+  /// symbolic links out of it, other URI schemes than data:). Off: such a file is declined.
+  bool allowOutsideUris = false;
+};
+
 /// Reads and checks a glTF file. Errors name the file, the glTF object (e.g. `accessors[12]`)
 /// and the fault. See COLLISION_POLICY.md rules 2–4 for how geometry becomes limbs.
-Result<Asset> load(const std::filesystem::path& path);
+Result<Asset> load(const std::filesystem::path& path, const LoadOptions& options = {});
 /// The same from bytes in memory; `path` names the file in messages and locates external buffers.
-Result<Asset> loadMemory(std::vector<uint8_t> bytes, const std::filesystem::path& path);
+Result<Asset> loadMemory(std::vector<uint8_t> bytes, const std::filesystem::path& path,
+                         const LoadOptions& options = {});
 
 struct SaveOptions {
   bool inPlace = false;  ///< allow `out` to be the file the asset was loaded from
@@ -49,8 +57,18 @@ struct SaveOptions {
 /// (tracks are matched by node and path; new tracks become new channels). Everything else —
 /// meshes, materials, images, other animations, extensions, extras, names — is kept as it was;
 /// a .glb stays a .glb. Written to a temporary file next to `out`, then renamed into place.
+/// Refused before anything is written: `out` is one of sourceFiles(asset) (the input itself only
+/// without inPlace), or is not a path files.h may write, or its extension says another format.
 Status save(const Asset& asset, int animation, const Clip& clip, const std::filesystem::path& out,
             const SaveOptions& options = {});
+/// The same checks and bytes without writing, for callers that write several outputs together
+/// (writeFiles; reserve sourceFiles(asset) there too).
+Result<OutputFile> saveFile(const Asset& asset, int animation, const Clip& clip, const std::filesystem::path& out,
+                            const SaveOptions& options = {});
+
+/// The files `asset` was read from: the file itself, then the external buffers and images it
+/// references. No output may replace one of them.
+std::vector<std::filesystem::path> sourceFiles(const Asset& asset);
 
 /// Reads joint limits from a JSON file {"joint name": "free" | "fixed" | [{"axis": [x, y, z],
 /// "min": degrees, "max": degrees}, ...], ...} (axes in the joint's rest frame) into `character`.
