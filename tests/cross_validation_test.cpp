@@ -1,6 +1,8 @@
 // The mesh backend finds exactly the reference backend's colliding pairs on 2,000 random poses
 // per model (fixed seeds); the capsule backend's disagreement is printed, not asserted, and so is
-// how often the triangle test's orientation predicates needed their exact stage.
+// how often the triangle test's orientation predicates needed their exact stage. Then grazing
+// contact built by hand: exact for rigid parts, bounded by float precision for skinned ones
+// (mesh_backend.cpp, docs/COLLISION_POLICY.md rule 7).
 #include <cstdio>
 
 #include "support.h"
@@ -80,6 +82,128 @@ TEST(CrossValidation, RobotExpressive) {
 TEST(CrossValidation, Fox) {
   UNTANGLE_REQUIRE_SHARED();
   crossValidateFile("Fox/Fox.glb", 24);
+}
+
+// Grazing contact between two limbs, one triangle each, 2^-53 to 2^-52 (1e-16 m) from touching:
+// limb `a` holds A = (0, 0, 0), (1, 0, 0), (0, 1, 0); limb `b` holds `stored` (apart from A at
+// rest) and is moved down by 1 − offset, so that its lowest point ends at z = offset. Rigid: one
+// instance per limb. Skinned: one instance skinned to both limbs (identity inverse binds).
+Character twoTriangles(const std::array<glm::vec3, 3>& stored, bool skinned) {
+  Character c;
+  std::vector<Node> nodes(3);
+  nodes[0].name = "root", nodes[1].name = "a", nodes[1].parent = 0, nodes[2].name = "b", nodes[2].parent = 0;
+  c.skeleton = Skeleton(nodes);
+  c.limits.assign(3, JointLimits::free());
+  const std::array<glm::vec3, 3> a = {glm::vec3(0, 0, 0), glm::vec3(1, 0, 0), glm::vec3(0, 1, 0)};
+  if (skinned) {
+    MeshInstance m;
+    m.node = 0;
+    m.mesh.positions = {a[0], a[1], a[2], stored[0], stored[1], stored[2]};
+    m.mesh.indices = {0, 1, 2, 3, 4, 5};
+    m.joints = {1, 2};
+    m.inverseBind.assign(2, Mat4(1.0));
+    m.influenceStart = {0, 1, 2, 3, 4, 5, 6};
+    m.influenceJoint = {0, 0, 0, 1, 1, 1};
+    m.influenceWeight.assign(6, 1.0f);
+    assignSkinnedTriangles(m);
+    c.meshes.push_back(std::move(m));
+  } else {
+    for (int node : {1, 2}) {
+      MeshInstance m;
+      m.node = node;
+      m.mesh.positions = node == 1 ? std::vector<glm::vec3>(a.begin(), a.end()) : std::vector<glm::vec3>(stored.begin(), stored.end());
+      m.mesh.indices = {0, 1, 2};
+      m.triangleLimb = {node};
+      c.meshes.push_back(std::move(m));
+    }
+  }
+  return c;
+}
+
+// Rigid parts: the mesh backend is exact (its BVH is in the node's frame and has no float triangle
+// test); it reports exactly what the reference does, and that is the exact answer. Skinned parts:
+// Embree's float test picks the candidates, so the mesh backend may miss such contacts (documented
+// atop mesh_backend.cpp); it must never report one the reference does not, and what it does is
+// printed. Axis-aligned, the offsets are 2^-53 and 2^-52 and touching is exact; turned by a generic
+// rotation (the root's), coordinates carry full mantissas, touching is no longer representable,
+// and the offsets are ±1e-12: far above double's rounding, far below float's.
+TEST(CrossValidation, GrazingContactAtTheLimitOfDouble) {
+  struct Case {
+    const char* name;
+    std::array<glm::vec3, 3> stored;  // lowest point at z = 1
+  };
+  const Case cases[] = {
+      {"apex over A's interior", {glm::vec3(0.25f, 0.25f, 1), glm::vec3(0.3f, 0.2f, 2), glm::vec3(0.2f, 0.3f, 2)}},
+      {"edge across A's edges", {glm::vec3(0.5f, -1, 1), glm::vec3(0.5f, 1, 1), glm::vec3(0.5f, 0, 2)}},
+  };
+  const std::vector<double> alignedOffsets = {0x1p-53, 0.0, -0x1p-52}, turnedOffsets = {1e-12, -1e-12};
+  for (const Case& k : cases)
+    for (const bool skinned : {false, true})
+      for (const bool turned : {false, true}) {
+      const Character c = twoTriangles(k.stored, skinned);
+      const auto setup = CollisionSetup::create(c, {});
+      ASSERT_EQ(setup->checkedPairs().size(), 1u) << "a and b are checked (apart at rest)";
+      auto mesh = makeMeshBackend(setup), reference = makeReferenceBackend(setup);
+      for (const double offset : turned ? turnedOffsets : alignedOffsets) {
+        SCOPED_TRACE(testing::Message() << k.name << (skinned ? ", skinned" : ", rigid") << (turned ? ", turned" : "") << ", offset "
+                                        << offset);
+        Pose pose = Pose::rest(c.skeleton);
+        if (turned) pose.rotations[0] = glm::normalize(Quat(0.9, 0.3, -0.2, 0.25));
+        pose.translations[2] = Vec3(0, 0, -(1.0 - offset));
+        std::vector<Mat4> world(3);
+        computeWorld(c.skeleton, pose, world);
+        std::vector<LimbPair> m, r;
+        for (auto* b : {mesh.get(), reference.get()}) b->setPose(world, pose);
+        mesh->collidingPairs(m);
+        reference->collidingPairs(r);
+        EXPECT_EQ(r.size(), offset <= 0.0 ? 1u : 0u) << "the exact answer";
+        if (!skinned) {
+          EXPECT_EQ(m, r);
+        } else {
+          EXPECT_LE(m.size(), r.size()) << "never a contact the exact test does not confirm";
+          std::printf("%s, skinned%s, lowest point at z = %g: reference %zu, mesh %zu\n", k.name, turned ? ", turned" : "", offset,
+                      r.size(), m.size());
+        }
+      }
+      }
+}
+
+// The bound on what the mesh backend can miss with skinned parts: B's edge just below A's edges
+// (as above), the pair turned and moved up to 100 m from the origin, where float's precision is
+// about 2^-24·170 m ≈ 1e-5 m. Crossings 1e-3 m deep are always found, rigid or skinned; 1e-7 m
+// deep, rigid ones always, skinned ones not always (the count is printed, not asserted: it is
+// Embree's rounding, not a property of this code).
+TEST(CrossValidation, SkinnedMissesAreBoundedByFloatPrecision) {
+  const std::array<glm::vec3, 3> edgeAcross = {glm::vec3(0.5f, -1, 1), glm::vec3(0.5f, 1, 1), glm::vec3(0.5f, 0, 2)};
+  for (const bool skinned : {false, true}) {
+    const Character c = twoTriangles(edgeAcross, skinned);
+    const auto setup = CollisionSetup::create(c, {});
+    auto mesh = makeMeshBackend(setup), reference = makeReferenceBackend(setup);
+    for (const double depth : {1e-3, 1e-7}) {
+      Random random(31);
+      int missed = 0;
+      for (int i = 0; i < 500; ++i) {
+        Pose pose = Pose::rest(c.skeleton);
+        pose.rotations[0] = glm::normalize(Quat(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1)));
+        pose.translations[0] = Vec3(random.uniform(-100, 100), random.uniform(-100, 100), random.uniform(-100, 100));
+        pose.translations[2] = Vec3(0, 0, -(1.0 + depth));
+        std::vector<Mat4> world(3);
+        computeWorld(c.skeleton, pose, world);
+        std::vector<LimbPair> m, r;
+        for (auto* b : {mesh.get(), reference.get()}) b->setPose(world, pose);
+        mesh->collidingPairs(m);
+        reference->collidingPairs(r);
+        ASSERT_EQ(r.size(), 1u) << "pose " << i;
+        ASSERT_LE(m.size(), r.size()) << "pose " << i;
+        missed += m.empty();
+      }
+      if (!skinned || depth > 1e-5) {
+        EXPECT_EQ(missed, 0) << (skinned ? "skinned" : "rigid") << ", " << depth << " m deep";
+      }
+      std::printf("%s, %g m deep, up to 100 m from the origin: the mesh backend missed %d of 500\n", skinned ? "skinned" : "rigid", depth,
+                  missed);
+    }
+  }
 }
 
 }  // namespace

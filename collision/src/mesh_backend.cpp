@@ -36,8 +36,10 @@
 //   character within 1 m of the origin, 6e-6 m at 100 m — or coplanar contact between two
 //   world-space parts (against a rigid part the coplanar edge is confirmed exactly). The ray's
 //   ends are lengthened by the margin, so crossings at an edge's ends are not the issue. The
-//   reference backend has no such exception; the cross-validation test (tests/) finds both
-//   backends' pairs identical on 14,000 random poses of the humanoid and the shared models.
+//   reference backend has no such exception. tests/cross_validation_test.cpp measures both sides:
+//   the two backends' pairs are identical on 14,000 random poses of the humanoid and the shared
+//   models; an edge crossing 1e-7 m deep near another triangle's edge, up to 100 m from the origin,
+//   was missed in 99 of 500 poses with skinned parts, never with rigid ones, never when 1e-3 m deep.
 // - Either: an edge of zero length (coincident posed vertices) is not cast, so a triangle posed
 //   into a single point is found only from the other limb's edges, i.e. not when that point
 //   touches the inside of a triangle.
