@@ -371,6 +371,30 @@ TEST_F(BadInput, TenThousandNodesLoadInLinearTime) {
   EXPECT_EQ(asset->character.skeleton.nodeCount(), 19 + 10000);
 }
 
+TEST_F(BadInput, AccessorsReadOverAndOverAreBounded) {
+  // 0.5 MB: every mesh of the humanoid in one, used by enough nodes to read 2^27 values. Before,
+  // every instance was read: 20,000 such nodes took 12 GB.
+  ASSERT_TRUE(io::write(makeHumanoid(34), {}, dir / "fine.gltf").ok());
+  json j = json::parse(test::readText(dir / "fine.gltf"));
+  json primitives = json::array();
+  size_t values = 0;
+  for (const auto& mesh : j["meshes"])
+    for (const auto& p : mesh["primitives"]) {
+      primitives.push_back(p);
+      values += 3 * j["accessors"][p["attributes"]["POSITION"].get<size_t>()]["count"].get<size_t>() +
+                j["accessors"][p["indices"].get<size_t>()]["count"].get<size_t>();
+    }
+  j["meshes"][0]["primitives"] = primitives;
+  const size_t first = j["nodes"].size();
+  for (size_t i = 0; i <= (size_t{1} << 27) / values; ++i) {
+    j["nodes"].push_back({{"mesh", 0}});
+    j["scenes"][0]["nodes"].push_back(first + i);
+  }
+  const fs::path file = dir / "instances.gltf";
+  test::writeText(file, j.dump());
+  EXPECT_TRUE(declined(file, "accessors[", "brings the values read from the file's accessors past 134217728"));
+}
+
 TEST_F(BadInput, WhatTheSpecificationForbidsIsDeclined) {
   std::vector<Broken> cases;
   const auto gltf = [&](const std::string& name, const std::string& object, const std::string& fault, const std::function<void(json&)>& edit) {

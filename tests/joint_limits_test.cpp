@@ -82,5 +82,21 @@ TEST(JointLimits, RandomOffsetsLieWithinLimits) {
   EXPECT_NEAR(glm::length(q), 1.0, 1e-12);
 }
 
+TEST(JointLimits, AxesWithinTheToleranceAreAccepted) {
+  // The one tolerance io checks limits files against (and then orthonormalizes): axes that far off
+  // are what dofs() accepts (it asserted 1e-9 while io accepted 1e-6), and the angles it reads are
+  // off by about as much, within contains()' default slack.
+  static_assert(kAxisTolerance == 1e-6);
+  const double e = 0.5 * kAxisTolerance;
+  const DofAxis axes[] = {{glm::normalize(Vec3(1, e, 0)), -kPi, kPi}, {Y, -kPi / 2, kPi / 2}, {Z, -kPi, kPi}};
+  const JointLimits limits = JointLimits::dofs(axes);
+  const Quat q = axisAngle(X, 0.3) * axisAngle(Y, -0.2) * axisAngle(Z, 0.1);
+  const auto a = limits.angles(q);
+  EXPECT_NEAR(a[0], 0.3, 4 * kAxisTolerance);
+  EXPECT_NEAR(a[1], -0.2, 4 * kAxisTolerance);
+  EXPECT_NEAR(a[2], 0.1, 4 * kAxisTolerance);
+  EXPECT_TRUE(limits.contains(q));
+}
+
 }  // namespace
 }  // namespace untangle

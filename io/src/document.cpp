@@ -426,6 +426,11 @@ Result<AccessorData> readAccessor(const Document& doc, int index, const Accessor
     return doc.error(name, "count " + std::to_string(a.count) + " × " + std::to_string(components) +
                                " components is more than the " + std::to_string(kMaxAccessorValues) +
                                " values an accessor may hold here (" + expect.use + ")");
+  const size_t values = a.count * static_cast<size_t>(components);
+  if (values > kMaxValuesRead - doc.valuesRead)
+    return doc.error(name, "reading it (" + std::string(expect.use) + ") brings the values read from the file's accessors past " +
+                               std::to_string(kMaxValuesRead) + " (accessors shared by many meshes, nodes or morph targets?)");
+  doc.valuesRead += values;
   out.values.assign(a.count * static_cast<size_t>(components), 0.0);
   if (dense)
     for (size_t i = 0; i < a.count; ++i) decode(dense + i * stride, &out.values[i * static_cast<size_t>(components)]);

@@ -24,6 +24,10 @@ namespace untangle::io {
 inline constexpr int kMaxJsonDepth = 512;
 /// Values (elements × components) in one accessor: 2^26 = 67,108,864 (22 million VEC3).
 inline constexpr size_t kMaxAccessorValues = size_t{1} << 26;
+/// Values read from all accessors of one file, counted each time one is read: 2^27 = 134,217,728
+/// (a small file may use one accessor for thousands of mesh instances or morph targets; at the
+/// limit a load holds about 0.75 GB).
+inline constexpr size_t kMaxValuesRead = size_t{1} << 27;
 /// |coordinate| of positions, morph target deltas and translations (rest, animated, matrices).
 inline constexpr double kMaxCoordinate = 1e9;
 /// |scale| (rest, animated), |entries| of the 3×3 part of matrices, |morph weights|.
@@ -52,6 +56,7 @@ struct Document {
   std::vector<uint8_t> bin;     ///< the GLB BIN chunk (empty for .gltf or a GLB without one)
   tinygltf::Model model;        ///< the parsed model (buffers loaded; images not decoded)
   std::vector<std::string> warnings;  ///< "FILE: OBJECT: ..." lines found while reading
+  mutable size_t valuesRead = 0;      ///< by readAccessor, bounded by kMaxValuesRead
 
   Error error(const std::string& object, const std::string& fault) const {
     return {file + ": " + object + ": " + fault};
