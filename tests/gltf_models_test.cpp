@@ -115,6 +115,7 @@ TEST(RealModels, AnimationsByNameOrIndex) {
   EXPECT_NE(missing.error().message.find("0 'Survey', 1 'Walk', 2 'Run'"), std::string::npos) << missing.error().message;
   // CesiumMan's channels include translation and scale tracks; all are kept.
   auto cesium = io::load(test::sharedDir() / "models/CesiumMan/CesiumMan.glb");
+  ASSERT_TRUE(cesium.ok()) << cesium.error().message;
   int translation = 0, scale = 0;
   for (const Track& t : cesium->animations[0].tracks) {
     translation += t.path == TrackPath::Translation;

@@ -11,13 +11,18 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<fs::path> allModels() {
-  std::vector<fs::path> files = {test::sourceDir() / "models/humanoid.glb", test::sourceDir() / "models/humanoid-skinned.glb"};
-  if (fs::is_directory(test::sharedDir() / "models"))
-    for (const char* f : {"CesiumMan/CesiumMan.glb", "RiggedFigure/RiggedFigure.glb", "RobotExpressive/RobotExpressive.glb",
-                          "Fox/Fox.glb", "RiggedSimple/RiggedSimple.glb", "SimpleSkin/SimpleSkin.gltf",
-                          "RecursiveSkeletons/RecursiveSkeletons.glb"})
-      files.push_back(test::sharedDir() / "models" / f);
+// The project's own models, always there.
+std::vector<fs::path> ownModels() {
+  return {test::sourceDir() / "models/humanoid.glb", test::sourceDir() / "models/humanoid-skinned.glb",
+          test::sourceDir() / "models/humanoid-scenarios.glb"};
+}
+// Other people's models in ../shared (the tests that use them skip, saying so, when it is absent;
+// a listed file that is missing fails to load).
+std::vector<fs::path> sharedModels() {
+  std::vector<fs::path> files;
+  for (const char* f : {"CesiumMan/CesiumMan.glb", "RiggedFigure/RiggedFigure.glb", "RobotExpressive/RobotExpressive.glb", "Fox/Fox.glb",
+                        "RiggedSimple/RiggedSimple.glb", "SimpleSkin/SimpleSkin.gltf", "RecursiveSkeletons/RecursiveSkeletons.glb"})
+    files.push_back(test::sharedDir() / "models" / f);
   return files;
 }
 
@@ -35,18 +40,20 @@ void expectSameSamples(const Clip& a, const Clip& b) {
 }
 
 // The validator finds no error in what we wrote. A file that had errors as published
-// (RobotExpressive: 752 non-normalized skin weights) may keep exactly those, no more.
+// (RobotExpressive: 752 non-normalized skin weights) may keep exactly those, no more. Without
+// the validator the test is reported as skipped, with the reason (the rest of it still runs).
 void expectValid(const fs::path& file, const fs::path& input = {}) {
+  UNTANGLE_REQUIRE_VALIDATOR();
   std::string report;
-  const auto errors = test::validatorErrors(file, &report);
-  if (!errors) return;  // node or gltf-validator not installed
-  const int before = input.empty() ? 0 : test::validatorErrors(input).value_or(0);
-  EXPECT_EQ(*errors, before) << file << "\n" << report;
+  const int errors = test::validatorErrors(file, &report);
+  const int before = input.empty() ? 0 : test::validatorErrors(input);
+  EXPECT_EQ(errors, before) << file << "\n" << report;
 }
 
-TEST(RoundTrip, UnchangedClipSamplesIdenticallyAndKeepsTheDocument) {
+// Saving an unchanged clip keeps the document: every file of `files`.
+void expectUnchangedRoundTrip(const std::vector<fs::path>& files) {
   test::TempDir dir;
-  for (const fs::path& file : allModels()) {
+  for (const fs::path& file : files) {
     SCOPED_TRACE(file.string());
     auto asset = io::load(file);
     ASSERT_TRUE(asset.ok()) << asset.error().message;
@@ -71,13 +78,21 @@ TEST(RoundTrip, UnchangedClipSamplesIdenticallyAndKeepsTheDocument) {
   }
 }
 
-TEST(RoundTrip, AddedKeysAreWrittenAndTheAnimatorsKeysStayBitForBit) {
+TEST(RoundTrip, UnchangedClipSamplesIdenticallyAndKeepsTheDocument) { expectUnchangedRoundTrip(ownModels()); }
+
+TEST(RoundTrip, UnchangedClipSamplesIdenticallyAndKeepsTheDocumentOfSharedModels) {
+  UNTANGLE_REQUIRE_SHARED();
+  expectUnchangedRoundTrip(sharedModels());
+}
+
+// A key added to the last animation of each file of `files` (each must have an animation).
+void expectAddedKeysRoundTrip(const std::vector<fs::path>& files) {
   test::TempDir dir;
-  for (const fs::path& file : allModels()) {
-    auto asset = io::load(file);
-    ASSERT_TRUE(asset.ok());
-    if (asset->animations.empty()) continue;
+  for (const fs::path& file : files) {
     SCOPED_TRACE(file.string());
+    auto asset = io::load(file);
+    ASSERT_TRUE(asset.ok()) << asset.error().message;
+    ASSERT_FALSE(asset->animations.empty()) << "this test needs files with animations";
     const int animation = static_cast<int>(asset->animations.size()) - 1;  // the last: others must stay as they were
     Clip clip = asset->animations[static_cast<size_t>(animation)];
     // A new key halfway through the first rotation track's first segment.
@@ -91,7 +106,9 @@ TEST(RoundTrip, AddedKeysAreWrittenAndTheAnimatorsKeysStayBitForBit) {
     insertKey(track, t, value);
     const fs::path out = dir / ("keyed" + file.extension().string());
     ASSERT_TRUE(io::save(*asset, animation, clip, out).ok());
-    auto again = io::load(out);
+    // A .gltf written here refers to its input's buffers where they are (URIs rebased), outside
+    // its own folder: the loader follows them only when asked.
+    auto again = io::load(out, {.allowOutsideUris = true});
     ASSERT_TRUE(again.ok()) << again.error().message;
     const Track& written = again->animations[static_cast<size_t>(animation)].tracks[r];
     ASSERT_EQ(written.keyCount(), track.keyCount());
@@ -107,6 +124,15 @@ TEST(RoundTrip, AddedKeysAreWrittenAndTheAnimatorsKeysStayBitForBit) {
     for (size_t a = 0; a + 1 < asset->animations.size(); ++a) expectSameSamples(asset->animations[a], again->animations[a]);
     expectValid(out, file);
   }
+}
+
+TEST(RoundTrip, AddedKeysAreWrittenAndTheAnimatorsKeysStayBitForBit) {
+  expectAddedKeysRoundTrip({test::sourceDir() / "models/humanoid-scenarios.glb"});  // the own model with animations
+}
+
+TEST(RoundTrip, AddedKeysAreWrittenAndTheAnimatorsKeysStayBitForBitInSharedModels) {
+  UNTANGLE_REQUIRE_SHARED();
+  expectAddedKeysRoundTrip(sharedModels());  // all of them have animations
 }
 
 TEST(RoundTrip, NewTrackBecomesANewChannel) {
@@ -154,7 +180,7 @@ TEST(RoundTrip, ExternalBuffersStillResolveFromAnotherFolder) {
   const fs::path out = dir / "sub/SimpleSkin.gltf";
   fs::create_directories(out.parent_path());
   ASSERT_TRUE(io::save(*asset, 0, clip, out).ok());
-  auto again = io::load(out);
+  auto again = io::load(out, {.allowOutsideUris = true});  // its buffer stays in ../shared, outside its folder
   ASSERT_TRUE(again.ok()) << again.error().message;
   EXPECT_EQ(again->character.triangleCount(), asset->character.triangleCount());
   expectSameSamples(clip, again->animations[0]);

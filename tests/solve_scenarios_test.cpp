@@ -20,6 +20,7 @@ TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
   test::TempDir dir;
   const auto scenarios = test::sharedDir() / "scenarios";
   const json expected = json::parse(test::readText(scenarios / "expected.json"))["scenarios"];
+  ASSERT_EQ(expected.size(), 5u) << "README: the five shared scenarios";
   for (const auto& [name, e] : expected.items()) {
     SCOPED_TRACE(name);
     const std::string in = (scenarios / (name + ".glb")).string(), out = (dir / (name + ".glb")).string();
@@ -49,9 +50,10 @@ TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
   }
 }
 
-// Not asserted, measured: how many solutions found with the capsule backend stay free when the
-// mesh backend re-checks them (README: none; the enclosing capsules of skinned limbs overlap at
-// the animator's own key poses, so the capsule planner finds no free frame).
+// The README's figure, asserted: of the five solutions found with the capsule backend, none is
+// free when the mesh backend re-checks it at 4 substeps (0 of 5: the enclosing capsules of the
+// skinned limbs overlap at the animator's own key poses, so the capsule planner finds no free
+// frame). A change in that count fails here and must be carried to the README.
 TEST(SolveScenarios, CapsuleSolutionsRecheckedWithTheMeshBackend) {
   UNTANGLE_REQUIRE_SHARED();
   test::TempDir dir;
@@ -59,14 +61,19 @@ TEST(SolveScenarios, CapsuleSolutionsRecheckedWithTheMeshBackend) {
   const json expected = json::parse(test::readText(scenarios / "expected.json"))["scenarios"];
   int free = 0, total = 0;
   for (const auto& [name, e] : expected.items()) {
+    SCOPED_TRACE(name);
     const std::string in = (scenarios / (name + ".glb")).string(), out = (dir / (name + ".glb")).string();
     const auto solved = test::untangle("solve '" + in + "' -o '" + out + "' --fps " + e["fps"].dump() + " --backend capsule");
-    ASSERT_NE(solved.exitCode, 2) << solved.err;
+    ASSERT_TRUE(solved.exitCode == 0 || solved.exitCode == 1) << solved.out << solved.err;
+    ASSERT_TRUE(std::filesystem::is_regular_file(out)) << "solve writes its output even when collisions remain";
     const auto check = test::untangle("check '" + out + "' --fps " + e["fps"].dump() + " --substeps 4");
+    ASSERT_TRUE(check.exitCode == 0 || check.exitCode == 1) << check.out << check.err;  // 2 would be an error, not a count
     free += check.exitCode == 0;
     ++total;
   }
   std::printf("capsule-backend solutions free when re-checked with the mesh backend: %d of %d\n", free, total);
+  EXPECT_EQ(total, 5) << "README: the five shared scenarios";
+  EXPECT_EQ(free, 0) << "README: \"none of those five solutions is free when re-checked with the mesh backend (0 of 5)\"";
 }
 
 }  // namespace

@@ -58,8 +58,13 @@ struct RunResult {
   std::string out, err;
 };
 
+/// The file's bytes; a test failure (not a silent "") when it cannot be read.
 inline std::string readText(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
+  if (!in) {
+    ADD_FAILURE() << "cannot read " << p;
+    return {};
+  }
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 inline std::vector<uint8_t> readBytes(const fs::path& p) {
@@ -92,15 +97,37 @@ inline RunResult run(const std::string& command) {
 /// Runs the untangle executable with `args`.
 inline RunResult untangle(const std::string& args) { return run("'" + cliPath().string() + "' " + args); }
 
-/// Error count reported by the Khronos glTF-Validator, or nothing when node or the validator is
-/// not installed (scripts/setup.sh installs it into .tools/).
-inline std::optional<int> validatorErrors(const fs::path& file, std::string* report = nullptr) {
-  if (!fs::is_directory(sourceDir() / ".tools/node_modules/gltf-validator") || run("command -v node").exitCode != 0)
-    return std::nullopt;
+/// Why the Khronos glTF-Validator cannot run here, or "" when it can (scripts/setup.sh installs it
+/// into .tools/ when Node.js is present).
+inline std::string validatorMissing() {
+  if (run("command -v node >/dev/null").exitCode != 0) return "node (Node.js) is not installed";
+  if (!fs::is_directory(sourceDir() / ".tools/node_modules/gltf-validator"))
+    return (sourceDir() / ".tools/node_modules/gltf-validator").string() + " is absent (scripts/setup.sh installs it)";
+  return {};
+}
+
+/// Skips the test, with the reason, when the validator cannot run, so that a test that validates
+/// what it wrote is reported as skipped rather than passed. Like GTEST_SKIP, it returns from the
+/// function it is written in (a helper: the rest of the test still runs, and the test is
+/// reported skipped unless something failed).
+#define UNTANGLE_REQUIRE_VALIDATOR()                                                                        \
+  do {                                                                                                      \
+    if (const std::string missing_ = ::untangle::test::validatorMissing(); !missing_.empty())               \
+      GTEST_SKIP() << "the Khronos glTF-Validator cannot run: " << missing_ << "; written files are not validated"; \
+  } while (0)
+
+/// Error count the Khronos glTF-Validator reports for `file`, its output in `report`. The
+/// validator must be there (UNTANGLE_REQUIRE_VALIDATOR); a run that gives no count, or that the
+/// validator itself failed (tests/tools/validate.js prints "errors=1 validator failed"), is a test
+/// failure (and returns −1).
+inline int validatorErrors(const fs::path& file, std::string* report = nullptr) {
   const RunResult r = run("node '" + (sourceDir() / "tests/tools/validate.js").string() + "' '" + file.string() + "'");
   if (report) *report = r.out;
   int errors = -1;
-  if (std::sscanf(r.out.c_str(), "errors=%d", &errors) != 1) return 1;
+  if (std::sscanf(r.out.c_str(), "errors=%d", &errors) != 1 || r.out.find("validator failed") != std::string::npos) {
+    ADD_FAILURE() << "the glTF-Validator gave no error count for " << file << ":\n" << r.out << r.err;
+    return -1;
+  }
   return errors;
 }
 
