@@ -224,6 +224,11 @@ TEST_F(BadInput, DeepJsonIsDeclinedBeforeAnyParserRecursesIntoIt) {
   });
   const auto asset = io::load(strings);
   EXPECT_TRUE(asset.ok()) << asset.error().message;
+  // A number beyond double is no crash either.
+  std::string huge = test::readText(dir / "rigid.gltf");
+  huge.replace(huge.find("\"version\""), 0, "\"extras\": 1e400, ");
+  test::writeText(dir / "huge-number.gltf", huge);
+  EXPECT_TRUE(declined(dir / "huge-number.gltf", "JSON", "not valid JSON"));
   // A --limits file too.
   test::writeText(dir / "deep-limits.json", "{\"head\": " + deep + "}");
   Character character = makeHumanoid(6);
@@ -300,6 +305,12 @@ TEST_F(BadInput, StringsQuotedFromTheFileAreCut) {
   const auto b = io::load(missing);
   ASSERT_FALSE(b.ok());
   EXPECT_LT(b.error().message.size(), missing.string().size() + 200) << b.error().message;
+  // tinygltf's own messages quote the whole data URI: every long word is cut.
+  const auto length = editedGltf(dir, "byte-length.gltf", [&](json& j) { j["buffers"][0]["byteLength"] = 1e15; });
+  const auto f = io::load(length);
+  ASSERT_FALSE(f.ok());
+  EXPECT_LT(f.error().message.size(), length.string().size() + 200) << f.error().message;
+  EXPECT_NE(f.error().message.find("glTF: "), std::string::npos) << f.error().message;
   // An interpolation name with a line break: cut and kept on one line.
   const auto interpolation = mutate("rigid.glb", "interpolation.glb", [&](json& j, std::vector<uint8_t>&) {
     j["animations"][0]["samplers"][0]["interpolation"] = "LINEAR\n" + huge;
@@ -436,6 +447,8 @@ TEST_F(BadInput, WhatTheSpecificationForbidsIsDeclined) {
   gltf("scene-node.gltf", "scenes[0]", "node 99 does not exist", [](json& j) { j["scenes"][0]["nodes"].push_back(99); });
   gltf("scene-child.gltf", "scenes[0]", "nodes[5] is not a root node", [](json& j) { j["scenes"][0]["nodes"].push_back(5); });
   gltf("default-scene.gltf", "scene", "7 is not one of the 1 scenes", [](json& j) { j["scene"] = 7; });
+  gltf("negative-mesh.gltf", "nodes[1]", "mesh -5 does not exist", [](json& j) { j["nodes"][1]["mesh"] = -5; });
+  gltf("camera.gltf", "nodes[1]", "camera 0 does not exist", [](json& j) { j["nodes"][1]["camera"] = 0; });
   gltf("translation2.gltf", "nodes[1]", "translation must be 3 numbers", [](json& j) { j["nodes"][1]["translation"] = {1.0, 2.0}; });
   gltf("rotation3.gltf", "nodes[1]", "rotation must be 4 numbers", [](json& j) { j["nodes"][1]["rotation"] = {0.0, 0.0, 1.0}; });
   gltf("scale-strings.gltf", "nodes[1]", "scale must be 3 numbers", [](json& j) { j["nodes"][1]["scale"] = {"a", "b", "c"}; });

@@ -108,6 +108,19 @@ bool noWriting(std::string* err, const std::string&, const std::vector<unsigned 
   return false;
 }
 
+// A line of tinygltf's: it quotes URIs and names in full, so every word longer than kMaxQuoted
+// is cut, then the line.
+std::string parserLine(const std::string& line) {
+  std::string out;
+  for (size_t at = 0; at < line.size();) {
+    const size_t end = std::min(line.find(' ', at), line.size());
+    out += excerpt(std::string_view(line).substr(at, end - at));
+    if (end < line.size()) out += ' ';
+    at = end + 1;
+  }
+  return excerpt(out, kMaxParserLine);
+}
+
 bool noImageDecoding(tinygltf::Image*, const int, std::string*, std::string*, int, int,
                      const unsigned char*, int, void*) {
   return true;  // images are kept as bytes in the document; we never need their pixels
@@ -295,8 +308,13 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
   // Both JSON parsers recurse per level: deep nesting would overflow the stack.
   if (!nestingWithin(json, kMaxJsonDepth))
     return doc->error("JSON", "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
-  doc->json = nlohmann::ordered_json::parse(json, nullptr, false);
-  if (doc->json.is_discarded()) return doc->error("JSON", "not valid JSON");
+  try {
+    doc->json = nlohmann::ordered_json::parse(json);
+  } catch (const nlohmann::ordered_json::parse_error& e) {
+    return doc->error("JSON", "not valid JSON (at byte " + std::to_string(e.byte) + ")");
+  } catch (const nlohmann::ordered_json::exception&) {
+    return doc->error("JSON", "not valid JSON (a number out of range?)");
+  }
   UriScope scope;
   std::error_code ec;
   scope.folder = std::filesystem::weakly_canonical(folderOf(path), ec);
@@ -316,7 +334,7 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
                                                static_cast<unsigned>(json.size()), base);
   if (!parsed) {
     std::string first = err.substr(0, err.find('\n'));
-    return doc->error("glTF", first.empty() ? "rejected by the glTF parser" : excerpt(first, kMaxParserLine));
+    return doc->error("glTF", first.empty() ? "rejected by the glTF parser" : parserLine(first));
   }
   // tinygltf's warnings (a missing image, an unknown property...): one line each, once each.
   std::set<std::string> seen;
@@ -325,7 +343,7 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
     const std::string line = warn.substr(at, end - at);
     at = end + 1;
     if (line.empty() || !seen.insert(line).second) continue;
-    doc->warnings.push_back(doc->file + ": glTF parser: " + excerpt(line, kMaxParserLine));
+    doc->warnings.push_back(doc->file + ": glTF parser: " + parserLine(line));
   }
   return doc;
 }

@@ -95,6 +95,14 @@ Status checkNodeJson(const Document& doc, const nlohmann::ordered_json& node, co
   }
   if (node.contains("matrix") && (node.contains("translation") || node.contains("rotation") || node.contains("scale")))
     return doc.error(name, "has both a matrix and translation/rotation/scale (glTF allows one or the other)");
+  // tinygltf keeps a negative index as "none"; out-of-range ones are found where they are used,
+  // except cameras, which untangle never reads.
+  for (const auto& [key, count] : {std::pair{"mesh", doc.model.meshes.size()}, {"skin", doc.model.skins.size()},
+                                   {"camera", doc.model.cameras.size()}}) {
+    const auto it = node.find(key);
+    if (it != node.end() && (!it->is_number_integer() || it->get<int64_t>() < 0 || static_cast<size_t>(it->get<int64_t>()) >= count))
+      return doc.error(name, std::string(key) + " " + excerpt(it->dump()) + " does not exist");
+  }
   return Ok{};
 }
 
