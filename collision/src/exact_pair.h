@@ -5,9 +5,10 @@
 
 namespace untangle {
 
-/// True when a triangle of limb `a` and one of limb `b` intersect (rule 7), ignoring triangle
-/// pairs of one instance that share a welded vertex (rule 6). All triangle pairs whose bounds
-/// overlap are tested: bounds filter against the other limb's box, then a sweep along x.
+/// True when a triangle of limb `a` and one of limb `b` intersect (docs/COLLISION_POLICY.md
+/// rule 7), ignoring triangle pairs of one instance that share a welded vertex (rule 6). All
+/// triangle pairs whose closed bounds overlap are tested, with the exact triangle test: bounds
+/// filter against the other limb's box, then a sweep along x. Exact, without exception.
 bool limbsIntersectExactly(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, CollisionStats* stats);
 
 }  // namespace untangle

@@ -1,4 +1,5 @@
-// The reference backend: exact and simple, the oracle the other backends are tested against.
+// The reference backend: exact (docs/COLLISION_POLICY.md rule 7) and simple, the oracle the other
+// backends are tested against.
 #include "exact_pair.h"
 #include "untangle/collision/backends.h"
 #include "untangle/collision/pair_backend.h"

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cassert>
 #include <climits>
 #include <cmath>
 #include <cstdint>
@@ -129,6 +130,7 @@ int toIntegers(const std::array<double, N>& x, Bits bits, std::array<Wide, N>& o
   }
   if (low == INT_MAX) low = high = 0;  // all zero
   const int limbs = std::max(1, (bits(high - low) + 31) / 32);  // |X| < 2^(high − low)
+  assert(limbs <= kMaxLimbs);  // high − low ≤ 1024 + 1074 for finite doubles
   const Modular m(limbs);
   for (size_t i = 0; i < N; ++i) m.set(out[i], b[i].magnitude, b[i].negative, b[i].magnitude ? b[i].exponent - low : 0);
   return limbs;
