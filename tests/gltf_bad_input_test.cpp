@@ -406,6 +406,26 @@ TEST_F(BadInput, AccessorsReadOverAndOverAreBounded) {
   EXPECT_TRUE(declined(file, "accessors[", "brings the values read from the file's accessors past 134217728"));
 }
 
+TEST_F(BadInput, FilesNamedOverAndOverAreNotReadOverAndOver) {
+  // Images: never decoded nor needed, so not read (one 16 MB image named 1,000 times was 16 GB
+  // read by tinygltf, 2.2 s here; now 0.14 s in all). A missing one is still a warning.
+  test::writeBytes(dir / "large.png", std::vector<uint8_t>(16 << 20, 0));
+  const auto images = editedGltf(dir, "images.gltf", [](json& j) {
+    j["images"] = json::array();
+    for (int i = 0; i < 1000; ++i) j["images"].push_back({{"uri", "large.png"}});
+    j["images"].push_back({{"uri", "absent.png"}});
+  });
+  auto asset = io::load(images);
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  EXPECT_TRUE(std::any_of(asset->warnings.begin(), asset->warnings.end(),
+                          [](const std::string& w) { return w.find("absent.png") != std::string::npos; }));
+  // Buffers are read whole, so their declared lengths are bounded in all (2 GiB) before any is.
+  const auto buffers = editedGltf(dir, "buffers.gltf", [](json& j) {
+    for (int i = 0; i < 3; ++i) j["buffers"].push_back({{"uri", "large.png"}, {"byteLength", 1u << 30}});
+  });
+  EXPECT_TRUE(declined(buffers, "buffers", "byteLengths add up to more than 2147483648 bytes"));
+}
+
 TEST_F(BadInput, WhatTheSpecificationForbidsIsDeclined) {
   std::vector<Broken> cases;
   const auto gltf = [&](const std::string& name, const std::string& object, const std::string& fault, const std::function<void(json&)>& edit) {

@@ -55,6 +55,7 @@ namespace {
 struct UriScope {
   std::filesystem::path folder;
   bool allowOutside = false;
+  std::set<std::filesystem::path> bufferFiles;  // canonical: the only files tinygltf needs to read
 };
 
 std::filesystem::path folderOf(const std::filesystem::path& file) {
@@ -94,6 +95,14 @@ bool scopedReadWholeFile(std::vector<unsigned char>* out, std::string* err, cons
   if (!scopedFileExists(file, user)) {
     if (err) *err += "not a readable file inside the file's folder";
     return false;
+  }
+  // Image files are never decoded nor saved from the model (save keeps their URIs): one byte
+  // stands in, so that a file listing one large image a thousand times is not read a thousand times.
+  std::error_code ec;
+  const auto& scope = *static_cast<const UriScope*>(user);
+  if (!scope.bufferFiles.count(std::filesystem::weakly_canonical(file, ec))) {
+    out->assign(1, 0);
+    return true;
   }
   std::ifstream in(file, std::ios::binary);
   if (!in) {
@@ -191,7 +200,7 @@ Status checkVersion(Document& doc) {
 // A buffer or image URI: data: URIs are left to tinygltf; anything else must name a file inside
 // the file's folder (after percent-decoding and following symbolic links) unless outside URIs are
 // allowed. Buffers must exist (a missing image is only a warning, from tinygltf).
-Status checkUri(const Document& doc, const std::string& name, const std::string& uri, const UriScope& scope, bool buffer) {
+Status checkUri(const Document& doc, const std::string& name, const std::string& uri, UriScope& scope, bool buffer) {
   if (uri.rfind("data:", 0) == 0) return Ok{};
   const std::string decoded = decodeUri(uri);
   if (decoded.empty()) return doc.error(name, "URI is empty");
@@ -210,10 +219,11 @@ Status checkUri(const Document& doc, const std::string& name, const std::string&
     if (why) return doc.error(name, "URI " + quote(uri) + " " + why + "; refused (--allow-outside-uris allows it)");
   }
   if (buffer && !std::filesystem::is_regular_file(full, ec)) return doc.error(name, "file " + quote(uri) + " not found");
+  if (buffer) scope.bufferFiles.insert(std::filesystem::weakly_canonical(full, ec));
   return Ok{};
 }
 
-Status checkBeforeParsing(Document& doc, const UriScope& scope) {
+Status checkBeforeParsing(Document& doc, UriScope& scope) {
   const auto& j = doc.json;
   if (!j.is_object()) return doc.error("JSON", "the top level is not an object");
   if (auto s = checkVersion(doc); !s) return s;
@@ -221,6 +231,16 @@ Status checkBeforeParsing(Document& doc, const UriScope& scope) {
     for (const auto& e : j["extensionsRequired"])
       if (!e.is_string() || !understoodExtension(e.get<std::string>()))
         return doc.error("extensionsRequired", "required extension " + excerpt(e.dump()) + " is not supported");
+  // Buffers are loaded whole, external ones maybe the same file many times over: bounded in all.
+  if (j.contains("buffers") && j["buffers"].is_array()) {
+    uint64_t total = 0;
+    for (const auto& b : j["buffers"])
+      if (b.is_object() && b.contains("byteLength") && b["byteLength"].is_number_unsigned())
+        total += std::min<uint64_t>(b["byteLength"].get<uint64_t>(), kMaxBufferBytes + 1);
+    if (total > kMaxBufferBytes)
+      return doc.error("buffers", "their byteLengths add up to more than " + std::to_string(kMaxBufferBytes) +
+                                      " bytes, the most read here");
+  }
   for (const char* kind : {"buffers", "images"}) {
     if (!j.contains(kind) || !j[kind].is_array()) continue;
     const auto& list = j[kind];

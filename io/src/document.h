@@ -28,6 +28,8 @@ inline constexpr size_t kMaxAccessorValues = size_t{1} << 26;
 /// (a small file may use one accessor for thousands of mesh instances or morph targets; at the
 /// limit a load holds about 0.75 GB).
 inline constexpr size_t kMaxValuesRead = size_t{1} << 27;
+/// Bytes of all buffers (byteLength summed; several buffers may name one large file): 2 GiB.
+inline constexpr uint64_t kMaxBufferBytes = uint64_t{1} << 31;
 /// |coordinate| of positions, morph target deltas and translations (rest, animated, matrices).
 inline constexpr double kMaxCoordinate = 1e9;
 /// |scale| (rest, animated), |entries| of the 3×3 part of matrices, |morph weights|.
