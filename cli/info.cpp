@@ -47,7 +47,7 @@ void printAnimations(const io::Asset& asset, const std::string& only) {
   }
 }
 
-// COLLISION_POLICY.md rule 5 with the default options: every limb pair, checked or why not.
+// docs/COLLISION_POLICY.md rule 5 with the default options: every limb pair, checked or why not.
 void printPairPolicy(const Character& c, const std::vector<std::string>& names) {
   const auto setup = CollisionSetup::create(c, {});
   std::map<PairReason, std::vector<std::string>> byReason;

@@ -34,6 +34,23 @@ std::vector<std::filesystem::path> outputPaths(const SolveArgs& args) {
 
 }  // namespace
 
+// A .gltf written to another folder reaches its input's external buffers and images through
+// "../", which the loader reads only when asked: say so once, rather than leave a file that
+// `untangle check` refuses without a reason the user can see.
+void warnIfOutsideUris(const io::Asset& asset, const std::filesystem::path& out) {
+  const std::vector<std::filesystem::path> sources = io::sourceFiles(asset);
+  std::error_code ec;
+  const std::filesystem::path folder = std::filesystem::absolute(out, ec).parent_path().lexically_normal();
+  for (size_t i = 1; i < sources.size() && !ec; ++i) {
+    const auto relative = std::filesystem::absolute(sources[i], ec).lexically_normal().lexically_relative(folder);
+    if (!ec && !relative.empty() && *relative.begin() == "..") {
+      std::cerr << "note: " << out.string() << " reads " << relative.generic_string()
+                << " outside its folder; untangle reads it back with --allow-outside-uris\n";
+      return;
+    }
+  }
+}
+
 void printSummary(const SolveArgs& args, const PlanResult& result, std::string_view backend, double totalMs, double planMs) {
   std::cout << args.input << ": " << result.times.size() << " samples (" << args.fps << " fps x " << args.substeps << "), backend "
             << backend << "\n";
@@ -132,6 +149,8 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   if (auto s = io::writeFiles(files, reserved); !s) return fail(s.error());
   if (summary) *summary = {countCollisions(result.before), countCollisions(result.after), result.subkeyTimes.size(), planMs};
   if (!args.quiet) printSummary(args, result, backend->name(), totalMs, planMs);
+  std::cout.flush();
+  warnIfOutsideUris(asset, args.output);
   return result.collisionFree() ? kOk : kProblem;
 }
 

@@ -1,4 +1,4 @@
-// glTF animations → Clips (COLLISION_POLICY.md rule 1).
+// glTF animations → Clips (docs/COLLISION_POLICY.md rule 1).
 #include <cmath>
 #include <cstdio>
 #include <map>

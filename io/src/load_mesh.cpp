@@ -1,4 +1,4 @@
-// Mesh instances, skins and limb assignment (COLLISION_POLICY.md rules 3 and 4).
+// Mesh instances, skins and limb assignment (docs/COLLISION_POLICY.md rules 3 and 4).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

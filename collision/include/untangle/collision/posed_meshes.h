@@ -1,5 +1,5 @@
 // World-space vertex positions of every mesh instance at one pose, in double precision, with morph
-// targets, linear blend skinning (glTF rules) and the skin offset of COLLISION_POLICY.md rule 8.
+// targets, linear blend skinning (glTF rules) and the skin offset of docs/COLLISION_POLICY.md rule 8.
 // Computed lazily per instance, and only again when what it depends on changed.
 #pragma once
 

@@ -1,5 +1,5 @@
 // What every collision backend shares: the limbs' triangles grouped per mesh instance, welded
-// topology, the skin offset, and the pair policy (COLLISION_POLICY.md rules 4–8).
+// topology, the skin offset, and the pair policy (docs/COLLISION_POLICY.md rules 4–8).
 #pragma once
 
 #include <memory>

@@ -36,7 +36,7 @@ struct MeshInstance {
   bool skinned() const { return !joints.empty(); }
 };
 
-/// Fills `instance.triangleLimb` for a skinned instance (COLLISION_POLICY.md rule 4): each
+/// Fills `instance.triangleLimb` for a skinned instance (docs/COLLISION_POLICY.md rule 4): each
 /// triangle belongs to the joint with the largest sum of its three vertices' weights, ties going to
 /// the lower index in `joints`.
 void assignSkinnedTriangles(MeshInstance& instance);
@@ -53,7 +53,7 @@ struct Character {
   int triangleCount() const;
   /// Triangles owned by each node.
   std::vector<int> trianglesPerNode() const;
-  /// The name a limb is reported by (COLLISION_POLICY.md rule 4): the node name, `#index` for an
+  /// The name a limb is reported by (docs/COLLISION_POLICY.md rule 4): the node name, `#index` for an
   /// unnamed node, `name#index` when two limbs share a name. `index` is the node's index in the
   /// source file when known (`sourceIndex`), else its skeleton index.
   std::string limbName(int node) const;

@@ -1,5 +1,5 @@
 // The collision interface the planner and `untangle check` use. Backends (collision/) implement
-// it on the same pair policy (COLLISION_POLICY.md), so they can be swapped at run time.
+// it on the same pair policy (docs/COLLISION_POLICY.md), so they can be swapped at run time.
 #pragma once
 
 #include <span>

@@ -45,7 +45,7 @@ Mat4 blendedSkinningMatrix(const MeshInstance& mesh, std::span<const Mat4> skinn
 std::vector<Vec3> posedPositions(const MeshInstance& mesh, std::span<const Mat4> world,
                                  std::span<const double> morphWeights = {});
 
-/// Smooth vertex normals (COLLISION_POLICY.md rule 8): for each vertex, the normalized sum of the
+/// Smooth vertex normals (docs/COLLISION_POLICY.md rule 8): for each vertex, the normalized sum of the
 /// un-normalized face normals cross(p1 − p0, p2 − p0) of every triangle of `indices` that touches
 /// its weld group (`weld[v]`: the group's smallest vertex, weldByPosition()). The sum is divided by
 /// its length. A vertex whose sum is zero gets the zero vector: callers pick their fallback.

@@ -43,7 +43,7 @@ struct LoadOptions {
 };
 
 /// Reads and checks a glTF file. Errors name the file, the glTF object (e.g. `accessors[12]`)
-/// and the fault. See COLLISION_POLICY.md rules 2–4 for how geometry becomes limbs.
+/// and the fault. See docs/COLLISION_POLICY.md rules 2–4 for how geometry becomes limbs.
 Result<Asset> load(const std::filesystem::path& path, const LoadOptions& options = {});
 /// The same from bytes in memory; `path` names the file in messages and locates external buffers.
 Result<Asset> loadMemory(std::vector<uint8_t> bytes, const std::filesystem::path& path,
