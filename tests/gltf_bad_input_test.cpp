@@ -445,6 +445,15 @@ TEST_F(BadInput, WhatTheSpecificationForbidsIsDeclined) {
   });
   const auto accessor = [](int i) { return "accessors[" + std::to_string(i) + "]"; };
   gltf("version3.gltf", "asset.version", "'3.0' is not supported", [](json& j) { j["asset"]["version"] = "3.0"; });
+  // glTF 2.0 section 3.2: no BOM, unique keys (nlohmann and tinygltf could each keep another copy).
+  test::writeText(dir / "bom.gltf", "\xEF\xBB\xBF" + test::readText(dir / "rigid.gltf"));
+  cases.push_back({"bom.gltf", "JSON", "byte order mark"});
+  {
+    std::string text = test::readText(dir / "rigid.gltf");
+    text.insert(text.rfind('}'), ", \"nodes\": []");
+    test::writeText(dir / "duplicate-key.gltf", text);
+    cases.push_back({"duplicate-key.gltf", "JSON", "key 'nodes' appears twice"});
+  }
   gltf("no-asset.gltf", "asset", "missing", [](json& j) { j.erase("asset"); });
   gltf("min-version.gltf", "asset.minVersion", "2.1", [](json& j) { j["asset"]["version"] = "2.1"; j["asset"]["minVersion"] = "2.1"; });
   glb("rigid.glb", "quantized.glb", accessor(position), "KHR_mesh_quantization is not in extensionsUsed", [&](json& j, std::vector<uint8_t>&) {

@@ -328,13 +328,27 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
   // Both JSON parsers recurse per level: deep nesting would overflow the stack.
   if (!nestingWithin(json, kMaxJsonDepth))
     return doc->error("JSON", "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+  // glTF 2.0 section 3.2: UTF-8 without a BOM, unique keys in every object (tinygltf and
+  // nlohmann would each keep one of two "nodes" arrays, maybe not the same one).
+  if (json.rfind("\xEF\xBB\xBF", 0) == 0) return doc->error("JSON", "starts with a byte order mark (glTF requires UTF-8 without one)");
+  std::vector<std::set<std::string>> keys;  // of each object being parsed
+  std::string duplicate;
+  const auto callback = [&](int, nlohmann::ordered_json::parse_event_t event, nlohmann::ordered_json& parsed) {
+    using Event = nlohmann::ordered_json::parse_event_t;
+    if (event == Event::object_start) keys.emplace_back();
+    else if (event == Event::object_end && !keys.empty()) keys.pop_back();
+    else if (event == Event::key && !keys.empty() && !keys.back().insert(parsed.get<std::string>()).second && duplicate.empty())
+      duplicate = parsed.get<std::string>();
+    return true;
+  };
   try {
-    doc->json = nlohmann::ordered_json::parse(json);
+    doc->json = nlohmann::ordered_json::parse(json, callback);
   } catch (const nlohmann::ordered_json::parse_error& e) {
     return doc->error("JSON", "not valid JSON (at byte " + std::to_string(e.byte) + ")");
   } catch (const nlohmann::ordered_json::exception&) {
     return doc->error("JSON", "not valid JSON (a number out of range?)");
   }
+  if (!duplicate.empty()) return doc->error("JSON", "key " + quote(duplicate) + " appears twice in one object (glTF requires unique keys)");
   UriScope scope;
   std::error_code ec;
   scope.folder = std::filesystem::weakly_canonical(folderOf(path), ec);
