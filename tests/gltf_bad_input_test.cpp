@@ -403,7 +403,16 @@ TEST_F(BadInput, AccessorsReadOverAndOverAreBounded) {
   }
   const fs::path file = dir / "instances.gltf";
   test::writeText(file, j.dump());
-  EXPECT_TRUE(declined(file, "accessors[", "brings the values read from the file's accessors past 134217728"));
+  EXPECT_TRUE(declined(file, "accessors[", "more than 134217728 values read or made from the file's accessors in all"));
+  // Morph targets hold a delta per vertex even when they name no accessor: 300,000 empty ones on
+  // a mesh of 546 vertices (1.7 MB) took 30 s and 2 GB.
+  json k = json::parse(test::readText(dir / "fine.gltf"));
+  json& primitive = k["meshes"][0]["primitives"][0];
+  const size_t vertices = k["accessors"][primitive["attributes"]["POSITION"].get<size_t>()]["count"];
+  primitive["targets"] = json::array();
+  for (size_t i = 0; i <= (size_t{1} << 27) / (3 * vertices); ++i) primitive["targets"].push_back(json::object());
+  test::writeText(dir / "empty-targets.gltf", k.dump());
+  EXPECT_TRUE(declined(dir / "empty-targets.gltf", "meshes[0].primitives[0]", "morph targets: more than 134217728 values"));
 }
 
 TEST_F(BadInput, FilesNamedOverAndOverAreNotReadOverAndOver) {
@@ -533,7 +542,7 @@ TEST_F(BadInput, WhatIsMerelyOddIsWarnedAbout) {
     });
   };
   EXPECT_TRUE(has("accessors[" + std::to_string(output) + "]: 1 of 3 rotation keys are not unit quaternions (length 1..2)"));
-  EXPECT_TRUE(has("asset.version: 2.1 is newer than 2.0"));
+  EXPECT_TRUE(has("asset.version: '2.1' is newer than 2.0"));
   // The keys stay as stored (save writes them back as they were); sampling normalizes them.
   const Track& track = asset->animations[0].tracks[0];
   EXPECT_EQ(track.value(1)[0], 1.0);

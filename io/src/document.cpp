@@ -117,6 +117,29 @@ bool noWriting(std::string* err, const std::string&, const std::vector<unsigned 
   return false;
 }
 
+// Finds the first key that appears twice in one object (SAX events of nlohmann::json).
+struct UniqueKeys {
+  using json = nlohmann::ordered_json;
+  std::vector<std::set<std::string>> open;  // the keys of each object being read
+  std::string duplicate;
+  bool null() { return true; }
+  bool boolean(bool) { return true; }
+  bool number_integer(json::number_integer_t) { return true; }
+  bool number_unsigned(json::number_unsigned_t) { return true; }
+  bool number_float(json::number_float_t, const json::string_t&) { return true; }
+  bool string(json::string_t&) { return true; }
+  bool binary(json::binary_t&) { return true; }
+  bool start_object(size_t) { open.emplace_back(); return true; }
+  bool key(json::string_t& k) {
+    if (!open.back().insert(k).second && duplicate.empty()) duplicate = k;
+    return duplicate.empty();  // stops at the first
+  }
+  bool end_object() { open.pop_back(); return true; }
+  bool start_array(size_t) { return true; }
+  bool end_array() { return true; }
+  bool parse_error(size_t, const std::string&, const nlohmann::detail::exception&) { return false; }  // parse() reports it
+};
+
 // A line of tinygltf's: it quotes URIs and names in full, so every word longer than kMaxQuoted
 // is cut, then the line.
 std::string parserLine(const std::string& line) {
@@ -190,10 +213,11 @@ Status checkVersion(Document& doc) {
   if (asset.contains("minVersion")) {
     const auto min = asset["minVersion"].is_string() ? parseVersion(asset["minVersion"].get<std::string>()) : std::nullopt;
     if (!min) return doc.error("asset.minVersion", "is not a version MAJOR.MINOR");
-    if (*min > *v) return doc.error("asset.minVersion", asset["minVersion"].get<std::string>() + " is above asset.version " + version);
-    if (*min > std::pair{2u, 0u}) return doc.error("asset.minVersion", asset["minVersion"].get<std::string>() + ": only glTF 2.0 is supported");
+    const std::string quoted = quote(asset["minVersion"].get<std::string>());
+    if (*min > *v) return doc.error("asset.minVersion", quoted + " is above asset.version " + quote(version));
+    if (*min > std::pair{2u, 0u}) return doc.error("asset.minVersion", quoted + ": only glTF 2.0 is supported");
   }
-  if (v->second != 0) doc.warnings.push_back(doc.file + ": asset.version: " + version + " is newer than 2.0; read as 2.0");
+  if (v->second != 0) doc.warnings.push_back(doc.file + ": asset.version: " + quote(version) + " is newer than 2.0; read as 2.0");
   return Ok{};
 }
 
@@ -331,24 +355,17 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
   // glTF 2.0 section 3.2: UTF-8 without a BOM, unique keys in every object (tinygltf and
   // nlohmann would each keep one of two "nodes" arrays, maybe not the same one).
   if (json.rfind("\xEF\xBB\xBF", 0) == 0) return doc->error("JSON", "starts with a byte order mark (glTF requires UTF-8 without one)");
-  std::vector<std::set<std::string>> keys;  // of each object being parsed
-  std::string duplicate;
-  const auto callback = [&](int, nlohmann::ordered_json::parse_event_t event, nlohmann::ordered_json& parsed) {
-    using Event = nlohmann::ordered_json::parse_event_t;
-    if (event == Event::object_start) keys.emplace_back();
-    else if (event == Event::object_end && !keys.empty()) keys.pop_back();
-    else if (event == Event::key && !keys.empty() && !keys.back().insert(parsed.get<std::string>()).second && duplicate.empty())
-      duplicate = parsed.get<std::string>();
-    return true;
-  };
+  // (A SAX pass: nlohmann's parse callbacks take quadratic time on long arrays of objects.)
+  UniqueKeys keys;
   try {
-    doc->json = nlohmann::ordered_json::parse(json, callback);
+    nlohmann::ordered_json::sax_parse(json, &keys);
+    if (!keys.duplicate.empty()) return doc->error("JSON", "key " + quote(keys.duplicate) + " appears twice in one object (glTF requires unique keys)");
+    doc->json = nlohmann::ordered_json::parse(json);
   } catch (const nlohmann::ordered_json::parse_error& e) {
     return doc->error("JSON", "not valid JSON (at byte " + std::to_string(e.byte) + ")");
   } catch (const nlohmann::ordered_json::exception&) {
     return doc->error("JSON", "not valid JSON (a number out of range?)");
   }
-  if (!duplicate.empty()) return doc->error("JSON", "key " + quote(duplicate) + " appears twice in one object (glTF requires unique keys)");
   UriScope scope;
   std::error_code ec;
   scope.folder = std::filesystem::weakly_canonical(folderOf(path), ec);
@@ -380,6 +397,14 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
     doc->warnings.push_back(doc->file + ": glTF parser: " + parserLine(line));
   }
   return doc;
+}
+
+Status spend(const Document& doc, size_t values, const std::string& object, const char* use) {
+  if (values > kMaxValuesRead - doc.valuesRead)
+    return doc.error(object, std::string(use) + ": more than " + std::to_string(kMaxValuesRead) +
+                                 " values read or made from the file's accessors in all (data shared by many meshes, nodes or morph targets?)");
+  doc.valuesRead += values;
+  return Ok{};
 }
 
 Result<AccessorData> readAccessor(const Document& doc, int index, const AccessorExpect& expect) {
@@ -478,11 +503,7 @@ Result<AccessorData> readAccessor(const Document& doc, int index, const Accessor
     return doc.error(name, "count " + std::to_string(a.count) + " × " + std::to_string(components) +
                                " components is more than the " + std::to_string(kMaxAccessorValues) +
                                " values an accessor may hold here (" + expect.use + ")");
-  const size_t values = a.count * static_cast<size_t>(components);
-  if (values > kMaxValuesRead - doc.valuesRead)
-    return doc.error(name, "reading it (" + std::string(expect.use) + ") brings the values read from the file's accessors past " +
-                               std::to_string(kMaxValuesRead) + " (accessors shared by many meshes, nodes or morph targets?)");
-  doc.valuesRead += values;
+  if (auto s = spend(doc, a.count * static_cast<size_t>(components), name, expect.use); !s) return s.error();
   out.values.assign(a.count * static_cast<size_t>(components), 0.0);
   if (dense)
     for (size_t i = 0; i < a.count; ++i) decode(dense + i * stride, &out.values[i * static_cast<size_t>(components)]);

@@ -89,6 +89,9 @@ struct AccessorExpect {
 };
 
 Result<AccessorData> readAccessor(const Document& doc, int index, const AccessorExpect& expect);
+/// Counts `values` (decoded or made, e.g. a skin's matrices copied into each of its instances)
+/// against kMaxValuesRead; the error names `object` and `use`.
+Status spend(const Document& doc, size_t values, const std::string& object, const char* use);
 
 /// Percent-decoding of a relative URI (glTF URIs are RFC 3986).
 std::string decodeUri(const std::string& uri);

@@ -21,15 +21,16 @@ struct Skin {
 Result<std::vector<Skin>> readSkins(const Document& doc, const std::vector<bool>& inScene) {
   const Model& m = doc.model;
   std::vector<Skin> skins;
+  std::vector<int> listedIn(m.nodes.size(), -1);  // the last skin listing each node
   for (size_t s = 0; s < m.skins.size(); ++s) {
     const std::string name = object("skins", static_cast<int>(s));
     Skin skin;
     skin.joints = m.skins[s].joints;
-    std::vector<bool> listed(m.nodes.size(), false);
     for (int j : skin.joints) {
       if (j < 0 || static_cast<size_t>(j) >= m.nodes.size()) return doc.error(name, "joint " + std::to_string(j) + " does not exist");
-      if (listed[static_cast<size_t>(j)]) return doc.error(name, "joint " + object("nodes", j) + " is listed twice (glTF requires unique joints)");
-      listed[static_cast<size_t>(j)] = true;
+      if (listedIn[static_cast<size_t>(j)] == static_cast<int>(s))
+        return doc.error(name, "joint " + object("nodes", j) + " is listed twice (glTF requires unique joints)");
+      listedIn[static_cast<size_t>(j)] = static_cast<int>(s);
       if (!inScene[static_cast<size_t>(j)]) return doc.error(name, "joint " + object("nodes", j) + " is not in the scene");
     }
     skin.inverseBind.assign(skin.joints.size(), Mat4(1.0));  // missing IBMs = identity
@@ -119,6 +120,9 @@ struct PrimitiveReader {
     const size_t base = inst.mesh.positions.size() - n;
     if (primitivesSeen++ == 0) inst.morphTargets.assign(p.targets.size(), {});
     if (p.targets.size() != inst.morphTargets.size()) return doc.error(name, "morph target count differs from the mesh's first primitive");
+    // Every target holds a delta per vertex, read or not: counted like values read (an empty
+    // target costs as much as a full one).
+    if (auto s = spend(doc, 3 * n * p.targets.size(), name, "morph targets"); !s) return s;
     for (size_t t = 0; t < p.targets.size(); ++t) {
       auto& deltas = inst.morphTargets[t];
       deltas.resize(base + n, glm::vec3(0.0f));
@@ -241,6 +245,8 @@ Status loadMeshes(const Document& doc, const std::vector<int>& toSkeleton, const
 
     inst.droppedTriangles = dropDegenerate(inst.mesh);
     if (skin) {
+      // Each instance copies its skin's joints and matrices.
+      if (auto s = spend(doc, 17 * skin->joints.size(), object("skins", node.skin), "joints and inverseBindMatrices"); !s) return s;
       for (int j : skin->joints) inst.joints.push_back(toSkeleton[static_cast<size_t>(j)]);
       inst.inverseBind = skin->inverseBind;
       if (auto s = storeInfluences(doc, inst.label, reader, inst, asset.warnings); !s) return s;
