@@ -229,6 +229,12 @@ TEST_F(BadInput, DeepJsonIsDeclinedBeforeAnyParserRecursesIntoIt) {
   huge.replace(huge.find("\"version\""), 0, "\"extras\": 1e400, ");
   test::writeText(dir / "huge-number.gltf", huge);
   EXPECT_TRUE(declined(dir / "huge-number.gltf", "JSON", "not valid JSON"));
+  // Objects of very many keys: ordered_json looks for each new key among the ones before it
+  // (200,000 keys in one "extras": 40 s before).
+  const auto keys = editedGltf(dir, "many-keys.gltf", [](json& j) {
+    for (int i = 0; i < 200000; ++i) j["nodes"][3]["extras"]["k" + std::to_string(i)] = 0;
+  });
+  EXPECT_TRUE(declined(keys, "JSON", "objects hold too many keys to read in reasonable time (the one under 'extras'"));
   // A --limits file too.
   test::writeText(dir / "deep-limits.json", "{\"head\": " + deep + "}");
   Character character = makeHumanoid(6);
@@ -576,6 +582,9 @@ TEST_F(BadInput, LimitAxesUseTheOneToleranceOfJointLimits) {
   EXPECT_NE(skew.error().message.find("'right_forearm': axes 0 and 2 are not orthogonal"), std::string::npos) << skew.error().message;
   const auto huge = limits("inf.json", R"({"right_forearm": [{"axis": [1e400, 0, 0], "min": 0, "max": 90}]})");
   EXPECT_FALSE(huge.ok());
+  const auto twice = limits("twice.json", R"({"right_forearm": "free", "right_forearm": "fixed"})");  // which one?
+  ASSERT_FALSE(twice.ok());
+  EXPECT_EQ(twice.error().message, (dir / "twice.json").string() + ": JSON: key 'right_forearm' appears twice in one object (keys must be unique)");
   // The same rules for limits stored in a node's extras.
   const auto extras = mutate("rigid.glb", "extras-limits.glb", [&](json& j, std::vector<uint8_t>&) {
     j["nodes"][5]["extras"]["untangle"]["joint"] = json::parse(R"([{"axis": [1, 0, 0], "min": 0, "max": 90},

@@ -117,11 +117,17 @@ bool noWriting(std::string* err, const std::string&, const std::vector<unsigned 
   return false;
 }
 
-// Finds the first key that appears twice in one object (SAX events of nlohmann::json).
+// Finds the first key that appears twice in one object (SAX events of nlohmann::json), and
+// objects with so many keys that ordered_json (which looks for each new key among the ones before
+// it) would take minutes to build them: 200,000 keys in one "extras" took 40 s.
 struct UniqueKeys {
   using json = nlohmann::ordered_json;
+  static constexpr uint64_t kMaxComparisons = uint64_t{1} << 27;  // one object of 16,000 keys
   std::vector<std::set<std::string>> open;  // the keys of each object being read
-  std::string duplicate;
+  std::vector<std::string> under;           // the key each open object is the value of
+  std::string lastKey = "(top level)";
+  std::string duplicate, crowded;
+  uint64_t comparisons = 0;
   bool null() { return true; }
   bool boolean(bool) { return true; }
   bool number_integer(json::number_integer_t) { return true; }
@@ -129,12 +135,23 @@ struct UniqueKeys {
   bool number_float(json::number_float_t, const json::string_t&) { return true; }
   bool string(json::string_t&) { return true; }
   bool binary(json::binary_t&) { return true; }
-  bool start_object(size_t) { open.emplace_back(); return true; }
-  bool key(json::string_t& k) {
-    if (!open.back().insert(k).second && duplicate.empty()) duplicate = k;
-    return duplicate.empty();  // stops at the first
+  bool start_object(size_t) {
+    open.emplace_back();
+    under.push_back(lastKey);
+    return true;
   }
-  bool end_object() { open.pop_back(); return true; }
+  bool key(json::string_t& k) {
+    comparisons += open.back().size();
+    if (comparisons > kMaxComparisons) crowded = under.back();
+    if (!open.back().insert(k).second) duplicate = k;
+    lastKey = k;
+    return duplicate.empty() && crowded.empty();  // stops at the first
+  }
+  bool end_object() {
+    open.pop_back();
+    under.pop_back();
+    return true;
+  }
   bool start_array(size_t) { return true; }
   bool end_array() { return true; }
   bool parse_error(size_t, const std::string&, const nlohmann::detail::exception&) { return false; }  // parse() reports it
@@ -325,6 +342,19 @@ bool nestingWithin(std::string_view text, int limit) {
   return true;
 }
 
+std::string jsonShapeFault(std::string_view text) {
+  // Both JSON parsers recurse per level: deep nesting would overflow the stack.
+  if (!nestingWithin(text, kMaxJsonDepth)) return "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels";
+  // A SAX pass (nlohmann's parse callbacks take quadratic time on long arrays of objects).
+  UniqueKeys keys;
+  nlohmann::ordered_json::sax_parse(text.begin(), text.end(), &keys);
+  if (!keys.duplicate.empty()) return "key " + quote(keys.duplicate) + " appears twice in one object (keys must be unique)";
+  if (!keys.crowded.empty())
+    return "objects hold too many keys to read in reasonable time (the one under " + quote(keys.crowded) + " had reached " +
+           std::to_string(keys.open.back().size()) + "; glTF's hold a few dozen)";
+  return "";
+}
+
 Result<std::vector<uint8_t>> readFile(const std::filesystem::path& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) return Error{path.string() + ": is a folder, not a glTF file"};
@@ -349,17 +379,11 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
   } else {
     json.assign(bytes->begin(), bytes->end());
   }
-  // Both JSON parsers recurse per level: deep nesting would overflow the stack.
-  if (!nestingWithin(json, kMaxJsonDepth))
-    return doc->error("JSON", "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
   // glTF 2.0 section 3.2: UTF-8 without a BOM, unique keys in every object (tinygltf and
   // nlohmann would each keep one of two "nodes" arrays, maybe not the same one).
   if (json.rfind("\xEF\xBB\xBF", 0) == 0) return doc->error("JSON", "starts with a byte order mark (glTF requires UTF-8 without one)");
-  // (A SAX pass: nlohmann's parse callbacks take quadratic time on long arrays of objects.)
-  UniqueKeys keys;
+  if (const std::string fault = jsonShapeFault(json); !fault.empty()) return doc->error("JSON", fault);
   try {
-    nlohmann::ordered_json::sax_parse(json, &keys);
-    if (!keys.duplicate.empty()) return doc->error("JSON", "key " + quote(keys.duplicate) + " appears twice in one object (glTF requires unique keys)");
     doc->json = nlohmann::ordered_json::parse(json);
   } catch (const nlohmann::ordered_json::parse_error& e) {
     return doc->error("JSON", "not valid JSON (at byte " + std::to_string(e.byte) + ")");

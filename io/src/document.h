@@ -49,6 +49,10 @@ std::string excerpt(std::string_view s, size_t max = kMaxQuoted);
 inline std::string quote(std::string_view s) { return "'" + excerpt(s) + "'"; }
 /// True when `text` nests objects and arrays (outside strings) at most `limit` levels deep.
 bool nestingWithin(std::string_view text, int limit);
+/// Why JSON `text` must not be parsed, or "": nested deeper than kMaxJsonDepth, a key twice in
+/// one object, or objects with so many keys that building ordered_json would take minutes.
+/// Invalid JSON is left to the parser to report.
+std::string jsonShapeFault(std::string_view text);
 
 struct Document {
   std::filesystem::path path;

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string_view>
+#include <unordered_map>
 
 namespace untangle::io {
 namespace {
@@ -79,12 +81,15 @@ Result<JointLimits> limitsFromExtras(const Document& doc, int node) {
 Status applyLimitsFile(const std::filesystem::path& file, Character& character) {
   auto bytes = readFile(file);
   if (!bytes) return bytes.error();
-  if (!nestingWithin({reinterpret_cast<const char*>(bytes->data()), bytes->size()}, kMaxJsonDepth))
-    return Error{file.string() + ": JSON: nested deeper than " + std::to_string(kMaxJsonDepth) + " levels"};
+  if (const std::string fault = jsonShapeFault({reinterpret_cast<const char*>(bytes->data()), bytes->size()}); !fault.empty())
+    return Error{file.string() + ": JSON: " + fault};
   const auto j = nlohmann::ordered_json::parse(bytes->begin(), bytes->end(), nullptr, false);
   if (j.is_discarded() || !j.is_object()) return Error{file.string() + ": JSON: expected an object of joint name: limits"};
+  std::unordered_map<std::string_view, int> byName;  // the first node of each name, as Skeleton::find
+  for (int i = character.skeleton.nodeCount() - 1; i >= 0; --i) byName[character.skeleton.node(i).name] = i;
   for (const auto& [name, value] : j.items()) {
-    const int node = character.skeleton.find(name);
+    const auto found = byName.find(name);
+    const int node = found == byName.end() ? -1 : found->second;
     if (node < 0) return Error{file.string() + ": " + quote(name) + ": no joint of that name"};
     auto limits = limitsFromJson(value, file.string() + ": " + quote(name));
     if (!limits) return limits.error();
