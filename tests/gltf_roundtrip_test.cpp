@@ -187,6 +187,33 @@ TEST(RoundTrip, ExternalBuffersStillResolveFromAnotherFolder) {
   expectValid(out);
 }
 
+// Several clips of one file changed in one save: each gets its keys, the others stay as they were.
+TEST(RoundTrip, SeveralClipsInOneSave) {
+  test::TempDir dir;
+  auto asset = io::load(test::sourceDir() / "models" / "humanoid-scenarios.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  ASSERT_GE(asset->animations.size(), 4u);
+  std::vector<Clip> changed = {asset->animations[1], asset->animations[3]};
+  for (Clip& clip : changed) {
+    Track& track = clip.tracks[0];
+    const std::vector<double> value(track.value(0).begin(), track.value(0).end());
+    insertKey(track, 0.5 * (track.times[0] + track.times[1]), value);
+  }
+  const io::ClipChange changes[] = {{1, &changed[0]}, {3, &changed[1]}};
+  auto file = io::saveFile(*asset, changes, dir / "out.glb");
+  ASSERT_TRUE(file.ok()) << file.error().message;
+  ASSERT_TRUE(io::writeFiles({&*file, 1}).ok());
+  auto again = io::load(dir / "out.glb");
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  ASSERT_EQ(again->animations.size(), asset->animations.size());
+  for (size_t a = 0; a < asset->animations.size(); ++a) {
+    SCOPED_TRACE(a);
+    expectSameSamples(a == 1 ? changed[0] : a == 3 ? changed[1] : asset->animations[a], again->animations[a]);
+  }
+  EXPECT_EQ(again->animations[1].tracks[0].times.size(), asset->animations[1].tracks[0].times.size() + 1);
+  expectValid(dir / "out.glb");
+}
+
 TEST(RoundTrip, TheInputIsNeverOverwrittenUnlessAsked) {
   test::TempDir dir;
   const fs::path copy = dir / "humanoid.glb";

@@ -137,6 +137,12 @@ std::vector<std::filesystem::path> reservedFor(const Asset& asset, const SaveOpt
 
 Result<OutputFile> saveFile(const Asset& asset, int animation, const Clip& clip, const std::filesystem::path& out,
                             const SaveOptions& options) {
+  const ClipChange change{animation, &clip};
+  return saveFile(asset, {&change, 1}, out, options);
+}
+
+Result<OutputFile> saveFile(const Asset& asset, std::span<const ClipChange> changes, const std::filesystem::path& out,
+                            const SaveOptions& options) {
   const Document& doc = *asset.document;
   // A .glb is written as GLB bytes, a .gltf as JSON text: a name that says otherwise is refused.
   const std::string ext = out.extension().string();
@@ -160,19 +166,21 @@ Result<OutputFile> saveFile(const Asset& asset, int animation, const Clip& clip,
 
   static const Clip kNoClip;
   static const std::vector<int> kNoChannels;
-  const Clip* original = &kNoClip;
-  const std::vector<int>* channelOfTrack = &kNoChannels;
-  json* a = nullptr;
-  if (animation >= 0) {
-    const AnimationSource& source = asset.animationSources[static_cast<size_t>(animation)];
-    original = &asset.animations[static_cast<size_t>(animation)];
-    channelOfTrack = &source.channelOfTrack;
-    a = &j["animations"][static_cast<size_t>(source.index)];
-  } else if (!clip.tracks.empty()) {  // a file without that animation gets a new one
-    j["animations"].push_back({{"name", clip.name}, {"samplers", json::array()}, {"channels", json::array()}});
-    a = &j["animations"].back();
+  for (const ClipChange& change : changes) {
+    const Clip* original = &kNoClip;
+    const std::vector<int>* channelOfTrack = &kNoChannels;
+    json* a = nullptr;
+    if (change.animation >= 0) {
+      const AnimationSource& source = asset.animationSources[static_cast<size_t>(change.animation)];
+      original = &asset.animations[static_cast<size_t>(change.animation)];
+      channelOfTrack = &source.channelOfTrack;
+      a = &j["animations"][static_cast<size_t>(source.index)];
+    } else if (!change.clip->tracks.empty()) {  // a file without that animation gets a new one
+      j["animations"].push_back({{"name", change.clip->name}, {"samplers", json::array()}, {"channels", json::array()}});
+      a = &j["animations"].back();
+    }
+    if (a) writeTracks(doc, asset.character.sourceIndex, *original, *channelOfTrack, *change.clip, *a, builder);
   }
-  if (a) writeTracks(doc, asset.character.sourceIndex, *original, *channelOfTrack, clip, *a, builder);
   if (bin.size() == before) {
     if (newBuffer) j["buffers"].erase(static_cast<size_t>(buffer));  // nothing was added
     if (j["buffers"].empty()) j.erase("buffers");

@@ -65,6 +65,14 @@ Status save(const Asset& asset, int animation, const Clip& clip, const std::file
 /// (writeFiles; reserve sourceFiles(asset) there too).
 Result<OutputFile> saveFile(const Asset& asset, int animation, const Clip& clip, const std::filesystem::path& out,
                             const SaveOptions& options = {});
+/// One animation's new tracks: `animation` indexes asset.animations (−1: a new animation).
+struct ClipChange {
+  int animation = -1;
+  const Clip* clip = nullptr;
+};
+/// Several animations of one file replaced at once (e.g. every clip of a file repaired).
+Result<OutputFile> saveFile(const Asset& asset, std::span<const ClipChange> changes, const std::filesystem::path& out,
+                            const SaveOptions& options = {});
 
 /// The files `asset` was read from: the file itself, then the external buffers and images it
 /// references. No output may replace one of them.
