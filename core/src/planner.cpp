@@ -38,6 +38,17 @@ class Planner {
         world_(static_cast<size_t>(s_.nodeCount())) {}
 
   PlanResult run(const Clip& clip);
+  /// Section 4 at one sample of `clip`: leaves the corrected pose in pose_ when it returns true.
+  bool correctFrame(const Clip& clip, double t, const LimbPair& pair, Correction& correction, Pose& corrected) {
+    clip_ = clip;
+    times_ = sampleTimes(clip.startTime(), clip.endTime(), o_.fps, o_.substeps);
+    const auto at = std::lower_bound(times_.begin(), times_.end(), t - 1e-9);
+    if (at == times_.end() || std::abs(*at - t) > 1e-9) times_.insert(at, t);  // t need not lie on the grid
+    const int sample = static_cast<int>(std::lower_bound(times_.begin(), times_.end(), t - 1e-9) - times_.begin());
+    const bool ok = correctAt(sample, pair, correction);
+    corrected = pose_;
+    return ok;
+  }
 
  private:
   struct Choice {
@@ -95,6 +106,7 @@ class Planner {
   bool aroundIsFree(const std::vector<int>& member);
   std::vector<Quat> candidates(const std::vector<int>& member, int position);
   void addSubkey(double t, Correction& correction);
+  bool correctAt(int sample, const LimbPair& pair, Correction& correction);
 
   const Character& c_;
   const Skeleton& s_;
@@ -317,6 +329,49 @@ void Planner::addSubkey(double t, Correction& correction) {
   }
 }
 
+// Section 4.1, last paragraph, and Fig. 2: moves members until the pose at sample `sample` is
+// free (every remaining collision at this frame in one correction; the period's pair first). A
+// frame that is itself free (the period collides between frames) moves the pair's member until the
+// motion around the frame is free. The pose found is left in pose_.
+bool Planner::correctAt(int sample, const LimbPair& period, Correction& correction) {
+  const double frameStep = 1.0 / o_.fps;
+  const double t = times_[static_cast<size_t>(sample)];
+  const auto members = tree_.members();
+  samplePose(clip_, s_, t, pose_);
+  interpolated_ = pose_;
+  frameTime_ = t;
+  frameSample_ = sample;
+  before_ = worldAt(t - frameStep);
+  after_ = worldAt(t + frameStep);
+  tried_ = 0;
+  bool success = false;
+  for (int round = 0; round < 16; ++round) {
+    apply();
+    std::vector<LimbPair> colliding;
+    backend_.collidingPairs(colliding);
+    const bool betweenFrames = round == 0 && colliding.empty();
+    if (colliding.empty() && !betweenFrames) {
+      success = true;
+      break;
+    }
+    const LimbPair pair = betweenFrames || std::find(colliding.begin(), colliding.end(), period) != colliding.end() ? period : colliding.front();
+    const Choice choice = choose(pair, colliding);
+    const auto& member = members[static_cast<size_t>(choice.member)];
+    if (correction.member < 0) {
+      correction.member = choice.member;
+      correction.startLimb = member[static_cast<size_t>(choice.start)];
+      correction.fixedLimbs.assign(member.begin(), member.begin() + choice.fixed + 1);
+    }
+    fallback_.reset();
+    if (!move(member, choice.fixed, choice.start)) {
+      if (!fallback_ || betweenFrames) break;
+      pose_.rotations = *fallback_;  // free at the frame, if not around it
+    }
+  }
+  correction.candidatesTried = tried_;
+  return success;
+}
+
 PlanResult Planner::run(const Clip& clip) {
   PlanResult result;
   clip_ = clip;
@@ -332,7 +387,6 @@ PlanResult Planner::run(const Clip& clip) {
     return result;
   }
   std::vector<std::vector<LimbPair>> now = std::move(detected.perSample);
-  const auto members = tree_.members();
   std::vector<int> excluded;  // frames (sample indices) where a correction failed or changed nothing
   while (static_cast<int>(result.subkeyTimes.size()) < o_.maxSubkeys) {
     // Section 4.1: the longest intersection period (ties: the earliest), corrected at its centre.
@@ -366,43 +420,7 @@ PlanResult Planner::run(const Clip& clip) {
     const double t = times_[static_cast<size_t>(bestSample)];
     correction.time = t;
     correction.frame = bestSample / o_.substeps;
-    samplePose(clip_, s_, t, pose_);
-    interpolated_ = pose_;
-    frameTime_ = t;
-    frameSample_ = bestSample;
-    before_ = worldAt(t - frameStep);
-    after_ = worldAt(t + frameStep);
-    tried_ = 0;
-    // Section 4.1, last paragraph: every remaining collision at this frame in one sub-keyframe. A
-    // frame that is itself free (the period collides between frames) moves the period's member
-    // until the motion around the frame is free.
-    bool success = false;
-    for (int round = 0; round < 16; ++round) {
-      apply();
-      std::vector<LimbPair> colliding;
-      backend_.collidingPairs(colliding);
-      const bool betweenFrames = round == 0 && colliding.empty();
-      if (colliding.empty() && !betweenFrames) {
-        success = true;
-        break;
-      }
-      const LimbPair pair = betweenFrames || std::find(colliding.begin(), colliding.end(), longest->pair) != colliding.end()
-                                ? longest->pair
-                                : colliding.front();
-      const Choice choice = choose(pair, colliding);
-      const auto& member = members[static_cast<size_t>(choice.member)];
-      if (correction.member < 0) {
-        correction.member = choice.member;
-        correction.startLimb = member[static_cast<size_t>(choice.start)];
-        correction.fixedLimbs.assign(member.begin(), member.begin() + choice.fixed + 1);
-      }
-      fallback_.reset();
-      if (!move(member, choice.fixed, choice.start)) {
-        if (!fallback_ || betweenFrames) break;
-        pose_.rotations = *fallback_;  // free at the frame, if not around it
-      }
-    }
-    correction.candidatesTried = tried_;
+    const bool success = correctAt(bestSample, longest->pair, correction);
     if (success) addSubkey(t, correction);
     correction.success = success && !correction.changedJoints.empty();
     if (!correction.success)
@@ -432,6 +450,15 @@ bool PlanResult::collisionFree() const {
 PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options) {
   Planner planner(character, backend, options);
   return planner.run(clip);
+}
+
+bool correctFrame(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options, double t,
+                  const LimbPair& pair, Pose& corrected, Correction& correction) {
+  Planner planner(character, backend, options);
+  correction.pair = pair;
+  correction.time = t;
+  correction.frame = static_cast<int>(std::lround((t - clip.startTime()) * options.fps));
+  return planner.correctFrame(clip, t, pair, correction, corrected);
 }
 
 }  // namespace untangle

@@ -66,4 +66,12 @@ struct PlanResult {
 /// through CollisionBackend). Joint limits are `character.limits`. Deterministic.
 PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options);
 
+/// Section 4 on one frame, for callers that use the corrected pose their own way (repair layers it
+/// over a window of a baked clip): from `clip` sampled at `t`, the member-moving search for the
+/// collisions at t (`pair`'s first), with the motion around t (one frame each side, at
+/// options.substeps) kept free for the moved member when a position allows it. True with the free
+/// pose in `corrected`; `correction` says what was tried. `t` need not be a frame time.
+bool correctFrame(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options, double t,
+                  const LimbPair& pair, Pose& corrected, Correction& correction);
+
 }  // namespace untangle
