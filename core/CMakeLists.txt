@@ -8,6 +8,7 @@ add_library(untangle_core
   src/collision.cpp
   src/planner.cpp
   src/motion_quality.cpp
+  src/repair.cpp
   src/detect.cpp
   src/posed_geometry.cpp
   src/humanoid_scenarios.cpp

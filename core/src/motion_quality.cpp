@@ -1,6 +1,9 @@
 #include "untangle/core/motion_quality.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
 
 namespace untangle {
 
@@ -27,6 +30,77 @@ MotionDeviation deviation(const Character& c, const Clip& plain, const Clip& sol
   }
   d.meanAngleDeg = count ? sumAngle / static_cast<double>(count) : 0.0;
   return d;
+}
+
+namespace {
+
+// The rotation vector of a unit quaternion (the shorter way round).
+Vec3 logMap(Quat q) {
+  if (q.w < 0) q = -q;
+  const Vec3 v(q.x, q.y, q.z);
+  const double s = glm::length(v);
+  if (s < 1e-12) return 2.0 * v;
+  return 2.0 * std::atan2(s, q.w) * v / s;
+}
+
+Quat sampleRotation(const Track& track, double t) {
+  double v[4];
+  sampleTrack(track, t, v);
+  return glm::normalize(quatFromXyzw(v[0], v[1], v[2], v[3]));
+}
+
+}  // namespace
+
+MotionFigures motionFigures(const Skeleton& skeleton, const Clip& clip, double fps, int substeps, const Clip* reference) {
+  MotionFigures f;
+  std::vector<const Track*> tracks;
+  double t0 = std::numeric_limits<double>::infinity(), t1 = -t0;
+  std::set<long long> keys;
+  for (const Track& track : clip.tracks) {
+    if (track.path != TrackPath::Rotation || track.times.empty()) continue;
+    tracks.push_back(&track);
+    t0 = std::min(t0, track.times.front());
+    t1 = std::max(t1, track.times.back());
+    for (double t : track.times) keys.insert(std::llround(t * 1e6));
+  }
+  f.keys = static_cast<int>(keys.size());
+  if (tracks.empty()) return f;
+  const long long n = std::llround((t1 - t0) * fps * substeps);
+  const double dt = n ? (t1 - t0) / static_cast<double>(n) : 1.0;
+  std::vector<double> times(static_cast<size_t>(n + 1));
+  for (long long j = 0; j <= n; ++j) times[static_cast<size_t>(j)] = t0 + static_cast<double>(j) * dt;
+  std::vector<Quat> q(times.size());
+  std::vector<Vec3> w(times.size() > 0 ? times.size() - 1 : 0);
+  for (const Track* track : tracks) {
+    for (size_t j = 0; j < times.size(); ++j) q[j] = sampleRotation(*track, times[j]);
+    for (size_t j = 0; j + 1 < q.size(); ++j) w[j] = logMap(glm::conjugate(q[j]) * q[j + 1]) / dt;
+    for (size_t j = 0; j + 1 < w.size(); ++j) {
+      const double a = glm::length(w[j + 1] - w[j]) / dt;
+      f.effort += a * a * dt;
+      f.peakAccel = std::max(f.peakAccel, a);
+    }
+  }
+  if (!reference) return f;
+  std::set<int> nodes;
+  for (const Clip* c : {&clip, reference})
+    for (const Track& track : c->tracks)
+      if (track.path == TrackPath::Rotation && !track.times.empty()) nodes.insert(track.node);
+  double sum = 0.0;
+  long long count = 0;
+  for (int node : nodes) {
+    const int a = clip.findTrack(node, TrackPath::Rotation), b = reference->findTrack(node, TrackPath::Rotation);
+    const Quat rest = glm::normalize(skeleton.node(node).rest.rotation);
+    for (double t : times) {
+      const Quat qa = a >= 0 ? sampleRotation(clip.tracks[static_cast<size_t>(a)], t) : rest;
+      const Quat qb = b >= 0 ? sampleRotation(reference->tracks[static_cast<size_t>(b)], t) : rest;
+      const double d = degrees(2.0 * std::acos(std::min(1.0, std::abs(glm::dot(qa, qb)))));
+      f.deviationMaxDeg = std::max(f.deviationMaxDeg, d);
+      sum += d;
+      ++count;
+    }
+  }
+  f.deviationMeanDeg = count ? sum / static_cast<double>(count) : 0.0;
+  return f;
 }
 
 }  // namespace untangle

@@ -1,0 +1,66 @@
+// Repair of clips whose own keys collide (baked clips: a key on every frame), beyond the paper.
+//
+// The paper's planner adds sub-keyframes between free keys; a baked clip has no free frame to add
+// one to. Repair keeps every key and layers a correction over each colliding period instead, the
+// way animators fix baked motion with an additive animation layer:
+//   1. detect at every sample (frames × substeps) and group into intersection periods;
+//   2. at the centre frame of the longest period, find a free pose with the paper's member-moving
+//      search (section 4, correctFrame in planner.h);
+//   3. per joint it changed, the offset rotation Δ = corrected · current⁻¹ (in the parent's
+//      frame) is applied to the clip as  q'(t) = slerp(1, Δ, w(t)) · q(t), with w = 1 over the
+//      period and easing to 0 over `ease` seconds on both sides (smoothstep): keys inside that
+//      window are changed, keys are added on the frames inside it where a track has none, and
+//      every key outside it stays bit for bit;
+//   4. detect again and repeat on what still collides (layers compose), up to maxCorrections.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "untangle/core/character.h"
+#include "untangle/core/clip.h"
+#include "untangle/core/collision.h"
+#include "untangle/core/planner.h"
+
+namespace untangle {
+
+struct RepairOptions {
+  double fps = 30.0;     ///< the frame grid of added keys; detection at fps × substeps
+  int substeps = 4;
+  int maxCorrections = 48;   ///< layers per clip before giving up
+  double minEase = 0.2;      ///< seconds of easing on each side of a period, at least
+  double easeFraction = 0.5; ///< and at least this fraction of the period's length
+  /// The search of step 2 (its maxFreeTurn bounds how far a joint without limits turns from the
+  /// clip at the corrected frame: 20° by default, so that repairs stay small).
+  PlannerOptions planner = [] {
+    PlannerOptions o;
+    o.maxFreeTurn = radians(20.0);
+    return o;
+  }();
+};
+
+/// One layer: the period it repairs and the window it changes.
+struct RepairWindow {
+  LimbPair pair;                   ///< the period's pair
+  double periodFrom = 0.0, periodTo = 0.0;
+  double from = 0.0, to = 0.0;     ///< the eased window (clamped to the clip's key range)
+  double frameTime = 0.0;          ///< where the free pose was found
+  std::vector<int> joints;         ///< nodes whose rotation the layer changes
+  double maxAngleDeg = 0.0;        ///< the largest |Δ| of the layer
+};
+
+struct RepairResult {
+  Clip clip;                                  ///< the repaired clip
+  std::vector<double> times;                  ///< the samples checked
+  std::vector<std::vector<LimbPair>> before;  ///< colliding pairs per sample, as given
+  std::vector<std::vector<LimbPair>> after;   ///< and after the repair
+  std::vector<RepairWindow> windows;          ///< the layers, in the order they were made
+  std::vector<Correction> failed;             ///< periods no free pose was found for
+  std::string fault;                          ///< non-empty: a pose overflows (detect.h); nothing repaired
+  bool collisionFree() const;
+};
+
+/// Repairs `clip` on `character` with `backend`. Deterministic.
+RepairResult repair(const Character& character, const Clip& clip, CollisionBackend& backend, const RepairOptions& options);
+
+}  // namespace untangle
