@@ -1,0 +1,76 @@
+// core/motion_quality.h measures motion as ../shared/tools/motion_quality.py does: on the shared
+// scenarios and their hand solutions, and on baked clips, the figures agree within 1 %.
+#include <cmath>
+#include <cstdio>
+
+#include "support.h"
+#include "untangle/core/motion_quality.h"
+#include "untangle/io/gltf.h"
+
+namespace untangle {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ToolFigures {
+  int keys = -1;
+  double accel = 0, peak = 0, devMax = 0, devMean = 0;
+};
+
+// The tool's last line for `file` (and `plain`), or nothing when it cannot run here.
+std::optional<ToolFigures> tool(const fs::path& file, double fps, const fs::path& plain = {}) {
+  std::string command = "/usr/bin/python3 '" + (test::sharedDir() / "tools" / "motion_quality.py").string() + "' '" + file.string() +
+                        "' --fps " + std::to_string(fps);
+  if (!plain.empty()) command += " --plain '" + plain.string() + "'";
+  const test::RunResult r = test::run(command);
+  ToolFigures f;
+  const size_t at = r.out.rfind("keys=");
+  if (r.exitCode != 0 || at == std::string::npos) return std::nullopt;
+  std::sscanf(r.out.c_str() + at, "keys=%d accel=%lf peak_accel=%lf deviation_max=%lf deviation_mean=%lf", &f.keys, &f.accel, &f.peak,
+              &f.devMax, &f.devMean);
+  return f;
+}
+
+void expectWithin1Percent(double ours, double theirs, const char* what) {
+  EXPECT_NEAR(ours, theirs, 0.01 * std::abs(theirs) + 0.005) << what;  // the tool prints 4 significant digits
+}
+
+void compare(const fs::path& file, double fps, const fs::path& plain = {}) {
+  SCOPED_TRACE(file.string());
+  const auto expected = tool(file, fps, plain);
+  if (!expected) GTEST_SKIP() << "motion_quality.py does not run here (it needs /usr/bin/python3 with python3-numpy)";
+  auto asset = io::load(file);
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  std::optional<io::Asset> reference;
+  if (!plain.empty()) {
+    auto loaded = io::load(plain);
+    ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+    reference = std::move(*loaded);
+  }
+  const MotionFigures f = motionFigures(asset->character.skeleton, asset->animations[0], fps, 4,
+                                        reference ? &reference->animations[0] : nullptr);
+  EXPECT_EQ(f.keys, expected->keys);
+  expectWithin1Percent(f.effort, expected->accel, "effort");
+  expectWithin1Percent(f.peakAccel, expected->peak, "peak acceleration");
+  if (!plain.empty()) {
+    expectWithin1Percent(f.deviationMaxDeg, expected->devMax, "deviation max");
+    expectWithin1Percent(f.deviationMeanDeg, expected->devMean, "deviation mean");
+  }
+}
+
+TEST(MotionQuality, HandSolutionsAgainstTheirScenarios) {
+  UNTANGLE_REQUIRE_SHARED();
+  const fs::path dir = test::sharedDir() / "scenarios";
+  for (const auto& [name, fps] : std::vector<std::pair<std::string, double>>{
+           {"cesium_arm_behind_back", 24}, {"cesium_lotus", 8}, {"figure_arms_fold_swap", 30}, {"robot_haymaker", 30}, {"figure_ankle_cross", 24}})
+    compare(dir / "solutions" / (name + "_solution.glb"), fps, dir / (name + ".glb"));
+}
+
+TEST(MotionQuality, BakedClips) {
+  UNTANGLE_REQUIRE_SHARED();
+  compare(test::sharedDir() / "models" / "CesiumMan" / "CesiumMan.glb", 30);
+  compare(test::sharedDir() / "models" / "Fox" / "Fox.glb", 30);
+}
+
+}  // namespace
+}  // namespace untangle
