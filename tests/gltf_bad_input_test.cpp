@@ -179,7 +179,7 @@ TEST_F(BadInput, AccessorCountsAreBoundedBeforeAnythingIsAllocated) {
   mutate("rigid.glb", "probe.glb", [&](json& j, std::vector<uint8_t>&) { position = j["meshes"][0]["primitives"][0]["attributes"]["POSITION"]; });
   const std::string name = "accessors[" + std::to_string(position) + "]";
   // With a bufferView: the range is checked first (2^31 elements were allocated before: bad_alloc).
-  const auto big = mutate("rigid.glb", "big.glb", [&](json& j, std::vector<uint8_t>&) { j["accessors"][static_cast<size_t>(position)]["count"] = 1u << 31; });
+  const auto big = mutate("rigid.glb", "big.glb", [&](json& j, std::vector<uint8_t>&) { j["accessors"][static_cast<size_t>(position)]["count"] = 1u << 30; });
   EXPECT_TRUE(declined(big, name, "runs past bufferViews"));
   // Without one (zeros): the count itself is bounded (2^26 VEC3 took 1.5 GB and 12 s before).
   const auto zeros = mutate("rigid.glb", "zeros.glb", [&](json& j, std::vector<uint8_t>&) {
@@ -312,7 +312,7 @@ TEST_F(BadInput, StringsQuotedFromTheFileAreCut) {
   ASSERT_FALSE(b.ok());
   EXPECT_LT(b.error().message.size(), missing.string().size() + 200) << b.error().message;
   // tinygltf's own messages quote the whole data URI: every long word is cut.
-  const auto length = editedGltf(dir, "byte-length.gltf", [&](json& j) { j["buffers"][0]["byteLength"] = 1e15; });
+  const auto length = editedGltf(dir, "byte-length.gltf", [&](json& j) { j["buffers"][0]["byteLength"] = j["buffers"][0]["byteLength"].get<size_t>() + 1; });
   const auto f = io::load(length);
   ASSERT_FALSE(f.ok());
   EXPECT_LT(f.error().message.size(), length.string().size() + 200) << f.error().message;
@@ -491,7 +491,16 @@ TEST_F(BadInput, WhatTheSpecificationForbidsIsDeclined) {
   gltf("scene-node.gltf", "scenes[0]", "node 99 does not exist", [](json& j) { j["scenes"][0]["nodes"].push_back(99); });
   gltf("scene-child.gltf", "scenes[0]", "nodes[5] is not a root node", [](json& j) { j["scenes"][0]["nodes"].push_back(5); });
   gltf("default-scene.gltf", "scene", "7 is not one of the 1 scenes", [](json& j) { j["scene"] = 7; });
-  gltf("negative-mesh.gltf", "nodes[1]", "mesh -5 does not exist", [](json& j) { j["nodes"][1]["mesh"] = -5; });
+  // Integers tinygltf would cast: 2^32 was index 0, -2 "none", 1e300 anything.
+  gltf("negative-mesh.gltf", "nodes[1].mesh", "-5 is not a whole number from 0 to 2147483647", [](json& j) { j["nodes"][1]["mesh"] = -5; });
+  gltf("wrapped-view.gltf", "accessors[0].bufferView", "4294967296 is not a whole number", [](json& j) { j["accessors"][0]["bufferView"] = 4294967296u; });
+  gltf("float-offset.gltf", "accessors[0].byteOffset", "is not a whole number from 0 to 2^53", [](json& j) { j["accessors"][0]["byteOffset"] = 1e300; });
+  gltf("float-mesh.gltf", "nodes[1].mesh", "without a fraction", [](json& j) { j["nodes"][1]["mesh"] = 1.0; });  // tinygltf: no mesh
+  gltf("huge-child.gltf", "nodes[1].children[0]", "8589934592 is not a whole number", [](json& j) { j["nodes"][1]["children"] = {8589934592u}; });
+  gltf("attribute.gltf", "meshes[0].primitives[0].attributes.POSITION", "2147483648 is not", [](json& j) {
+    j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 2147483648u;
+  });
+  gltf("mesh-out-of-range.gltf", "nodes[1]", "mesh 99 does not exist", [](json& j) { j["nodes"][1]["mesh"] = 99; });
   gltf("camera.gltf", "nodes[1]", "camera 0 does not exist", [](json& j) { j["nodes"][1]["camera"] = 0; });
   gltf("translation2.gltf", "nodes[1]", "translation must be 3 numbers", [](json& j) { j["nodes"][1]["translation"] = {1.0, 2.0}; });
   gltf("rotation3.gltf", "nodes[1]", "rotation must be 4 numbers", [](json& j) { j["nodes"][1]["rotation"] = {0.0, 0.0, 1.0}; });

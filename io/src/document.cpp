@@ -264,10 +264,75 @@ Status checkUri(const Document& doc, const std::string& name, const std::string&
   return Ok{};
 }
 
+// Integer properties of the glTF schema, all ≥ 0. tinygltf reads them into int or size_t by a
+// plain cast, so 4294967296 became index 0, 1e300 anything, and -2 "none", without a word.
+enum class IntKind { Index, Size };
+std::optional<IntKind> integerProperty(const std::string& key) {
+  static const std::set<std::string> indices = {
+      "bufferView", "buffer", "mesh", "skin", "camera", "node", "sampler", "input", "output", "indices", "material",
+      "source", "texture", "index", "inverseBindMatrices", "skeleton", "scene", "componentType", "mode", "count",
+      "byteStride", "target", "texCoord"};
+  static const std::set<std::string> sizes = {"byteOffset", "byteLength"};
+  if (indices.count(key)) return IntKind::Index;
+  if (sizes.count(key)) return IntKind::Size;
+  return std::nullopt;
+}
+
+// "accessors[3].bufferView" from the walk's stack of keys and array positions.
+std::string pathOf(const std::vector<std::pair<std::string, size_t>>& path) {
+  std::string s;
+  for (const auto& [key, index] : path) {
+    if (key.empty()) s += "[" + std::to_string(index) + "]";
+    else s += (s.empty() ? "" : ".") + excerpt(key);
+  }
+  return s.empty() ? "JSON" : s;
+}
+
+// Every integer property (and the node indices in children, nodes, joints, attributes and
+// targets) outside extras and extensions is a whole number from 0 to 2^31 − 1 (sizes: to 2^53).
+Status checkIntegers(const Document& doc, const nlohmann::ordered_json& v, std::vector<std::pair<std::string, size_t>>& path,
+                     std::optional<IntKind> kind) {
+  if (v.is_number() && kind) {
+    // Written as an integer, too: tinygltf drops "mesh": 2.0 as if it were absent (and glTF 2.0
+    // section 3.2 requires integers without a fraction or exponent).
+    const double limit = *kind == IntKind::Index ? 2147483647.0 : 9007199254740992.0;
+    const double x = v.is_number_unsigned() ? static_cast<double>(v.get<uint64_t>())
+                     : v.is_number_integer() ? static_cast<double>(v.get<int64_t>())
+                                             : -1.0;
+    if (!(x >= 0.0 && x <= limit))
+      return doc.error(pathOf(path), excerpt(v.dump()) + " is not a whole number from 0 to " +
+                                         (*kind == IntKind::Index ? std::string("2147483647") : std::string("2^53")) +
+                                         " written without a fraction or exponent");
+    return Ok{};
+  }
+  if (v.is_object()) {
+    const bool indexValues = !path.empty() && (path.back().first == "attributes" || (path.size() >= 2 && path[path.size() - 2].first == "targets"));
+    for (const auto& [key, value] : v.items()) {
+      if (key == "extras" || key == "extensions") continue;
+      path.emplace_back(key, 0);
+      auto s = checkIntegers(doc, value, path, indexValues ? std::optional(IntKind::Index) : integerProperty(key));
+      path.pop_back();
+      if (!s) return s;
+    }
+  } else if (v.is_array()) {
+    const std::string& key = path.empty() ? std::string() : path.back().first;
+    const bool indexElements = key == "children" || key == "nodes" || key == "joints";
+    for (size_t i = 0; i < v.size(); ++i) {
+      path.emplace_back("", i);
+      auto s = checkIntegers(doc, v[i], path, indexElements ? std::optional(IntKind::Index) : std::nullopt);
+      path.pop_back();
+      if (!s) return s;
+    }
+  }
+  return Ok{};
+}
+
 Status checkBeforeParsing(Document& doc, UriScope& scope) {
   const auto& j = doc.json;
   if (!j.is_object()) return doc.error("JSON", "the top level is not an object");
   if (auto s = checkVersion(doc); !s) return s;
+  std::vector<std::pair<std::string, size_t>> path;
+  if (auto s = checkIntegers(doc, j, path, std::nullopt); !s) return s;
   if (j.contains("extensionsRequired") && j["extensionsRequired"].is_array())
     for (const auto& e : j["extensionsRequired"])
       if (!e.is_string() || !understoodExtension(e.get<std::string>()))
