@@ -34,8 +34,9 @@ inline constexpr uint64_t kMaxBufferBytes = uint64_t{1} << 31;
 inline constexpr double kMaxCoordinate = 1e9;
 /// |scale| (rest, animated), |entries| of the 3×3 part of matrices, |morph weights|.
 inline constexpr double kMaxScale = 1e6;
-/// Rotations (node and animation keys) whose length differs from 1 by more than this are
-/// normalized with a warning; below 1e-6 they are declined.
+/// Rotations whose length differs from 1 by more than this get a warning: a node's is normalized,
+/// animation keys are kept as stored (Clip normalizes them when sampling, save writes them back
+/// unchanged). Below length 1e-6 they are declined.
 inline constexpr double kUnitQuaternionSlack = 1e-3;
 /// Quoted strings from the file (URIs, names) are cut to this many bytes in messages.
 inline constexpr size_t kMaxQuoted = 80;
