@@ -39,8 +39,9 @@ class Planner {
 
   PlanResult run(const Clip& clip);
   /// Section 4 at one sample of `clip`: leaves the corrected pose in pose_ when it returns true.
-  bool correctFrame(const Clip& clip, double t, const LimbPair& pair, Correction& correction, Pose& corrected) {
+  bool correctFrame(const Clip& clip, const Clip* turnReference, double t, const LimbPair& pair, Correction& correction, Pose& corrected) {
     clip_ = clip;
+    turnReference_ = turnReference;
     times_ = sampleTimes(clip.startTime(), clip.endTime(), o_.fps, o_.substeps);
     const auto at = std::lower_bound(times_.begin(), times_.end(), t - 1e-9);
     if (at == times_.end() || std::abs(*at - t) > 1e-9) times_.insert(at, t);  // t need not lie on the grid
@@ -117,7 +118,8 @@ class Planner {
   std::vector<double> times_;
   Clip clip_;
   Pose pose_;
-  Pose interpolated_;  // the plain interpolation at the corrected frame
+  Pose interpolated_;  // the plain interpolation at the corrected frame: free joints turn at most maxFreeTurn from it
+  const Clip* turnReference_ = nullptr;  // when set, interpolated_ comes from this clip instead of clip_
   std::vector<Mat4> world_;
   std::vector<Mat4> before_, after_;  // world transforms at the frames before and after the corrected one
   int tried_ = 0;
@@ -339,6 +341,7 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
   const auto members = tree_.members();
   samplePose(clip_, s_, t, pose_);
   interpolated_ = pose_;
+  if (turnReference_) samplePose(*turnReference_, s_, t, interpolated_);
   frameTime_ = t;
   frameSample_ = sample;
   before_ = worldAt(t - frameStep);
@@ -453,12 +456,12 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
 }
 
 bool correctFrame(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options, double t,
-                  const LimbPair& pair, Pose& corrected, Correction& correction) {
+                  const LimbPair& pair, Pose& corrected, Correction& correction, const Clip* turnReference) {
   Planner planner(character, backend, options);
   correction.pair = pair;
   correction.time = t;
   correction.frame = static_cast<int>(std::lround((t - clip.startTime()) * options.fps));
-  return planner.correctFrame(clip, t, pair, correction, corrected);
+  return planner.correctFrame(clip, turnReference, t, pair, correction, corrected);
 }
 
 }  // namespace untangle

@@ -98,22 +98,29 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
       if (!longest || p.length() > longest->length() || (p.length() == longest->length() && p.first < longest->first)) longest = &p;
     }
     if (!longest) break;
-    // Its centre frame: any frame (a baked clip has a key on each; they are ours to layer over).
+    // Its centre frame (any frame: a baked clip has a key on each, they are ours to layer over);
+    // when no free pose is found there, the frames at a quarter and three quarters, then its ends.
     const int k = o.substeps;
-    const int centre = (longest->first + longest->last) / 2;
-    const int frameSample = std::min(static_cast<int>(r.times.size()) - 1, (centre + k / 2) / k * k);
+    auto frameNear = [&](int sample) { return std::min(static_cast<int>(r.times.size()) - 1, (sample + k / 2) / k * k); };
+    const int first = longest->first, last = longest->last;
+    std::vector<int> tries;
+    for (int sample : {(first + last) / 2, first + (last - first) / 4, last - (last - first) / 4, first, last})
+      if (std::find(tries.begin(), tries.end(), frameNear(sample)) == tries.end()) tries.push_back(frameNear(sample));
     RepairWindow w;
     w.pair = longest->pair;
-    w.periodFrom = r.times[static_cast<size_t>(longest->first)];
-    w.periodTo = r.times[static_cast<size_t>(longest->last)];
-    w.frameTime = r.times[static_cast<size_t>(frameSample)];
+    w.periodFrom = r.times[static_cast<size_t>(first)];
+    w.periodTo = r.times[static_cast<size_t>(last)];
     const double ease = std::max(o.minEase, o.easeFraction * (w.periodTo - w.periodFrom));
     w.from = std::max(start, w.periodFrom - ease);
     w.to = std::min(end, w.periodTo + ease);
-
     Pose corrected, current;
     Correction correction;
-    const bool found = correctFrame(c, r.clip, backend, planner, w.frameTime, w.pair, corrected, correction);
+    bool found = false;
+    for (size_t i = 0; i < tries.size() && !found; ++i) {
+      w.frameTime = r.times[static_cast<size_t>(tries[i])];
+      correction = Correction{};
+      found = correctFrame(c, r.clip, backend, planner, w.frameTime, w.pair, corrected, correction, &clip);
+    }
     samplePose(r.clip, c.skeleton, w.frameTime, current);
     std::vector<std::pair<int, Quat>> deltas;
     for (int node = 0; found && node < c.skeleton.nodeCount(); ++node) {
@@ -139,10 +146,10 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
     }
     r.windows.push_back(w);
     // The layer changed the motion inside its window only: detect there again.
-    const auto first = std::lower_bound(r.times.begin(), r.times.end(), w.from - 1e-9);
-    const auto last = std::upper_bound(first, r.times.end(), w.to + 1e-9);
-    const size_t offset = static_cast<size_t>(first - r.times.begin());
-    SampleDetection again = detectSamples(c, &r.clip, std::span<const double>(first, last), backend);
+    const auto from = std::lower_bound(r.times.begin(), r.times.end(), w.from - 1e-9);
+    const auto to = std::upper_bound(from, r.times.end(), w.to + 1e-9);
+    const size_t offset = static_cast<size_t>(from - r.times.begin());
+    SampleDetection again = detectSamples(c, &r.clip, std::span<const double>(from, to), backend);
     for (size_t i = 0; i < again.perSample.size(); ++i) now[offset + i] = std::move(again.perSample[i]);
     if (!again.fault.empty()) {
       r.fault = again.fault;

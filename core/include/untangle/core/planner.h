@@ -70,8 +70,10 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
 /// over a window of a baked clip): from `clip` sampled at `t`, the member-moving search for the
 /// collisions at t (`pair`'s first), with the motion around t (one frame each side, at
 /// options.substeps) kept free for the moved member when a position allows it. True with the free
-/// pose in `corrected`; `correction` says what was tried. `t` need not be a frame time.
+/// pose in `corrected`; `correction` says what was tried. `t` need not be a frame time. Free
+/// joints turn at most options.maxFreeTurn from `turnReference` at t (default: `clip` itself), so a
+/// caller that corrects a clip more than once can bound the total turn from the original.
 bool correctFrame(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options, double t,
-                  const LimbPair& pair, Pose& corrected, Correction& correction);
+                  const LimbPair& pair, Pose& corrected, Correction& correction, const Clip* turnReference = nullptr);
 
 }  // namespace untangle
