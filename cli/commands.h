@@ -19,5 +19,6 @@ void addCheck(CLI::App& app, int& exitCode);
 void addSolve(CLI::App& app, int& exitCode);
 void addDemo(CLI::App& app, int& exitCode);
 void addSheet(CLI::App& app, int& exitCode);
+void addPolicy(CLI::App& app, int& exitCode);
 
 }  // namespace untangle::cli

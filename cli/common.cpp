@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "policy.h"
 #include "untangle/collision/backends.h"
 
 namespace untangle::cli {
@@ -68,6 +69,8 @@ void addCollisionOptions(CLI::App& cmd, CollisionArgs& args) {
       ->check(CLI::NonNegativeNumber & kFinite)
       ->excludes(skin)
       ->default_str("");
+  cmd.add_option("--policy", args.policy, "pair policy JSON (written by `untangle policy`): the limb pairs it lists are not checked")
+      ->default_str("");
 }
 
 std::vector<std::string> limbNames(const Character& character) {
@@ -96,6 +99,14 @@ std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const C
       return nullptr;
     }
     options.ignore.push_back({std::min(a, b), std::max(a, b)});
+  }
+  if (!args.policy.empty()) {
+    auto policy = loadPolicy(args.policy, file, character);
+    if (!policy) {
+      fail(policy.error());
+      return nullptr;
+    }
+    return setupWithPolicy(character, std::move(options), *policy);
   }
   return CollisionSetup::create(character, options);
 }

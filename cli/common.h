@@ -36,6 +36,7 @@ struct CollisionArgs {
   std::vector<std::string> ignore;  ///< "A:B" limb names
   double skin = 0.0;
   double skinRel = -1.0;
+  std::string policy;  ///< a pair policy file (`untangle policy`): its pairs are not checked
 };
 void addCollisionOptions(CLI::App& cmd, CollisionArgs& args);
 

@@ -1,10 +1,12 @@
 // `untangle info FILE`: what untangle sees in a glTF file.
+#include <cstdio>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
 
 #include "commands.h"
 #include "common.h"
+#include "policy.h"
 #include "untangle/collision/setup.h"
 #include "untangle/io/gltf.h"
 
@@ -47,14 +49,30 @@ void printAnimations(const io::Asset& asset, const std::string& only) {
   }
 }
 
-// docs/COLLISION_POLICY.md rule 5 with the default options: every limb pair, checked or why not.
-void printPairPolicy(const Character& c, const std::vector<std::string>& names) {
-  const auto setup = CollisionSetup::create(c, {});
+// docs/COLLISION_POLICY.md rule 5 with the default options: every limb pair, checked or why not;
+// with a policy file, the pairs it disables too, with its reason and evidence.
+void printPairPolicy(const Character& c, const std::vector<std::string>& names, const std::string& policyPath,
+                     const std::vector<PolicyPair>& policy) {
+  const auto setup = setupWithPolicy(c, {}, policy);
+  std::map<LimbPair, const PolicyPair*> byPair;
+  for (const PolicyPair& p : policy) byPair.emplace(p.pair, &p);
+  auto pairName = [&](int a, int b) { return names[static_cast<size_t>(a)] + " : " + names[static_cast<size_t>(b)]; };
   std::map<PairReason, std::vector<std::string>> byReason;
+  std::map<PolicyReason, std::vector<std::string>> byPolicy;
   const auto limbs = setup->limbs();
   for (size_t i = 0; i < limbs.size(); ++i)
-    for (size_t j = i + 1; j < limbs.size(); ++j)
-      byReason[setup->reason(limbs[i], limbs[j])].push_back(names[static_cast<size_t>(limbs[i])] + " : " + names[static_cast<size_t>(limbs[j])]);
+    for (size_t j = i + 1; j < limbs.size(); ++j) {
+      const PairReason r = setup->reason(limbs[i], limbs[j]);
+      const auto found = byPair.find({std::min(limbs[i], limbs[j]), std::max(limbs[i], limbs[j])});
+      if (r == PairReason::Ignored && found != byPair.end()) {
+        const PolicyPair& p = *found->second;
+        char evidence[64] = "";
+        if (p.fraction >= 0.0) std::snprintf(evidence, sizeof evidence, " (%.1f%% of %d poses)", 100.0 * p.fraction, p.samples);
+        byPolicy[p.reason].push_back(pairName(limbs[i], limbs[j]) + evidence);
+      } else {
+        byReason[r].push_back(pairName(limbs[i], limbs[j]));
+      }
+    }
   std::cout << "pair policy (no skin offset; triangle pairs of one mesh sharing a welded vertex are never tested):\n";
   for (PairReason r : {PairReason::Checked, PairReason::Adjacent, PairReason::RestPose, PairReason::Ignored}) {
     const auto& list = byReason[r];
@@ -62,11 +80,26 @@ void printPairPolicy(const Character& c, const std::vector<std::string>& names) 
               << (list.empty() ? "" : ":") << "\n";
     for (const std::string& p : list) std::cout << "    " << p << "\n";
   }
+  if (policyPath.empty()) return;
+  // Pairs the setup skips for rule 5a/5b anyway stay listed above under that reason.
+  size_t count = 0;
+  for (const auto& [r, list] : byPolicy) count += list.size();
+  std::cout << "  skipped, disabled by the policy " << policyPath << " (" << count << ")" << (count ? ":" : "") << "\n";
+  for (const auto& [r, list] : byPolicy) {
+    std::cout << "    " << policyReasonName(r) << " (" << list.size() << "):\n";
+    for (const std::string& p : list) std::cout << "      " << p << "\n";
+  }
 }
 
-int run(const std::string& file, const std::string& animation, const InputArgs& args) {
+int run(const std::string& file, const std::string& animation, const InputArgs& args, const std::string& policyPath) {
   auto input = loadInput(file, animation, args);
   if (!input) return kBadInput;
+  std::vector<PolicyPair> policy;
+  if (!policyPath.empty()) {
+    auto loaded = loadPolicy(policyPath, file, input->first.character);
+    if (!loaded) return fail(loaded.error());
+    policy = std::move(*loaded);
+  }
   const io::Asset* asset = &input->first;
   const Character& c = asset->character;
   const Skeleton& s = c.skeleton;
@@ -101,7 +134,7 @@ int run(const std::string& file, const std::string& animation, const InputArgs& 
     std::cout << "\n";
   }
   printAnimations(*asset, animation);
-  printPairPolicy(c, names);
+  printPairPolicy(c, names, policyPath, policy);
   return kOk;
 }
 
@@ -110,14 +143,15 @@ int run(const std::string& file, const std::string& animation, const InputArgs& 
 void addInfo(CLI::App& app, int& exitCode) {
   auto* cmd = app.add_subcommand("info", "Print the nodes, limbs, limb tree, members, animations and pair policy of a glTF file");
   struct Args {
-    std::string file, animation;
+    std::string file, animation, policy;
     InputArgs input;
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("FILE", args->file, ".gltf or .glb file")->required();
   cmd->add_option("--animation", args->animation, "only this animation (name or index)");
+  cmd->add_option("--policy", args->policy, "also show the pairs this policy file (`untangle policy`) disables, and why");
   addInputOptions(*cmd, args->input);
-  cmd->callback([args, &exitCode] { exitCode = run(args->file, args->animation, args->input); });
+  cmd->callback([args, &exitCode] { exitCode = run(args->file, args->animation, args->input, args->policy); });
 }
 
 }  // namespace untangle::cli

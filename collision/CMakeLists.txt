@@ -13,3 +13,6 @@ add_library(untangle_collision
 )
 target_include_directories(untangle_collision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(untangle_collision PUBLIC untangle_core PRIVATE embree OpenMeshCore OpenMeshTools untangle_warnings)
+target_sources(untangle_collision PRIVATE src/policy.cpp)
+find_package(Threads REQUIRED)
+target_link_libraries(untangle_collision PRIVATE Threads::Threads)
