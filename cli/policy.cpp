@@ -132,17 +132,24 @@ int run(PolicyArgs& args) {
   if (policy.keptByCap > 0)
     std::cout << "  " << policy.keptByCap << " more pairs qualified but stay checked: at most a third of the default pairs is disabled by learning\n";
 
-  // The evidence for the pairs that stay checked: the largest fractions (all of them with --fractions).
-  std::vector<PairFrequency> byRandom(policy.frequencies), byKeys(policy.frequencies);
+  // The evidence for the pairs that stay checked: the largest fractions (with --fractions, every
+  // pair checked by default, the disabled ones included).
+  std::vector<PairFrequency> kept;
+  for (const PairFrequency& f : policy.frequencies)
+    if (args.fractions || !std::binary_search(policy.disabled.begin(), policy.disabled.end(), PolicyPair{f.pair},
+                                              [](const PolicyPair& x, const PolicyPair& y) { return x.pair < y.pair; }))
+      kept.push_back(f);
+  std::vector<PairFrequency> byRandom(kept), byKeys(kept);
   std::stable_sort(byRandom.begin(), byRandom.end(), [](const auto& x, const auto& y) { return x.randomHits > y.randomHits; });
   std::stable_sort(byKeys.begin(), byKeys.end(), [](const auto& x, const auto& y) { return x.keyHits > y.keyHits; });
-  const size_t shown = args.fractions ? policy.frequencies.size() : std::min<size_t>(5, policy.frequencies.size());
+  const size_t shown = args.fractions ? kept.size() : std::min<size_t>(5, kept.size());
+  const char* label = args.fractions ? "every pair checked by default" : "most frequent pairs that stay checked";
   if (shown > 0) {
-    std::cout << (args.fractions ? "every checked pair" : "most frequent checked pairs") << ", random poses:";
+    std::cout << label << ", random poses:";
     for (size_t i = 0; i < shown; ++i) std::cout << (i ? ", " : " ") << pairName(byRandom[i].pair) << " " << percent(byRandom[i].randomHits, randomPoses);
     std::cout << "\n";
     if (policy.keyPoses > 0) {
-      std::cout << (args.fractions ? "every checked pair" : "most frequent checked pairs") << ", clip key poses:";
+      std::cout << label << ", clip key poses:";
       for (size_t i = 0; i < shown; ++i) std::cout << (i ? ", " : " ") << pairName(byKeys[i].pair) << " " << percent(byKeys[i].keyHits, policy.keyPoses);
       std::cout << "\n";
     }
