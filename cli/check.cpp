@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "batch.h"
 #include "commands.h"
 #include "common.h"
 #include "untangle/collision/backends.h"
@@ -15,6 +16,8 @@ namespace untangle::cli {
 namespace {
 
 struct CheckArgs {
+  std::vector<std::string> files;  ///< as given; one file and no --all runs `run`, else `runMany`
+  BatchArgs batch;
   std::string file, animation, output;
   double fps = 30.0;
   int substeps = 1;
@@ -83,23 +86,90 @@ int run(const CheckArgs& args) {
   return collisions > 0 ? kProblem : kOk;
 }
 
+// Several files or --all: every clip in parallel, then the summary table on stdout (the per-sample
+// lines of a single run would drown it; -o gives them all, as one JSON for the run).
+int runMany(const CheckArgs& args) {
+  // The report may not replace an input: the paths given are known now, the files they reference
+  // once they have loaded.
+  std::vector<std::filesystem::path> given(args.files.begin(), args.files.end());
+  if (!args.output.empty())
+    if (auto s = io::checkOutputPath(args.output, given); !s) return fail(s.error());
+  BatchLoadOptions load;
+  load.animation = args.animation;
+  load.all = args.batch.all;
+  load.restPoseWithoutAnimation = true;
+  load.input = args.input;
+  load.collision = args.collision;
+  BatchOptions options;
+  options.backend = args.collision.backend;
+  options.threads = args.batch.threads;
+  if (!args.output.empty())
+    options.onLoaded = [&](std::span<const BatchInput> inputs) { return io::checkOutputPath(args.output, inputFiles(inputs)); };
+  auto check = [&](const BatchJob& job, BatchContext& context) {
+    const BatchInput& input = context.input();
+    const Character& c = job.asset->character;
+    const Clip* clip = job.animation >= 0 ? &job.asset->animations[static_cast<size_t>(job.animation)] : nullptr;
+    auto times = checkTimes(input.path, clip, args.fps, args.substeps, args.from, args.to);
+    if (!times) return errorResult(times.error().message);
+    // The samples are independent: a long clip is split over the threads that are idle. Each
+    // chunk stops at its first faulty pose; the clip's result ends at the first fault of all.
+    std::vector<std::vector<LimbPair>> perSample(times->size());
+    std::vector<std::string> faults(times->size());
+    context.parallelChunks(times->size(), [&](size_t first, size_t last, CollisionBackend& backend) {
+      SampleDetection d = detectSamples(c, clip, std::span(*times).subspan(first, last - first), backend);
+      for (size_t k = 0; k < d.perSample.size(); ++k) perSample[first + k] = std::move(d.perSample[k]);
+      if (!d.fault.empty()) faults[first + d.perSample.size()] = d.fault;
+    });
+    const auto fault = std::find_if(faults.begin(), faults.end(), [](const std::string& f) { return !f.empty(); });
+    if (fault != faults.end())
+      return errorResult(input.path + ": " + (clip ? "animations[" + std::to_string(job.animation) + "]: " : "") + *fault);
+    BatchResult r;
+    r.samples = static_cast<long long>(times->size());
+    r.before = 0;
+    for (const auto& pairs : perSample) r.before += static_cast<long long>(pairs.size());
+    r.result = r.before > 0 ? "collides" : "free";
+    r.exitCode = r.before > 0 ? kProblem : kOk;
+    if (!args.output.empty()) {
+      const io::DetectionInfo info{args.collision.backend, args.fps, args.substeps, input.setup->skin(), args.collision.ignore};
+      r.report = io::checkReport(input.path, c, clip, info, *times, perSample);
+    }
+    return r;
+  };
+  const BatchRun run = runBatch(args.files, load, check, options);
+  if (!run.refused.empty()) return fail(run.refused);
+  if (!args.output.empty())
+    if (auto s = io::writeTextFile(args.output, runsJson(run, "file"), inputFiles(run.inputs)); !s) return fail(s.error());
+  printTable(std::cout, run.results, {.samples = "samples", .before = "collisions", .after = nullptr, .changes = nullptr});
+  return worstExitCode(run.results);
+}
+
 }  // namespace
 
 void addCheck(CLI::App& app, int& exitCode) {
   auto* cmd = app.add_subcommand("check", "Report which limbs collide at which samples; exit 1 when any do");
   auto args = std::make_shared<CheckArgs>();
-  cmd->add_option("FILE", args->file, ".gltf or .glb file")->required();
-  cmd->add_option("--animation", args->animation, "animation name or index (default: the first)");
+  cmd->add_option("FILE", args->files, ".gltf or .glb files (several, or --all: a summary table)")->required();
+  auto* animation = cmd->add_option("--animation", args->animation, "animation name or index (default: the first)");
   cmd->add_option("--fps", args->fps, "frames per second")->check(CLI::Range(0.001, 100000.0) & kFinite);
   cmd->add_option("--substeps", args->substeps, "samples per frame")->check(CLI::Range(1, 1000));
   cmd->add_option("--from", args->from, "sample from this time (s) instead of the first key")->check(kFinite)->default_str("");
   cmd->add_option("--to", args->to, "sample up to this time (s) instead of the last key; --from t --to t checks t alone")
       ->check(kFinite)
       ->default_str("");
-  cmd->add_option("-o,--output,--json", args->output, "also write the report as JSON to this file")->check(kPath);
+  cmd->add_option("-o,--output,--json", args->output,
+                  "also write the report as JSON to this file (several clips: one file, {\"runs\": [a report per clip]})")
+      ->check(kPath);
   addInputOptions(*cmd, args->input);
   addCollisionOptions(*cmd, args->collision);
-  cmd->callback([args, &exitCode] { exitCode = run(*args); });
+  addBatchOptions(*cmd, args->batch, animation);
+  cmd->callback([args, &exitCode] {
+    if (args->files.size() == 1 && !args->batch.all) {
+      args->file = args->files.front();
+      exitCode = run(*args);
+    } else {
+      exitCode = runMany(*args);
+    }
+  });
 }
 
 }  // namespace untangle::cli

@@ -154,24 +154,158 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   return result.collisionFree() ? kOk : kProblem;
 }
 
+int solveBatch(const SolveArgs& args) {
+  namespace fs = std::filesystem;
+  if (args.inPlace) return fail("--in-place takes one input and one clip; with several inputs or --all, -o names a folder");
+  if (!args.sheet.empty()) return fail("--sheet takes one input and one clip; draw a solved clip with `untangle sheet`");
+  const fs::path dir = args.output;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    return fail(args.output + (fs::exists(fs::symlink_status(dir, ec)) ? ": is not a folder" : ": the folder does not exist") +
+                "; with several inputs or --all, -o names the folder that receives one file per input");
+
+  // DIR/<input's file name> per input, every path checked before any work: none may be an
+  // input, the limits or policy file, the report or another output; and, once the inputs have
+  // loaded (before anything is written), none may be a file an input references.
+  std::vector<fs::path> outputs;  // per input
+  for (size_t i = 0; i < args.inputs.size(); ++i) {
+    outputs.push_back(dir / fs::path(args.inputs[i]).filename());
+    for (size_t k = 0; k < i; ++k)
+      if (outputs[k].filename() == outputs[i].filename())
+        return fail(args.inputs[k] + " and " + args.inputs[i] + " would both be written to " + outputs[i].string() +
+                    "; solve them into different folders");
+  }
+  std::vector<fs::path> written = outputs;  // this run's outputs, the report last
+  if (!args.report.empty()) written.emplace_back(args.report);
+  std::vector<fs::path> reserved(args.inputs.begin(), args.inputs.end());
+  for (const std::string* p : {&args.limits, &args.collision.policy})
+    if (!p->empty()) reserved.emplace_back(*p);
+  auto checkAll = [&](const std::vector<fs::path>& inputs) -> io::Status {
+    for (size_t i = 0; i < written.size(); ++i) {
+      std::vector<fs::path> others = inputs;
+      for (size_t k = 0; k < written.size(); ++k)
+        if (k != i) others.push_back(written[k]);
+      if (auto s = io::checkOutputPath(written[i], others); !s) return s;
+    }
+    return io::Ok{};
+  };
+  if (auto s = checkAll(reserved); !s) return fail(s.error());
+  auto withSources = [&](std::span<const BatchInput> inputs) {
+    std::vector<fs::path> all = reserved;
+    for (auto& f : inputFiles(inputs)) all.push_back(std::move(f));
+    return all;
+  };
+
+  BatchLoadOptions load;
+  load.animation = args.animation;
+  load.all = args.batch.all;
+  load.noAnimation = "the file has no animation to solve";
+  load.input = args.inputOptions;
+  load.collision = args.collision;
+  if (!args.limits.empty()) load.prepare = [&](io::Asset& asset) { return io::applyLimitsFile(args.limits, asset.character); };
+  BatchOptions batch;
+  batch.backend = args.collision.backend;
+  batch.threads = args.batch.threads;
+  batch.onLoaded = [&](std::span<const BatchInput> inputs) { return checkAll(withSources(inputs)); };
+  PlannerOptions options;
+  options.fps = args.fps;
+  options.substeps = args.substeps;
+  options.maxSubkeys = args.maxSubkeys;
+  auto solve = [&](const BatchJob& job, BatchContext& context) {
+    const auto started = std::chrono::steady_clock::now();
+    const BatchInput& input = context.input();
+    const Character& c = job.asset->character;
+    Clip clip = job.asset->animations[static_cast<size_t>(job.animation)];
+    if (auto times = checkTimes(input.path, &clip, args.fps, args.substeps); !times) return errorResult(times.error().message);
+    setInterpolation(clip, args.interpolation);
+    CollisionBackend& backend = context.backend();
+    const auto planStart = std::chrono::steady_clock::now();
+    PlanResult result = plan(c, clip, backend, options);
+    const double planMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - planStart).count();
+    if (!result.fault.empty()) return errorResult(input.path + ": animations[" + std::to_string(job.animation) + "]: " + result.fault);
+    BatchResult r;
+    r.samples = static_cast<long long>(result.times.size());
+    r.before = countCollisions(result.before);
+    r.after = countCollisions(result.after);
+    r.changes = static_cast<long long>(result.subkeyTimes.size());
+    r.result = result.collisionFree() ? "free" : "collisions remain";
+    r.exitCode = result.collisionFree() ? kOk : kProblem;
+    if (!args.report.empty()) {
+      const double totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+      io::SolveReportInfo info{input.path, outputs[job.file].string(), args.interpolation, args.limits,
+                               {std::string(backend.name()), args.fps, args.substeps, input.setup->skin(), args.collision.ignore},
+                               args.maxSubkeys, degrees(options.maxFreeTurn), planMs, totalMs};
+      r.report = io::solveReport(c, clip, result, deviation(c, clip, result.clip, result.times), info);
+    }
+    r.changed = std::move(result.clip);
+    return r;
+  };
+  BatchRun run = runBatch(args.inputs, load, solve, batch);
+  if (!run.refused.empty()) return fail(run.refused);
+
+  // One output per input, its solved clips saved together, written in input order. A clip that
+  // failed stays as it was in its file's output; a file none of whose clips was planned is not written.
+  std::vector<fs::path> reservedAll = withSources(run.inputs);
+  if (!args.report.empty()) reservedAll.emplace_back(args.report);
+  size_t files = 0;
+  for (size_t f = 0; f < run.inputs.size(); ++f) {
+    std::vector<io::ClipChange> changes;
+    for (const BatchJob& job : run.jobs)
+      if (job.file == f && run.results[job.index].changed) changes.push_back({job.animation, &*run.results[job.index].changed});
+    if (changes.empty()) continue;
+    auto file = io::saveFile(*run.inputs[f].asset, changes, outputs[f]);
+    io::Status status = file ? io::writeFiles({&*file, 1}, reservedAll) : io::Status(file.error());
+    if (!status) {
+      for (const BatchJob& job : run.jobs)
+        if (job.file == f && run.results[job.index].changed) {
+          run.results[job.index].result = "error: " + status.error().message;
+          run.results[job.index].exitCode = kBadInput;
+        }
+      continue;
+    }
+    ++files;
+    warnIfOutsideUris(*run.inputs[f].asset, outputs[f]);
+  }
+  if (!args.report.empty()) {
+    std::vector<fs::path> others = withSources(run.inputs);
+    others.insert(others.end(), outputs.begin(), outputs.end());
+    if (auto s = io::writeTextFile(args.report, runsJson(run, "input"), others); !s) return fail(s.error());
+  }
+  printTable(std::cout, run.results, {});
+  std::cout << "wrote " << files << (files == 1 ? " file" : " files") << " into " << args.output
+            << (args.report.empty() ? std::string() : ", the report to " + args.report) << "\n";
+  return worstExitCode(run.results);
+}
+
 void addSolve(CLI::App& app, int& exitCode) {
   auto* cmd = app.add_subcommand("solve", "Add sub-keyframes so that no limb passes through another; exit 1 when collisions remain");
   auto args = std::make_shared<SolveArgs>();
-  cmd->add_option("IN", args->input, ".gltf or .glb file")->required();
-  cmd->add_option("-o,--output", args->output, "output file (same format as IN)")->check(kPath)->required();
-  cmd->add_option("--animation", args->animation, "animation name or index (default: the first)");
+  cmd->add_option("IN", args->inputs, ".gltf or .glb files (several, or --all: -o is a folder, a summary table)")->required();
+  cmd->add_option("-o,--output", args->output, "output file (same format as IN); with several inputs or --all, a folder: DIR/<IN's name> each")
+      ->check(kPath)
+      ->required();
+  auto* animation = cmd->add_option("--animation", args->animation, "animation name or index (default: the first)");
   cmd->add_option("--fps", args->fps, "frame rate; sub-keyframes go on frames")->check(CLI::Range(0.001, 100000.0) & kFinite);
   cmd->add_option("--substeps", args->substeps, "detection samples per frame")->check(CLI::Range(1, 1000));
   cmd->add_option("--interpolation", args->interpolation, "keep the file's, or linear (slerp), or cubic (Catmull-Rom CUBICSPLINE)")
       ->check(CLI::IsMember({"keep", "linear", "cubic"}));
   cmd->add_option("--max-subkeys", args->maxSubkeys, "at most this many sub-keyframes")->check(CLI::Range(0, 10000));
-  cmd->add_option("--report", args->report, "write the report (JSON) to this file")->check(kPath);
+  cmd->add_option("--report", args->report, "write the report (JSON) to this file (several clips: one file, {\"runs\": [a report per clip]})")
+      ->check(kPath);
   cmd->add_option("--limits", args->limits, "joint limits JSON: {joint name: \"free\" | \"fixed\" | [{axis, min, max}...]}");
   cmd->add_flag("--in-place", args->inPlace, "allow OUT to be IN");
   cmd->add_option("--sheet", args->sheet, "also write a PNG contact sheet: plain interpolation above, solved below")->check(kPath);
   addInputOptions(*cmd, args->inputOptions);
   addCollisionOptions(*cmd, args->collision);
-  cmd->callback([args, &exitCode] { exitCode = run(*args); });
+  addBatchOptions(*cmd, args->batch, animation);
+  cmd->callback([args, &exitCode] {
+    if (args->inputs.size() == 1 && !args->batch.all) {
+      args->input = args->inputs.front();
+      exitCode = run(*args);
+    } else {
+      exitCode = solveBatch(*args);
+    }
+  });
 }
 
 }  // namespace untangle::cli

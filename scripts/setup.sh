@@ -9,6 +9,7 @@ packages=(
   libembree-dev libopenmesh-dev libtinygltf-dev libglm-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libstb-dev libcli11-dev
+  libtbb-dev
 )
 # Benchmark peers: installed when asked (UNTANGLE_WITH_PEERS=1), used only by bench/.
 if [[ "${UNTANGLE_WITH_PEERS:-0}" == 1 ]]; then
