@@ -455,13 +455,22 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
   return planner.run(clip);
 }
 
-bool correctFrame(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options, double t,
-                  const LimbPair& pair, Pose& corrected, Correction& correction, const Clip* turnReference) {
-  Planner planner(character, backend, options);
+struct FrameCorrector::Impl {
+  Impl(const Character& c, CollisionBackend& backend, const PlannerOptions& o) : options(o), planner(c, backend, options) {}
+  PlannerOptions options;
+  Planner planner;
+};
+
+FrameCorrector::FrameCorrector(const Character& character, CollisionBackend& backend, const PlannerOptions& options)
+    : impl_(std::make_unique<Impl>(character, backend, options)) {}
+FrameCorrector::~FrameCorrector() = default;
+
+bool FrameCorrector::correct(const Clip& clip, double t, const LimbPair& pair, Pose& corrected, Correction& correction,
+                             const Clip* turnReference) {
   correction.pair = pair;
   correction.time = t;
-  correction.frame = static_cast<int>(std::lround((t - clip.startTime()) * options.fps));
-  return planner.correctFrame(clip, turnReference, t, pair, correction, corrected);
+  correction.frame = static_cast<int>(std::lround((t - clip.startTime()) * impl_->options.fps));
+  return impl_->planner.correctFrame(clip, turnReference, t, pair, correction, corrected);
 }
 
 }  // namespace untangle

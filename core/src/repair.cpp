@@ -87,6 +87,7 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
   PlannerOptions planner = o.planner;
   planner.fps = o.fps;
   planner.substeps = o.substeps;
+  FrameCorrector corrector(c, backend, planner);
   std::vector<std::pair<LimbPair, int>> givenUp;  // (pair, first sample) of periods without a free pose
   std::vector<std::vector<LimbPair>>& now = r.after;
   for (int round = 0; round < o.maxCorrections; ++round) {
@@ -119,7 +120,7 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
     for (size_t i = 0; i < tries.size() && !found; ++i) {
       w.frameTime = r.times[static_cast<size_t>(tries[i])];
       correction = Correction{};
-      found = correctFrame(c, r.clip, backend, planner, w.frameTime, w.pair, corrected, correction, &clip);
+      found = corrector.correct(r.clip, w.frameTime, w.pair, corrected, correction, &clip);
     }
     samplePose(r.clip, c.skeleton, w.frameTime, current);
     std::vector<std::pair<int, Quat>> deltas;

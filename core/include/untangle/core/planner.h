@@ -7,6 +7,7 @@
 // keys are never changed; sub-keyframes add keys only to the tracks of the joints they changed.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -67,13 +68,24 @@ struct PlanResult {
 PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options);
 
 /// Section 4 on one frame, for callers that use the corrected pose their own way (repair layers it
-/// over a window of a baked clip): from `clip` sampled at `t`, the member-moving search for the
-/// collisions at t (`pair`'s first), with the motion around t (one frame each side, at
-/// options.substeps) kept free for the moved member when a position allows it. True with the free
-/// pose in `corrected`; `correction` says what was tried. `t` need not be a frame time. Free
-/// joints turn at most options.maxFreeTurn from `turnReference` at t (default: `clip` itself), so a
-/// caller that corrects a clip more than once can bound the total turn from the original.
-bool correctFrame(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options, double t,
-                  const LimbPair& pair, Pose& corrected, Correction& correction, const Clip* turnReference = nullptr);
+/// over a window of a baked clip). Holds the planner's per-character data, so build one and
+/// correct many frames with it.
+class FrameCorrector {
+ public:
+  FrameCorrector(const Character& character, CollisionBackend& backend, const PlannerOptions& options);
+  ~FrameCorrector();
+  /// From `clip` sampled at `t`: the member-moving search for the collisions at t (`pair`'s
+  /// first), with the motion around t (one frame each side, at options.substeps) kept free for the
+  /// moved member when a position allows it. True with the free pose in `corrected`; `correction`
+  /// says what was tried. `t` need not be a frame time. Free joints turn at most
+  /// options.maxFreeTurn from `turnReference` at t (default: `clip` itself), so a caller that
+  /// corrects a clip more than once can bound the total turn from the original.
+  bool correct(const Clip& clip, double t, const LimbPair& pair, Pose& corrected, Correction& correction,
+               const Clip* turnReference = nullptr);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace untangle
