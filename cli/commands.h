@@ -17,6 +17,7 @@ void addInfo(CLI::App& app, int& exitCode);
 void addHumanoid(CLI::App& app, int& exitCode);
 void addCheck(CLI::App& app, int& exitCode);
 void addSolve(CLI::App& app, int& exitCode);
+void addRepair(CLI::App& app, int& exitCode);
 void addDemo(CLI::App& app, int& exitCode);
 void addSheet(CLI::App& app, int& exitCode);
 void addPolicy(CLI::App& app, int& exitCode);

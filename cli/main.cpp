@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   untangle::cli::addHumanoid(app, exitCode);
   untangle::cli::addCheck(app, exitCode);
   untangle::cli::addSolve(app, exitCode);
+  untangle::cli::addRepair(app, exitCode);
   untangle::cli::addDemo(app, exitCode);
   untangle::cli::addSheet(app, exitCode);
   untangle::cli::addPolicy(app, exitCode);

@@ -112,4 +112,35 @@ std::string solveReport(const Character& c, const Clip& plain, const PlanResult&
   return text(report);
 }
 
+std::string repairReport(const Character& c, const Clip& original, const RepairResult& r, const MotionFigures& before,
+                         const MotionFigures& after, const RepairReportInfo& info) {
+  const LimbTree tree = c.limbTree();
+  const std::vector<std::string> names = limbNames(c, tree);
+  json options = {{"animation", original.name}};
+  options.update(detectionJson(info.detection));
+  json windows = json::array();
+  for (const RepairWindow& w : r.windows) {
+    json joints = json::array();
+    for (int j : w.joints) joints.push_back(c.skeleton.node(j).name);
+    windows.push_back({{"limbs", pairJson(names, w.pair)}, {"period", {w.periodFrom, w.periodTo}}, {"window", {w.from, w.to}},
+                       {"corrected_at", w.frameTime}, {"joints", joints}, {"max_turn_deg", w.maxAngleDeg}});
+  }
+  json failed = json::array();
+  for (const Correction& k : r.failed) failed.push_back(correctionJson(c, k));
+  auto figures = [](const MotionFigures& f) {
+    return json{{"keys", f.keys}, {"effort", f.effort}, {"peak_accel", f.peakAccel}};
+  };
+  const json report = {
+      {"input", info.input}, {"output", info.output}, {"options", options},
+      {"before", collisionsJson(c, r.times, r.before, info.detection.substeps)},
+      {"windows", windows},
+      {"failed", failed},
+      {"after", collisionsJson(c, r.times, r.after, info.detection.substeps)},
+      {"collision_free", r.collisionFree()},
+      {"motion", {{"before", figures(before)}, {"after", figures(after)},
+                  {"deviation_max_deg", after.deviationMaxDeg}, {"deviation_mean_deg", after.deviationMeanDeg}}},
+      {"timings", {{"total_ms", info.ms}}}};
+  return text(report);
+}
+
 }  // namespace untangle::io

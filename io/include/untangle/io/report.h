@@ -12,6 +12,7 @@
 #include "untangle/core/collision.h"
 #include "untangle/core/motion_quality.h"
 #include "untangle/core/planner.h"
+#include "untangle/core/repair.h"
 
 namespace untangle::io {
 
@@ -42,5 +43,17 @@ struct SolveReportInfo {
 /// the sub-keyframes, and the deviation from the plain interpolation.
 std::string solveReport(const Character& character, const Clip& plain, const PlanResult& result, const MotionDeviation& quality,
                         const SolveReportInfo& info);
+
+struct RepairReportInfo {
+  std::string input, output;
+  DetectionInfo detection;
+  double ms = 0.0;
+};
+
+/// `untangle repair`'s report of one clip: collisions before and after, each window (period,
+/// eased span, joints, largest turn), the periods no free pose was found for, and the motion's
+/// figures before and after (`after` carries the deviation from `before`'s clip).
+std::string repairReport(const Character& character, const Clip& original, const RepairResult& result, const MotionFigures& before,
+                         const MotionFigures& after, const RepairReportInfo& info);
 
 }  // namespace untangle::io

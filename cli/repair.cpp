@@ -1,0 +1,112 @@
+// `untangle repair IN... -o OUT`: makes clips whose own keys collide free (core/repair.h), every
+// clip asked for, on all cores, the rest of each file byte for byte as it was.
+#include <chrono>
+#include <iostream>
+
+#include "batch.h"
+#include "batch_output.h"
+#include "commands.h"
+#include "common.h"
+#include "untangle/core/motion_quality.h"
+#include "untangle/core/repair.h"
+#include "untangle/io/report.h"
+
+namespace untangle::cli {
+namespace {
+
+struct RepairArgs {
+  std::vector<std::string> inputs;
+  std::string output, animation, report;
+  double fps = 30.0;
+  int substeps = 4;
+  double maxTurn = 20.0;
+  InputArgs input;
+  CollisionArgs collision;
+  BatchArgs batch;
+};
+
+long long count(const std::vector<std::vector<LimbPair>>& perSample) {
+  long long n = 0;
+  for (const auto& s : perSample) n += static_cast<long long>(s.size());
+  return n;
+}
+
+int run(const RepairArgs& args) {
+  const std::vector<std::string> extra = {args.collision.policy};
+  auto outputs = planOutputs(args.inputs, args.output, args.report, extra);
+  if (!outputs) return fail(outputs.error());
+  BatchLoadOptions load;
+  load.animation = args.animation;
+  load.all = args.batch.all;
+  load.noAnimation = "the file has no animation to repair";
+  load.input = args.input;
+  load.collision = args.collision;
+  BatchOptions batch;
+  batch.backend = args.collision.backend;
+  batch.threads = args.batch.threads;
+  batch.onLoaded = [&](std::span<const BatchInput> inputs) { return outputs->check(inputs); };
+  RepairOptions options;
+  options.fps = args.fps;
+  options.substeps = args.substeps;
+  options.planner.maxFreeTurn = radians(args.maxTurn);
+
+  auto repairJob = [&](const BatchJob& job, BatchContext& context) {
+    const auto started = std::chrono::steady_clock::now();
+    const BatchInput& input = context.input();
+    const Character& c = job.asset->character;
+    const Clip& clip = job.asset->animations[static_cast<size_t>(job.animation)];
+    if (auto times = checkTimes(input.path, &clip, args.fps, args.substeps); !times) return errorResult(times.error().message);
+    CollisionBackend& backend = context.backend();
+    RepairResult result = repair(c, clip, backend, options);
+    if (!result.fault.empty()) return errorResult(input.path + ": animations[" + std::to_string(job.animation) + "]: " + result.fault);
+    BatchResult r;
+    r.samples = static_cast<long long>(result.times.size());
+    r.before = count(result.before);
+    r.after = count(result.after);
+    r.changes = static_cast<long long>(result.windows.size());
+    r.result = result.collisionFree() ? "free" : "collisions remain";
+    r.exitCode = result.collisionFree() ? kOk : kProblem;
+    if (!args.report.empty()) {
+      const MotionFigures before = motionFigures(c.skeleton, clip, args.fps, args.substeps);
+      const MotionFigures after = motionFigures(c.skeleton, result.clip, args.fps, args.substeps, &clip);
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+      const io::RepairReportInfo info{input.path, outputs->perInput[job.file].string(),
+                                      {std::string(backend.name()), args.fps, args.substeps, input.setup->skin(), args.collision.ignore}, ms};
+      r.report = io::repairReport(c, clip, result, before, after, info);
+    }
+    if (!result.windows.empty()) r.changed = std::move(result.clip);
+    return r;
+  };
+  BatchRun run = runBatch(args.inputs, load, repairJob, batch);
+  if (!run.refused.empty()) return fail(run.refused);
+  auto files = writeOutputs(run, *outputs, "input");
+  if (!files) return fail(files.error());
+  printTable(std::cout, run.results, {.changes = "windows"});
+  std::cout << "wrote " << *files << (*files == 1 ? " file" : " files")
+            << (args.report.empty() ? std::string() : ", the report to " + args.report)
+            << (*files < args.inputs.size() ? " (a file with nothing repaired is not written)" : "") << "\n";
+  return worstExitCode(run.results);
+}
+
+}  // namespace
+
+void addRepair(CLI::App& app, int& exitCode) {
+  auto* cmd = app.add_subcommand("repair", "Make clips whose own keys collide free: a smooth correction layered over each colliding period");
+  auto args = std::make_shared<RepairArgs>();
+  cmd->add_option("IN", args->inputs, ".gltf or .glb files")->required();
+  cmd->add_option("-o,--output", args->output, "output file (same format as IN, every clip repaired in it); with several inputs, a folder")
+      ->check(kPath)
+      ->required();
+  auto* animation = cmd->add_option("--animation", args->animation, "animation name or index (default: the first)");
+  cmd->add_option("--fps", args->fps, "frame rate: keys added inside a window go on frames")->check(CLI::Range(0.001, 100000.0) & kFinite);
+  cmd->add_option("--substeps", args->substeps, "detection samples per frame")->check(CLI::Range(1, 1000));
+  cmd->add_option("--max-turn", args->maxTurn, "degrees a joint without limits may turn from the clip at a corrected frame")
+      ->check(CLI::Range(0.1, 180.0) & kFinite);
+  cmd->add_option("--report", args->report, "write the report (JSON, {\"runs\": [one per clip]}) to this file")->check(kPath);
+  addInputOptions(*cmd, args->input);
+  addCollisionOptions(*cmd, args->collision);
+  addBatchOptions(*cmd, args->batch, animation);
+  cmd->callback([args, &exitCode] { exitCode = run(*args); });
+}
+
+}  // namespace untangle::cli
