@@ -1,0 +1,118 @@
+// Repair (core/repair.h) on the published clips of ../shared/models, with each model's learned
+// pair policy: every clip's collisions go down, the clips listed below end free at every sample
+// with 4 substeps (re-checked with the reference backend), the change stays small and smooth, keys
+// outside the windows stay bit for bit, and the result is deterministic.
+#include <map>
+
+#include "support.h"
+#include "untangle/collision/backends.h"
+#include "untangle/collision/policy.h"
+#include "untangle/core/detect.h"
+#include "untangle/core/motion_quality.h"
+#include "untangle/core/repair.h"
+#include "untangle/io/gltf.h"
+
+namespace untangle {
+namespace {
+
+long long collisions(const std::vector<std::vector<LimbPair>>& perSample) {
+  long long n = 0;
+  for (const auto& s : perSample) n += static_cast<long long>(s.size());
+  return n;
+}
+
+// Keys of `after` outside every window are those of `before`, bit for bit, and none was added there.
+void expectKeysOutsideWindowsKept(const Clip& before, const RepairResult& r) {
+  for (const Track& after : r.clip.tracks) {
+    const int index = before.findTrack(after.node, after.path);
+    if (index < 0) continue;
+    const Track& original = before.tracks[static_cast<size_t>(index)];
+    for (size_t k = 0; k < after.times.size(); ++k) {
+      const double t = after.times[k];
+      if (std::any_of(r.windows.begin(), r.windows.end(), [&](const RepairWindow& w) { return t > w.from - 1e-6 && t < w.to + 1e-6; }))
+        continue;
+      const auto at = std::find(original.times.begin(), original.times.end(), t);
+      ASSERT_NE(at, original.times.end()) << "a key added outside the windows at t=" << t;
+      const size_t j = static_cast<size_t>(at - original.times.begin());
+      for (size_t c = 0; c < static_cast<size_t>(after.components); ++c)
+        ASSERT_EQ(after.values[k * static_cast<size_t>(after.components) + c], original.values[j * static_cast<size_t>(original.components) + c]);
+    }
+  }
+}
+
+// `freeAfter`: the clips (by index) that end free; every other colliding clip must improve.
+void repairModel(const char* file, const std::vector<int>& freeAfter) {
+  auto asset = io::load(test::sharedDir() / "models" / file);
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  const Character& c = asset->character;
+  const LearnedPolicy policy = learnPolicy(CollisionSetup::create(c, {}), asset->animations);
+  CollisionOptions options;
+  for (const PolicyPair& p : policy.disabled)
+    if (p.reason == PolicyReason::Always || p.reason == PolicyReason::AlwaysInClips) options.ignore.push_back(p.pair);
+  const auto setup = CollisionSetup::create(c, options);
+  auto mesh = makeMeshBackend(setup), reference = makeReferenceBackend(setup);
+  for (size_t k = 0; k < asset->animations.size(); ++k) {
+    const Clip& clip = asset->animations[k];
+    SCOPED_TRACE(std::string(file) + " animation " + std::to_string(k) + " '" + clip.name + "'");
+    const RepairResult r = repair(c, clip, *mesh, RepairOptions{});
+    ASSERT_EQ(r.fault, "");
+    const long long before = collisions(r.before), after = collisions(r.after);
+    const bool expectFree = std::find(freeAfter.begin(), freeAfter.end(), static_cast<int>(k)) != freeAfter.end();
+    const MotionFigures f0 = motionFigures(c.skeleton, clip, 30, 4), f1 = motionFigures(c.skeleton, r.clip, 30, 4, &clip);
+    std::printf("%s %zu '%s': %lld -> %lld collisions, %zu windows, deviation max %.1f mean %.2f deg, peak accel %.0f -> %.0f\n", file, k,
+                clip.name.c_str(), before, after, r.windows.size(), f1.deviationMaxDeg, f1.deviationMeanDeg, f0.peakAccel, f1.peakAccel);
+    if (before == 0) {
+      EXPECT_TRUE(r.windows.empty());
+      continue;
+    }
+    if (expectFree) {
+      EXPECT_EQ(after, 0);
+      EXPECT_EQ(collisions(detectSamples(c, &r.clip, r.times, *reference).perSample), 0) << "the reference backend disagrees";
+      EXPECT_LE(f1.deviationMeanDeg, 2.0);
+      EXPECT_LE(f1.deviationMaxDeg, 20.0 + 0.5);  // 20° at the corrected frame, float-rounded keys
+    } else {
+      EXPECT_LT(after, before);
+    }
+    EXPECT_LE(f1.peakAccel, 1.5 * f0.peakAccel) << "the repair added jitter";
+    expectKeysOutsideWindowsKept(clip, r);
+    if (k == 0) {  // deterministic
+      const RepairResult again = repair(c, clip, *mesh, RepairOptions{});
+      ASSERT_EQ(again.clip.tracks.size(), r.clip.tracks.size());
+      for (size_t i = 0; i < r.clip.tracks.size(); ++i) EXPECT_EQ(again.clip.tracks[i].values, r.clip.tracks[i].values);
+    }
+  }
+}
+
+TEST(Repair, CesiumManWalk) { UNTANGLE_REQUIRE_SHARED(); repairModel("CesiumMan/CesiumMan.glb", {0}); }
+TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {3, 6, 7, 8, 9, 10, 11}); }
+TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0}); }
+
+// Through the command line: the other clips of the file stay as they were, byte for byte in the
+// written document, and the output loads and checks free.
+TEST(Repair, TheCommandKeepsEveryOtherClip) {
+  UNTANGLE_REQUIRE_SHARED();
+  test::TempDir dir;
+  const std::string in = (test::sharedDir() / "models/RobotExpressive/RobotExpressive.glb").string();
+  const std::string policy = (dir / "robot.policy.json").string(), out = (dir / "robot.glb").string();
+  ASSERT_EQ(test::untangle("policy '" + in + "' -o '" + policy + "'").exitCode, 0);
+  const test::RunResult r = test::untangle("repair '" + in + "' --animation Sitting --policy '" + policy + "' -o '" + out + "'");
+  ASSERT_EQ(r.exitCode, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("Sitting"), std::string::npos) << r.out;
+  auto before = io::load(in), after = io::load(out);
+  ASSERT_TRUE(before.ok() && after.ok());
+  ASSERT_EQ(after->animations.size(), before->animations.size());
+  const auto jsonBefore = test::splitGlb(test::readBytes(in)).json, jsonAfter = test::splitGlb(test::readBytes(out)).json;
+  for (size_t a = 0; a < before->animations.size(); ++a) {
+    if (before->animations[a].name == "Sitting") continue;
+    const Clip &x = before->animations[a], &y = after->animations[a];
+    ASSERT_EQ(x.tracks.size(), y.tracks.size());
+    for (size_t t = 0; t < x.tracks.size(); ++t) {
+      EXPECT_EQ(x.tracks[t].times, y.tracks[t].times) << x.name;
+      EXPECT_EQ(x.tracks[t].values, y.tracks[t].values) << x.name;
+    }
+  }
+  EXPECT_EQ(test::untangle("check '" + out + "' --animation Sitting --substeps 4 --policy '" + policy + "'").exitCode, 0);
+}
+
+}  // namespace
+}  // namespace untangle
