@@ -7,17 +7,9 @@
 #include "commands.h"
 #include "policy.h"
 #include "untangle/collision/backends.h"
+#include "untangle/core/text.h"
 
 namespace untangle::cli {
-namespace {
-
-std::string num(double x) {
-  char s[32];
-  std::snprintf(s, sizeof s, "%g", x);
-  return s;
-}
-
-}  // namespace
 
 int fail(const std::string& message) {
   std::cerr << "untangle: " << message << "\n";
@@ -116,13 +108,13 @@ io::Result<std::vector<double>> checkTimes(const std::string& file, const Clip* 
   const double start = clip->startTime(), end = clip->endTime();
   // Key times are stored as float: a time within 1 µs of the range counts as its end.
   if (from > to || from > end + 1e-6 || to < start - 1e-6)
-    return io::Error{file + ": --from " + num(from) + " --to " + num(to) + " lies outside the animation (" +
-                     num(start) + " to " + num(end) + " s)"};
+    return io::Error{file + ": --from " + formatNumber(from) + " --to " + formatNumber(to) + " lies outside the animation (" +
+                     formatNumber(start) + " to " + formatNumber(end) + " s)"};
   const double first = std::clamp(from, start, end), last = std::clamp(to, start, end);
   const double samples = (last - first) * fps * substeps + 1.0;
   if (!(samples <= kMaxSamples))
-    return io::Error{file + ": animation '" + clip->name + "': " + num(last - first) + " s at " + num(fps) +
-                     " fps x " + std::to_string(substeps) + " substeps is " + num(samples) +
+    return io::Error{file + ": animation '" + clip->name + "': " + formatNumber(last - first) + " s at " + formatNumber(fps) +
+                     " fps x " + std::to_string(substeps) + " substeps is " + formatNumber(samples) +
                      " samples, more than the 2,000,000 one run checks; lower --fps or --substeps, or check a part with --from/--to"};
   return sampleTimes(first, last, fps, substeps);
 }

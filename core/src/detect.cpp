@@ -1,17 +1,11 @@
 #include "untangle/core/detect.h"
 
+#include "untangle/core/text.h"
+
 #include <cmath>
 #include <cstdio>
 
 namespace untangle {
-namespace {
-// %g: short, and exact enough to find the key in the file.
-std::string number(double x) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", x);
-  return text;
-}
-}  // namespace
 
 std::string worldFault(const Character& c, std::span<const Mat4> world, double t) {
   for (size_t node = 0; node < world.size(); ++node) {
@@ -23,8 +17,8 @@ std::string worldFault(const Character& c, std::span<const Mat4> world, double t
         const std::string& name = c.skeleton.node(i).name;
         const int index = c.sourceIndex.empty() ? i : c.sourceIndex[node];
         const std::string who = name.empty() ? "#" + std::to_string(index) : "'" + name + "'";
-        return "the pose at t=" + number(t) + " s overflows: node " + who + " has a world-matrix entry of " + number(x) +
-               " (allowed: finite, |x| <= " + number(kMaxWorldEntry) + ")";
+        return "the pose at t=" + formatNumber(t) + " s overflows: node " + who + " has a world-matrix entry of " + formatNumber(x) +
+               " (allowed: finite, |x| <= " + formatNumber(kMaxWorldEntry) + ")";
       }
   }
   return {};

@@ -1,5 +1,6 @@
 #include "limits_extras.h"
 
+#include "untangle/core/text.h"
 #include "untangle/io/gltf.h"
 
 #include <cmath>
@@ -8,15 +9,6 @@
 #include <unordered_map>
 
 namespace untangle::io {
-namespace {
-
-std::string number(double v) {
-  char s[32];
-  std::snprintf(s, sizeof s, "%.9g", v);
-  return s;
-}
-
-}  // namespace
 
 Result<JointLimits> limitsFromJson(const nlohmann::ordered_json& j, const std::string& where) {
   if (j.is_string() && j == "free") return JointLimits::free();
@@ -44,11 +36,11 @@ Result<JointLimits> limitsFromJson(const nlohmann::ordered_json& j, const std::s
     // exactly orthonormal (Gram-Schmidt) so that JointLimits::dofs' checks hold.
     const double length = glm::length(axis);
     if (!(std::abs(length - 1.0) <= kAxisTolerance))
-      return Error{where + ": " + axisName + " has length " + number(length) + ", not 1 within " + number(kAxisTolerance)};
+      return Error{where + ": " + axisName + " has length " + formatNumber(length, 9) + ", not 1 within " + formatNumber(kAxisTolerance, 9)};
     for (size_t k = 0; k < given.size(); ++k)
       if (const double d = glm::dot(given[k], axis); !(std::abs(d) <= kAxisTolerance))
         return Error{where + ": axes " + std::to_string(k) + " and " + std::to_string(given.size()) +
-                     " are not orthogonal (dot product " + number(d) + ", tolerance " + number(kAxisTolerance) + ")"};
+                     " are not orthogonal (dot product " + formatNumber(d, 9) + ", tolerance " + formatNumber(kAxisTolerance, 9) + ")"};
     given.push_back(axis);
     Vec3 exact = axis;
     for (const DofAxis& other : axes) exact -= glm::dot(exact, other.axis) * other.axis;

@@ -10,6 +10,7 @@
 
 #include "document.h"
 #include "limits_extras.h"
+#include "untangle/core/text.h"
 #include "untangle/io/gltf.h"
 
 namespace untangle::io {
@@ -76,11 +77,6 @@ double largest(const double* v, size_t n) {
   return m;
 }
 
-std::string number(double v) {
-  char s[32];
-  std::snprintf(s, sizeof s, "%g", v);
-  return s;
-}
 
 // The node's JSON (tinygltf drops a "translation" of 2 numbers or of strings without a word, and
 // ignores translation, rotation and scale beside a matrix).
@@ -119,7 +115,7 @@ Result<Node> nodeOf(const Document& doc, const nlohmann::ordered_json& json, int
   // Magnitudes that would overflow float once composed and applied to vertices (kMaxCoordinate,
   // kMaxScale in document.h): no real character comes near them.
   const auto tooLarge = [&](const char* what, double value, double limit) {
-    return doc.error(name, std::string(what) + " of magnitude " + number(value) + " is above the limit " + number(limit) +
+    return doc.error(name, std::string(what) + " of magnitude " + formatNumber(value) + " is above the limit " + formatNumber(limit) +
                                " (posing would overflow)");
   };
   if (g.matrix.size() == 16) {
@@ -148,7 +144,7 @@ Result<Node> nodeOf(const Document& doc, const nlohmann::ordered_json& json, int
     const double length = glm::length(q);
     if (length < 1e-6) return doc.error(name, "rotation is not a unit quaternion");
     if (std::abs(length - 1.0) > kUnitQuaternionSlack)
-      warnings.push_back(doc.file + ": " + name + ": rotation has length " + number(length) + ", not 1; normalized");
+      warnings.push_back(doc.file + ": " + name + ": rotation has length " + formatNumber(length) + ", not 1; normalized");
     node.rest.rotation = glm::normalize(q);
   }
   for (double w : g.weights)
@@ -190,8 +186,8 @@ Status checkRestWorld(const Document& doc, const Skeleton& skeleton, const std::
     for (int r = 0; r < 3; ++r) move = std::max(move, std::abs(w[3][r]));
     if (linear > kMaxScale || move > kMaxCoordinate)
       return doc.error(object("nodes", sourceIndex[static_cast<size_t>(i)]),
-                       "its world transform at rest scales by " + number(linear) + " and moves by " + number(move) +
-                           ", above the limits " + number(kMaxScale) + " and " + number(kMaxCoordinate) + " (posing would overflow)");
+                       "its world transform at rest scales by " + formatNumber(linear) + " and moves by " + formatNumber(move) +
+                           ", above the limits " + formatNumber(kMaxScale) + " and " + formatNumber(kMaxCoordinate) + " (posing would overflow)");
   }
   return Ok{};
 }
