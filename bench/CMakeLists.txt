@@ -18,3 +18,10 @@ endif()
 add_executable(planner_bench planner_bench.cpp)
 target_link_libraries(planner_bench PRIVATE untangle_render untangle_collision untangle_io benchmark::benchmark untangle_warnings)
 target_compile_definitions(planner_bench PRIVATE UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+
+# Batch throughput of the real command (cli/batch.h): clips per second on 1 and 2 threads.
+add_executable(batch_bench batch_bench.cpp)
+target_link_libraries(batch_bench PRIVATE benchmark::benchmark untangle_warnings)
+target_compile_definitions(batch_bench PRIVATE UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  UNTANGLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" UNTANGLE_CLI="$<TARGET_FILE:untangle>")
+add_dependencies(batch_bench untangle)

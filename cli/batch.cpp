@@ -224,6 +224,9 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
   size_t loadsLeft = paths.size();
   for (size_t f = 0; f < paths.size(); ++f) ready.push({true, 0.0, f, 0});
 
+  // Every load and job runs isolated: where it waits inside (Embree's BVH builds use oneTBB,
+  // parallelChunks), its thread runs only work of its own, never another job, which would start
+  // that job inside this one (on the same thread's backends) and hold this one up.
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::task_group group;
@@ -237,7 +240,12 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
       }
       if (item.load) {
         BatchInput& in = run.inputs[item.file];
-        loadOne(paths[item.file], load, in);
+        try {
+          tbb::this_task_arena::isolate([&] { loadOne(paths[item.file], load, in); });
+        } catch (const std::exception& e) {  // e.g. out of memory: this file's error, not the run's end
+          in.error = paths[item.file] + ": cannot load: " + e.what();
+          in.animations.clear();
+        }
         if (in.asset) progress.warn(in.asset->warnings);
         std::vector<BatchJob> mine = jobsOf(in, item.file, kSamplesPerSecond);
         results[item.file].resize(mine.size());
@@ -267,7 +275,7 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
       } else {
         Context context(backends, input, job.file, options.backend);
         try {
-          r = perJob(job, context);
+          tbb::this_task_arena::isolate([&] { r = perJob(job, context); });
         } catch (const std::exception& e) {
           r = errorResult(input.path + ": internal error: " + e.what());
         }

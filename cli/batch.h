@@ -30,7 +30,8 @@
 // CollisionArgs), and in perJob repair job.animation of *job.asset with context.backend(), filling
 // before, after, changes (the windows), result/exitCode, report and clip; then, for each input,
 // save every repaired clip of it in one io::saveFile(asset, std::span<const io::ClipChange>, out)
-// as solveBatch does (cli/solve.cpp), and printTable with TableColumns{.changes = "windows"}.
+// as solveBatch does (cli/solve.cpp), and printTable with a TableColumns whose `changes` is
+// "windows" (set members by name: designated initializers that leave members out warn with -Wextra).
 // Output paths: check those that depend only on the paths given before runBatch, and those
 // against the files the inputs reference (io::sourceFiles) in options.onLoaded.
 #pragma once
@@ -86,7 +87,7 @@ struct BatchLoadOptions {
 
 /// One clip of one file.
 struct BatchJob {
-  size_t index = 0;                  ///< position in BatchRun::jobs (set once every file has loaded)
+  size_t index = 0;                  ///< position in BatchRun::jobs (set when runBatch returns; 0 in perJob)
   size_t file = 0;                   ///< index into the inputs (the paths given)
   const io::Asset* asset = nullptr;  ///< null for the job that stands for a file that failed
   int animation = -1;                ///< index into asset->animations; −1: the rest pose
