@@ -25,3 +25,8 @@ target_link_libraries(batch_bench PRIVATE benchmark::benchmark untangle_warnings
 target_compile_definitions(batch_bench PRIVATE UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
   UNTANGLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}" UNTANGLE_CLI="$<TARGET_FILE:untangle>")
 add_dependencies(batch_bench untangle)
+
+# Repair time per colliding clip of the shared models, with each model's learned policy.
+add_executable(repair_bench repair_bench.cpp)
+target_link_libraries(repair_bench PRIVATE untangle_collision untangle_io benchmark::benchmark untangle_warnings)
+target_compile_definitions(repair_bench PRIVATE UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
