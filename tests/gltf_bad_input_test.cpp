@@ -421,6 +421,19 @@ TEST_F(BadInput, AccessorsReadOverAndOverAreBounded) {
   EXPECT_TRUE(declined(dir / "empty-targets.gltf", "meshes[0].primitives[0]", "morph targets: more than 134217728 values"));
 }
 
+// 5,000 nodes each showing one small mesh are 5,000 limbs: 12.5M limb pairs, and before this
+// bound `untangle info` ran on for minutes building their table.
+TEST_F(BadInput, TooManyLimbsAreDeclinedBeforeThePairTableIsBuilt) {
+  const fs::path file = editedGltf(dir, "many-limbs.gltf", [](json& j) {
+    const size_t first = j["nodes"].size();
+    for (size_t i = 0; i < 5000; ++i) {
+      j["nodes"].push_back({{"mesh", 0}});
+      j["scenes"][0]["nodes"].push_back(first + i);
+    }
+  });
+  EXPECT_TRUE(declined(file, "nodes", "more than the 4096 one character may have"));
+}
+
 TEST_F(BadInput, FilesNamedOverAndOverAreNotReadOverAndOver) {
   // Images: never decoded nor needed, so not read (one 16 MB image named 1,000 times was 16 GB
   // read by tinygltf, 2.2 s here; now 0.14 s in all). A missing one is still a warning.

@@ -34,6 +34,9 @@ inline constexpr uint64_t kMaxBufferBytes = uint64_t{1} << 31;
 inline constexpr double kMaxCoordinate = 1e9;
 /// |scale| (rest, animated), |entries| of the 3×3 part of matrices, |morph weights|.
 inline constexpr double kMaxScale = 1e6;
+/// Limbs (nodes with triangles) of one character: the pair policy holds a table of limbs², so
+/// 4,096 limbs are 16M entries (RecursiveSkeletons, the largest real file here, has 840).
+inline constexpr int kMaxLimbs = 4096;
 /// Rotations whose length differs from 1 by more than this get a warning: a node's is normalized,
 /// animation keys are kept as stored (Clip normalizes them when sampling, save writes them back
 /// unchanged). Below length 1e-6 they are declined.

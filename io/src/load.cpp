@@ -270,6 +270,10 @@ Result<Asset> loadMemory(std::vector<uint8_t> bytes, const std::filesystem::path
     character.limits[i] = *limits;
   }
   if (auto s = loadMeshes(d, toSkeleton, *parent, sceneNodes(d.model, *parent), asset); !s) return s.error();
+  const std::vector<bool> limbs = character.limbFlags();
+  if (const auto n = std::count(limbs.begin(), limbs.end(), true); n > kMaxLimbs)
+    return d.error("nodes", std::to_string(n) + " limbs (nodes that own triangles), more than the " + std::to_string(kMaxLimbs) +
+                                " one character may have (the limb-pair table grows with their square)");
   if (auto s = loadAnimations(d, toSkeleton, asset); !s) return s.error();
   return asset;
 }
