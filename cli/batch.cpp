@@ -11,6 +11,7 @@
 
 #include <unistd.h>
 
+#include <embree3/rtcore.h>
 #include <nlohmann/json.hpp>
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/enumerable_thread_specific.h>
@@ -124,6 +125,24 @@ class Context final : public BatchContext {
   std::shared_ptr<CollisionBackend> held_;
 };
 
+// Embree sets oneTBB's process-wide thread limit (tbb::global_control max_allowed_parallelism) to
+// the largest thread count of the devices alive. The mesh backend's devices ask for one thread
+// each (every backend builds its BVHs on the thread that uses it), which alone would limit the
+// whole process, this batch included, to one thread for as long as a backend exists. A device
+// that asks for all threads, alive for the batch, lifts that limit; it builds nothing.
+class TbbUnlimited {
+ public:
+  TbbUnlimited() : device_(rtcNewDevice("threads=0")) {}
+  ~TbbUnlimited() {
+    if (device_) rtcReleaseDevice(device_);
+  }
+  TbbUnlimited(const TbbUnlimited&) = delete;
+  TbbUnlimited& operator=(const TbbUnlimited&) = delete;
+
+ private:
+  RTCDevice device_;
+};
+
 std::string countText(long long n) { return n < 0 ? "-" : std::to_string(n); }
 
 // Loads paths[i] into `in` and picks its clips.
@@ -227,6 +246,7 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
   // Every load and job runs isolated: where it waits inside (Embree's BVH builds use oneTBB,
   // parallelChunks), its thread runs only work of its own, never another job, which would start
   // that job inside this one (on the same thread's backends) and hold this one up.
+  const TbbUnlimited unlimited;
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::task_group group;
