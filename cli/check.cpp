@@ -36,7 +36,7 @@ int run(const CheckArgs& args) {
   auto input = loadInput(args.file, args.animation, args.input);
   if (!input) return kBadInput;
   const auto& [asset, animation] = *input;
-  const std::vector<std::filesystem::path> inputs = io::sourceFiles(asset);
+  const std::vector<std::filesystem::path> inputs = withGivenFiles(io::sourceFiles(asset), args.collision);
   if (!args.output.empty())
     if (auto s = io::checkOutputPath(args.output, inputs); !s) return fail(s.error());
   const Character& c = asset.character;
@@ -91,7 +91,7 @@ int run(const CheckArgs& args) {
 int runMany(const CheckArgs& args) {
   // The report may not replace an input: the paths given are known now, the files they reference
   // once they have loaded.
-  std::vector<std::filesystem::path> given(args.files.begin(), args.files.end());
+  const std::vector<std::filesystem::path> given = withGivenFiles({args.files.begin(), args.files.end()}, args.collision);
   if (!args.output.empty())
     if (auto s = io::checkOutputPath(args.output, given); !s) return fail(s.error());
   BatchLoadOptions load;
@@ -104,7 +104,9 @@ int runMany(const CheckArgs& args) {
   options.backend = args.collision.backend;
   options.threads = args.batch.threads;
   if (!args.output.empty())
-    options.onLoaded = [&](std::span<const BatchInput> inputs) { return io::checkOutputPath(args.output, inputFiles(inputs)); };
+    options.onLoaded = [&](std::span<const BatchInput> inputs) {
+      return io::checkOutputPath(args.output, withGivenFiles(inputFiles(inputs), args.collision));
+    };
   auto check = [&](const BatchJob& job, BatchContext& context) {
     const BatchInput& input = context.input();
     const Character& c = job.asset->character;
@@ -138,7 +140,8 @@ int runMany(const CheckArgs& args) {
   const BatchRun run = runBatch(args.files, load, check, options);
   if (!run.refused.empty()) return fail(run.refused);
   if (!args.output.empty())
-    if (auto s = io::writeTextFile(args.output, runsJson(run, "file"), inputFiles(run.inputs)); !s) return fail(s.error());
+    if (auto s = io::writeTextFile(args.output, runsJson(run, "file"), withGivenFiles(inputFiles(run.inputs), args.collision)); !s)
+      return fail(s.error());
   printTable(std::cout, run.results, {.samples = "samples", .before = "collisions", .after = nullptr, .changes = nullptr});
   return worstExitCode(run.results);
 }

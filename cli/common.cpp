@@ -65,6 +65,16 @@ void addCollisionOptions(CLI::App& cmd, CollisionArgs& args) {
       ->default_str("");
 }
 
+std::vector<std::filesystem::path> givenFiles(const CollisionArgs& args) {
+  if (args.policy.empty()) return {};
+  return {args.policy};
+}
+
+std::vector<std::filesystem::path> withGivenFiles(std::vector<std::filesystem::path> files, const CollisionArgs& args) {
+  for (auto& f : givenFiles(args)) files.push_back(std::move(f));
+  return files;
+}
+
 std::vector<std::string> limbNames(const Character& character) {
   const LimbTree tree = character.limbTree();
   std::vector<std::string> names(static_cast<size_t>(character.skeleton.nodeCount()));
@@ -107,9 +117,11 @@ io::Result<std::vector<double>> checkTimes(const std::string& file, const Clip* 
   if (!clip || clip->tracks.empty()) return std::vector<double>{0.0};
   const double start = clip->startTime(), end = clip->endTime();
   // Key times are stored as float: a time within 1 µs of the range counts as its end.
-  if (from > to || from > end + 1e-6 || to < start - 1e-6)
-    return io::Error{file + ": --from " + formatNumber(from) + " --to " + formatNumber(to) + " lies outside the animation (" +
-                     formatNumber(start) + " to " + formatNumber(end) + " s)"};
+  if (from > to) return io::Error{file + ": --from " + formatNumber(from) + " is after --to " + formatNumber(to)};
+  if (from > end + 1e-6 || to < start - 1e-6) {
+    const std::string given = from > end + 1e-6 ? "--from " + formatNumber(from) : "--to " + formatNumber(to);
+    return io::Error{file + ": " + given + " lies outside the animation (" + formatNumber(start) + " to " + formatNumber(end) + " s)"};
+  }
   const double first = std::clamp(from, start, end), last = std::clamp(to, start, end);
   const double samples = (last - first) * fps * substeps + 1.0;
   if (!(samples <= kMaxSamples))

@@ -40,6 +40,11 @@ struct CollisionArgs {
 };
 void addCollisionOptions(CLI::App& cmd, CollisionArgs& args);
 
+/// The files the collision options name (the --policy file): inputs no output may replace.
+std::vector<std::filesystem::path> givenFiles(const CollisionArgs& args);
+/// `files` and givenFiles(args) together.
+std::vector<std::filesystem::path> withGivenFiles(std::vector<std::filesystem::path> files, const CollisionArgs& args);
+
 /// The collision setup for `character` with the user's options; null after printing an error.
 std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const Character& character, const CollisionArgs& args);
 

@@ -16,6 +16,18 @@ int run(const std::string& out, const std::string& docs) {
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) return fail(out + ": cannot create the folder: " + ec.message());
+  if (!docs.empty()) std::filesystem::create_directories(docs, ec);
+  if (ec) return fail(docs + ": cannot create the folder: " + ec.message());
+  // Every output checked before any work (no output is a link, a FIFO or another output).
+  std::vector<std::filesystem::path> outputs = {std::filesystem::path(out) / "humanoid-scenarios.glb"};
+  for (const HumanoidScenario& s : humanoidScenarios())
+    for (const char* ext : {".glb", ".json", ".png"}) outputs.push_back(std::filesystem::path(out) / (s.name + ext));
+  if (!docs.empty()) outputs.push_back(std::filesystem::path(docs) / "lotus-sheet.png");
+  for (size_t i = 0; i < outputs.size(); ++i) {
+    std::vector<std::filesystem::path> others = outputs;
+    others.erase(others.begin() + static_cast<std::ptrdiff_t>(i));
+    if (auto s = io::checkOutputPath(outputs[i], others); !s) return fail(s.error());
+  }
   const Character humanoid = makeHumanoid(34);
   std::vector<Clip> clips;
   for (const HumanoidScenario& s : humanoidScenarios()) clips.push_back(scenarioClip(humanoid, s));
@@ -44,7 +56,6 @@ int run(const std::string& out, const std::string& docs) {
   }
   std::cout << "collisions counted over every sample (4 substeps per frame); files, reports and sheets in " << out << "/\n";
   if (!docs.empty()) {  // the README's picture, written as every output is (io/files.h)
-    std::filesystem::create_directories(docs, ec);
     auto png = io::readFile(std::filesystem::path(out) / "lotus.png");
     if (!png) return fail(png.error());
     const io::OutputFile copy{std::filesystem::path(docs) / "lotus-sheet.png", std::move(*png)};

@@ -21,7 +21,12 @@ void addHumanoid(CLI::App& app, int& exitCode) {
   auto options = std::make_shared<Options>();
   // Bounded before anything is built: 460 segments are 4.0M triangles (about 1 GB while writing).
   cmd->add_option("--resolution", options->resolution, "segments around each limb (even, 6 to 460); 34 gives about 20k triangles")
-      ->check(CLI::Range(6, 460) & CLI::Validator([](std::string& v) { return v.empty() || (v.back() - '0') % 2 ? "the resolution must be even" : ""; }, "EVEN"));
+      ->check(CLI::Range(6, 460) & CLI::Validator(
+                [](std::string& v) {
+                  int n = 0;
+                  return CLI::detail::lexical_cast(v, n) && n % 2 == 0 ? std::string() : std::string("the resolution must be an even number");
+                },
+                "EVEN"));
   cmd->add_option("--triangles", options->triangles, "choose the resolution for at least this many triangles instead (at most 4,000,000)")
       ->check(CLI::Range(1LL, 4'000'000LL))
       ->default_str("");

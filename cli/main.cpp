@@ -43,5 +43,11 @@ int main(int argc, char** argv) {
     app.exit(e);
     return untangle::cli::kBadInput;
   }
+  // Output that did not reach stdout (a full disk, a closed pipe) is a failure, not a success.
+  std::cout.flush();
+  if (!std::cout) {
+    std::cerr << "untangle: cannot write to the standard output\n";
+    return untangle::cli::kBadInput;
+  }
   return exitCode;
 }

@@ -24,7 +24,7 @@ int run(const SheetArgs& args) {
   if (!input) return kBadInput;
   const auto& [asset, animation] = *input;
   if (animation < 0) return fail(args.file + ": animations: the file has no animation to draw");
-  std::vector<std::filesystem::path> inputs = io::sourceFiles(asset);
+  std::vector<std::filesystem::path> inputs = withGivenFiles(io::sourceFiles(asset), args.collision);
   const Clip& clip = asset.animations[static_cast<size_t>(animation)];
   if (auto frames = checkTimes(args.file, &clip, args.fps, 1); !frames) return fail(frames.error());  // bounds the frame count
   std::vector<SheetRow> rows = {{&clip, clip.keyTimes(), {}}};

@@ -102,6 +102,7 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   if (args.inPlace) reserved.erase(reserved.begin());  // OUT may replace IN, nothing else may
   else if (io::sameFile(args.output, asset.path)) return fail(args.output + ": is the input file; choose another output or pass --in-place");
   if (!args.limits.empty()) reserved.emplace_back(args.limits);
+  for (auto& f : givenFiles(args.collision)) reserved.push_back(std::move(f));
   const std::vector<std::filesystem::path> outputs = outputPaths(args);
   for (size_t i = 0; i < outputs.size(); ++i) {
     std::vector<std::filesystem::path> others = reserved;

@@ -175,5 +175,40 @@ TEST(CliBadInput, SheetTakesTheDetectionOptionsOfCheck) {
   expectBadInput("sheet " + in + " --backend fcl -o " + q(dir / "t.png"), "--backend");
 }
 
+// Found by the second campaign: two spellings of one output, the --policy file as an output,
+// inputs that are devices or FIFOs, stdout that cannot be written, parity on the parsed number,
+// the extension's case, and the range messages.
+TEST(CliBadInput, SecondCampaign) {
+  test::TempDir dir;
+  const fs::path in = dir / "s.glb";
+  fs::copy_file(scenarios(), in);
+  const std::string i = q(in);
+  // Run from the folder, so that "out.glb" and "./out.glb" are two spellings of one file.
+  const std::string cd = "cd " + q(dir.path()) + " && ";
+  auto inDir = [&](const std::string& args) { return test::run(cd + q(test::cliPath()) + " " + args); };
+  for (const std::string& report : {std::string("./out.glb"), (dir / "out.glb").string(), std::string("sub/../out.glb")}) {
+    fs::create_directories(dir / "sub");
+    const test::RunResult r = inDir("solve s.glb --animation lotus -o out.glb --report '" + report + "'");
+    EXPECT_EQ(r.exitCode, 2) << report << "\n" << r.err;
+    EXPECT_FALSE(fs::exists(dir / "out.glb")) << report;
+  }
+  test::writeText(dir / "p.json", "{\"untangle_policy\": 1, \"disabled\": []}");
+  const std::string policy = test::readText(dir / "p.json");
+  for (const std::string& args : {"solve " + i + " -o " + q(dir / "o.glb") + " --policy " + q(dir / "p.json") + " --report " + q(dir / "p.json"),
+                                  "check " + i + " --policy " + q(dir / "p.json") + " -o " + q(dir / "p.json"),
+                                  "sheet " + i + " --policy " + q(dir / "p.json") + " -o " + q(dir / "p.json")})
+    EXPECT_EQ(test::untangle(args).exitCode, 2) << args;
+  EXPECT_EQ(test::readText(dir / "p.json"), policy);
+  expectBadInput("check /dev/zero", "not a regular file");
+  ASSERT_EQ(::mkfifo((dir / "fifo.glb").c_str(), 0644), 0);
+  expectBadInput("check " + q(dir / "fifo.glb"), "not a regular file");  // used to wait for a writer forever
+  expectBadInput("info " + i + " > /dev/full", "cannot write to the standard output");
+  expectBadInput("humanoid --resolution 0x2d -o " + q(dir / "h.glb"), "even");
+  expectBadInput("solve " + i + " -o " + q(dir / "o.GLTF"), "name the output .glb");
+  expectBadInput("check " + i + " --from 0.8 --to 0.2", "--from 0.8 is after --to 0.2");
+  const test::RunResult late = test::untangle("check " + i + " --from 20");
+  EXPECT_EQ(late.err.find("--to"), std::string::npos) << late.err;
+}
+
 }  // namespace
 }  // namespace untangle

@@ -71,6 +71,29 @@ TEST(OutputFiles, KeepsTheTargetsPermissionsAndGivesNewFilesTheUmasks) {
   EXPECT_EQ(st.st_mode & 0777, 0640u);  // 0666 under umask 027, as any new file
 }
 
+TEST(OutputFiles, ReplacingASetuidFileGivesTheNewContentsNoPrivileges) {
+  test::TempDir dir;
+  test::writeText(dir / "tool", "old");
+  ASSERT_EQ(::chmod((dir / "tool").c_str(), 04755), 0);
+  ASSERT_TRUE(io::writeTextFile(dir / "tool", "new").ok());
+  struct stat st {};
+  ASSERT_EQ(::stat((dir / "tool").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 07777, 0755u);
+}
+
+TEST(OutputFiles, TwoSpellingsOfOneNewFileAreOneFile) {
+  test::TempDir dir;
+  const fs::path here = fs::current_path();
+  fs::current_path(dir.path());
+  EXPECT_TRUE(io::sameFile("out.glb", "./out.glb"));
+  EXPECT_TRUE(io::sameFile("out.glb", dir / "out.glb"));
+  EXPECT_FALSE(io::sameFile("out.glb", "out.json"));
+  const io::OutputFile twice[] = {{"out.glb", {'1'}}, {"./out.glb", {'2'}}};
+  EXPECT_FALSE(io::writeFiles(twice).ok());
+  fs::current_path(here);
+  EXPECT_FALSE(fs::exists(dir / "out.glb"));
+}
+
 TEST(OutputFiles, NeverFollowsALinkAtTheOldTemporaryName) {
   test::TempDir dir;
   test::writeText(dir / "victim.txt", "victim");

@@ -1,6 +1,11 @@
 #include "document.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <charconv>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -353,7 +358,19 @@ Status checkBeforeParsing(Document& doc, UriScope& scope) {
     for (size_t i = 0; i < list.size(); ++i) {
       if (!list[i].is_object() || !list[i].contains("uri") || !list[i]["uri"].is_string()) continue;
       const std::string uri = list[i]["uri"].get<std::string>();
-      if (auto s = checkUri(doc, object(kind, static_cast<int>(i)), uri, scope, kind == std::string("buffers")); !s) return s;
+      const bool buffer = kind == std::string("buffers");
+      if (auto s = checkUri(doc, object(kind, static_cast<int>(i)), uri, scope, buffer); !s) return s;
+      // A buffer file of another size than its byteLength is declined before it is read (a 6 GB
+      // file named by a 168-byte buffer was read whole before tinygltf said "size mismatch").
+      std::error_code ec;
+      const auto bytes = buffer && uri.rfind("data:", 0) != 0 ? std::filesystem::file_size(scope.folder / decodeUri(uri), ec) : 0;
+      if (buffer && !ec && uri.rfind("data:", 0) != 0 && list[i].contains("byteLength") && list[i]["byteLength"].is_number_unsigned() &&
+          bytes < list[i]["byteLength"].get<uint64_t>())
+        return doc.error(object(kind, static_cast<int>(i)), "file " + quote(uri) + " holds " + std::to_string(bytes) +
+                                                                " bytes, fewer than its byteLength " + list[i]["byteLength"].dump());
+      if (buffer && !ec && uri.rfind("data:", 0) != 0 && bytes > kMaxBufferBytes)
+        return doc.error(object(kind, static_cast<int>(i)), "file " + quote(uri) + " holds " + std::to_string(bytes) +
+                                                                " bytes, more than the " + std::to_string(kMaxBufferBytes) + " a buffer may have");
     }
   }
   return Ok{};
@@ -421,12 +438,31 @@ std::string jsonShapeFault(std::string_view text) {
 }
 
 Result<std::vector<uint8_t>> readFile(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) return Error{path.string() + ": is a folder, not a glTF file"};
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path.string() + ": cannot open the file"};
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return Error{path.string() + ": read error"};
+  // O_NONBLOCK: a FIFO without a writer must not hang the open; only regular files are read.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return Error{path.string() + ": cannot open the file: " + std::strerror(errno)};
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) return Error{path.string() + ": cannot read: " + std::strerror(errno)};
+  if (S_ISDIR(st.st_mode)) return Error{path.string() + ": is a folder, not a file"};
+  if (!S_ISREG(st.st_mode)) return Error{path.string() + ": is not a regular file (a device, FIFO or socket); untangle reads files only"};
+  if (static_cast<uint64_t>(st.st_size) > kMaxFileBytes)
+    return Error{path.string() + ": " + std::to_string(st.st_size) + " bytes, more than the " + std::to_string(kMaxFileBytes) +
+                 " a glTF file (or a limits or policy file) may have"};
+  std::vector<uint8_t> bytes(static_cast<size_t>(st.st_size));
+  for (size_t done = 0; done < bytes.size();) {
+    const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return Error{path.string() + ": read error: " + std::strerror(errno)};
+    if (n == 0) {  // the file shrank while being read
+      bytes.resize(done);
+      break;
+    }
+    done += static_cast<size_t>(n);
+  }
   return bytes;
 }
 

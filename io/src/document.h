@@ -30,6 +30,8 @@ inline constexpr size_t kMaxAccessorValues = size_t{1} << 26;
 inline constexpr size_t kMaxValuesRead = size_t{1} << 27;
 /// Bytes of all buffers (byteLength summed; several buffers may name one large file): 2 GiB.
 inline constexpr uint64_t kMaxBufferBytes = uint64_t{1} << 31;
+/// Bytes of one file read (a .glb, .gltf, limits or policy file; a GLB's length field is 32 bits).
+inline constexpr uint64_t kMaxFileBytes = uint64_t{1} << 32;
 /// |coordinate| of positions, morph target deltas and translations (rest, animated, matrices).
 inline constexpr double kMaxCoordinate = 1e9;
 /// |scale| (rest, animated), |entries| of the 3×3 part of matrices, |morph weights|.

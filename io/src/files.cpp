@@ -96,7 +96,7 @@ class TempFile {
       if (::fchown(fd_, existing.st_uid, existing.st_gid) != 0) {
         // Not the owner's to give (not root): the file becomes ours, as any editor's save would.
       }
-      ::fchmod(fd_, existing.st_mode & 07777);
+      ::fchmod(fd_, existing.st_mode & 0777);  // not setuid, setgid or sticky: new contents get no privileges
     } else {
       ::fchmod(fd_, 0666 & ~processUmask());
     }
@@ -151,9 +151,11 @@ bool sameFile(const fs::path& a, const fs::path& b) {
   const bool ea = ::stat(a.c_str(), &sa) == 0, eb = ::stat(b.c_str(), &sb) == 0;
   if (ea && eb) return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
   if (ea || eb) return false;
-  std::error_code e1, e2;
-  const fs::path ca = fs::weakly_canonical(a, e1), cb = fs::weakly_canonical(b, e2);
-  return !e1 && !e2 && ca == cb;
+  // Absolute first: weakly_canonical leaves a bare relative name ("out.glb") relative, so it
+  // would not meet "./out.glb" or "$PWD/out.glb".
+  std::error_code e1, e2, e3, e4;
+  const fs::path ca = fs::weakly_canonical(fs::absolute(a, e1), e2), cb = fs::weakly_canonical(fs::absolute(b, e3), e4);
+  return !e1 && !e2 && !e3 && !e4 && ca.lexically_normal() == cb.lexically_normal();
 }
 
 Status checkOutputPath(const fs::path& out, std::span<const fs::path> reserved) {

@@ -145,7 +145,7 @@ Result<OutputFile> saveFile(const Asset& asset, std::span<const ClipChange> chan
                             const SaveOptions& options) {
   const Document& doc = *asset.document;
   // A .glb is written as GLB bytes, a .gltf as JSON text: a name that says otherwise is refused.
-  const std::string ext = out.extension().string();
+  const std::string ext = lowerExtension(out);
   if ((doc.binary && ext == ".gltf") || (!doc.binary && ext == ".glb"))
     return Error{out.string() + ": the input " + asset.path.string() + " is " + (doc.binary ? "binary glTF; name the output .glb" : "glTF JSON; name the output .gltf")};
   if (!options.inPlace && sameFile(out, asset.path))

@@ -112,9 +112,9 @@ json animationOf(DocumentBuilder& builder, const Clip& clip, const std::vector<i
 }  // namespace
 
 Status write(const Character& character, std::span<const Clip> clips, const std::filesystem::path& out) {
-  if (out.extension() != ".glb" && out.extension() != ".gltf")
+  if (lowerExtension(out) != ".glb" && lowerExtension(out) != ".gltf")
     return Error{out.string() + ": the output must end in .glb or .gltf"};
-  const bool binary = out.extension() == ".glb";
+  const bool binary = lowerExtension(out) == ".glb";
   json j = {{"asset", {{"version", "2.0"}, {"generator", "untangle"}}}, {"scene", 0}, {"scenes", json::array()},
             {"nodes", json::array()}, {"meshes", json::array()}, {"buffers", json::array({json::object()})}};
   std::vector<uint8_t> bin;

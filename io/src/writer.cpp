@@ -130,6 +130,12 @@ std::vector<uint8_t> serialize(const nlohmann::ordered_json& json, const std::ve
   return out;
 }
 
+std::string lowerExtension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
 Status writeAtomically(const std::filesystem::path& out, const std::vector<uint8_t>& bytes) {
   const OutputFile file{out, bytes};
   return writeFiles({&file, 1});

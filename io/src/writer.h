@@ -46,6 +46,9 @@ std::string dataUri(const std::vector<uint8_t>& bytes);
 /// (JSON text; `bin` must be empty).
 std::vector<uint8_t> serialize(const nlohmann::ordered_json& json, const std::vector<uint8_t>& bin, bool binary);
 
+/// `path`'s extension in lower case (".glb", ".gltf"): file names say the format whatever their case.
+std::string lowerExtension(const std::filesystem::path& path);
+
 /// Writes to a temporary file beside `out`, then renames it into place: a failed write leaves no
 /// partial output and an existing `out` unchanged.
 Status writeAtomically(const std::filesystem::path& out, const std::vector<uint8_t>& bytes);
