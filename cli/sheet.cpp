@@ -38,6 +38,11 @@ int run(const SheetArgs& args) {
     if (!same && other->first.animations.size() != 1) return fail(same.error());
     other->second = same ? *same : 0;
     if (other->second < 0) return fail(args.compare + ": animations: the file has no animation to compare");
+    // Its clip drives this file's nodes by index: only the same skeleton makes that meaningful.
+    const Skeleton &a = asset.character.skeleton, &b = other->first.character.skeleton;
+    bool sameSkeleton = a.nodeCount() == b.nodeCount();
+    for (int n = 0; sameSkeleton && n < a.nodeCount(); ++n) sameSkeleton = a.node(n).name == b.node(n).name && a.parent(n) == b.parent(n);
+    if (!sameSkeleton) return fail(args.compare + ": nodes: not the skeleton of " + args.file + " (compare a file with its own solved or repaired version)");
     for (auto& p : io::sourceFiles(other->first)) inputs.push_back(std::move(p));
     const Clip& solved = other->first.animations[static_cast<size_t>(other->second)];
     // Keys in the other file that the first does not have are its sub-keyframes.

@@ -206,6 +206,9 @@ TEST(CliBadInput, SecondCampaign) {
   expectBadInput("humanoid --resolution 0x2d -o " + q(dir / "h.glb"), "even");
   expectBadInput("solve " + i + " -o " + q(dir / "o.GLTF"), "name the output .glb");
   expectBadInput("check " + i + " --from 0.8 --to 0.2", "--from 0.8 is after --to 0.2");
+  if (fs::is_directory(test::sharedDir() / "scenarios"))  // another character's clip would drive these nodes by index
+    expectBadInput("sheet " + i + " --compare " + q(test::sharedDir() / "scenarios" / "cesium_lotus.glb") + " -o " + q(dir / "c.png"),
+                   "not the skeleton of");
   const test::RunResult late = test::untangle("check " + i + " --from 20");
   EXPECT_EQ(late.err.find("--to"), std::string::npos) << late.err;
 }

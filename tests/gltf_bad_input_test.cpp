@@ -389,7 +389,7 @@ TEST_F(BadInput, TenThousandNodesLoadInLinearTime) {
 }
 
 TEST_F(BadInput, AccessorsReadOverAndOverAreBounded) {
-  // 0.5 MB: every mesh of the humanoid in one, used by enough nodes to read 2^27 values. Before,
+  // 0.5 MB: every mesh of the humanoid in one, used by enough nodes to read 2^25 values. Before,
   // every instance was read: 20,000 such nodes took 12 GB.
   ASSERT_TRUE(io::write(makeHumanoid(34), {}, dir / "fine.gltf").ok());
   json j = json::parse(test::readText(dir / "fine.gltf"));
@@ -403,22 +403,22 @@ TEST_F(BadInput, AccessorsReadOverAndOverAreBounded) {
     }
   j["meshes"][0]["primitives"] = primitives;
   const size_t first = j["nodes"].size();
-  for (size_t i = 0; i <= (size_t{1} << 27) / values; ++i) {
+  for (size_t i = 0; i <= (size_t{1} << 25) / values; ++i) {
     j["nodes"].push_back({{"mesh", 0}});
     j["scenes"][0]["nodes"].push_back(first + i);
   }
   const fs::path file = dir / "instances.gltf";
   test::writeText(file, j.dump());
-  EXPECT_TRUE(declined(file, "accessors[", "more than 134217728 values read or made from the file's accessors in all"));
+  EXPECT_TRUE(declined(file, "accessors[", "more than 33554432 values read or made from the file's accessors in all"));
   // Morph targets hold a delta per vertex even when they name no accessor: 300,000 empty ones on
   // a mesh of 546 vertices (1.7 MB) took 30 s and 2 GB.
   json k = json::parse(test::readText(dir / "fine.gltf"));
   json& primitive = k["meshes"][0]["primitives"][0];
   const size_t vertices = k["accessors"][primitive["attributes"]["POSITION"].get<size_t>()]["count"];
   primitive["targets"] = json::array();
-  for (size_t i = 0; i <= (size_t{1} << 27) / (3 * vertices); ++i) primitive["targets"].push_back(json::object());
+  for (size_t i = 0; i <= (size_t{1} << 25) / (3 * vertices); ++i) primitive["targets"].push_back(json::object());
   test::writeText(dir / "empty-targets.gltf", k.dump());
-  EXPECT_TRUE(declined(dir / "empty-targets.gltf", "meshes[0].primitives[0]", "morph targets: more than 134217728 values"));
+  EXPECT_TRUE(declined(dir / "empty-targets.gltf", "meshes[0].primitives[0]", "morph targets: more than 33554432 values"));
 }
 
 // 5,000 nodes each showing one small mesh are 5,000 limbs: 12.5M limb pairs, and before this
@@ -431,7 +431,7 @@ TEST_F(BadInput, TooManyLimbsAreDeclinedBeforeThePairTableIsBuilt) {
       j["scenes"][0]["nodes"].push_back(first + i);
     }
   });
-  EXPECT_TRUE(declined(file, "nodes", "more than the 4096 one character may have"));
+  EXPECT_TRUE(declined(file, "nodes", "more than the 1024 one character may have"));
 }
 
 TEST_F(BadInput, FilesNamedOverAndOverAreNotReadOverAndOver) {

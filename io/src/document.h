@@ -24,10 +24,10 @@ namespace untangle::io {
 inline constexpr int kMaxJsonDepth = 512;
 /// Values (elements × components) in one accessor: 2^26 = 67,108,864 (22 million VEC3).
 inline constexpr size_t kMaxAccessorValues = size_t{1} << 26;
-/// Values read from all accessors of one file, counted each time one is read: 2^27 = 134,217,728
-/// (a small file may use one accessor for thousands of mesh instances or morph targets; at the
-/// limit a load holds about 0.75 GB).
-inline constexpr size_t kMaxValuesRead = size_t{1} << 27;
+/// Values read from all accessors of one file, counted each time one is read: 2^25 = 33,554,432
+/// (a small file may use one accessor for thousands of mesh instances, primitives or morph
+/// targets; 2^27 let a 1.5 MB file take 73 s and 3.8 GB; the 2M-triangle humanoid reads 12M).
+inline constexpr size_t kMaxValuesRead = size_t{1} << 25;
 /// Bytes of all buffers (byteLength summed; several buffers may name one large file): 2 GiB.
 inline constexpr uint64_t kMaxBufferBytes = uint64_t{1} << 31;
 /// Bytes of one file read (a .glb, .gltf, limits or policy file; a GLB's length field is 32 bits).
@@ -36,9 +36,10 @@ inline constexpr uint64_t kMaxFileBytes = uint64_t{1} << 32;
 inline constexpr double kMaxCoordinate = 1e9;
 /// |scale| (rest, animated), |entries| of the 3×3 part of matrices, |morph weights|.
 inline constexpr double kMaxScale = 1e6;
-/// Limbs (nodes with triangles) of one character: the pair policy holds a table of limbs², so
-/// 4,096 limbs are 16M entries (RecursiveSkeletons, the largest real file here, has 840).
-inline constexpr int kMaxLimbs = 4096;
+/// Limbs (nodes with triangles) of one character: the pair policy holds a table of limbs² and
+/// tests every pair at rest, so 1,024 limbs are a million pairs (about 30 s for 1,000 identical
+/// overlapping limbs); RecursiveSkeletons, the largest real file here, has 840.
+inline constexpr int kMaxLimbs = 1024;
 /// Rotations whose length differs from 1 by more than this get a warning: a node's is normalized,
 /// animation keys are kept as stored (Clip normalizes them when sampling, save writes them back
 /// unchanged). Below length 1e-6 they are declined.
