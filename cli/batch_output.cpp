@@ -21,19 +21,19 @@ io::Status BatchOutputs::check(std::span<const BatchInput> loaded) const {
 }
 
 io::Result<BatchOutputs> planOutputs(std::span<const std::string> inputs, const std::string& output, const std::string& report,
-                                     std::span<const std::string> extra) {
+                                     std::span<const std::string> extra, bool folder) {
   BatchOutputs out;
   out.report = report;
   out.reserved.assign(inputs.begin(), inputs.end());
   for (const std::string& e : extra)
     if (!e.empty()) out.reserved.emplace_back(e);
-  if (inputs.size() == 1) {
+  if (inputs.size() == 1 && !folder) {
     out.perInput.emplace_back(output);
   } else {
     std::error_code ec;
     if (!fs::is_directory(output, ec))
       return io::Error{output + (fs::exists(fs::symlink_status(output, ec)) ? ": is not a folder" : ": the folder does not exist") +
-                       "; with several inputs, -o names the folder that receives one file per input"};
+                       "; with several inputs (or solve --all), -o names the folder that receives one file per input"};
     for (size_t i = 0; i < inputs.size(); ++i) {
       out.perInput.push_back(fs::path(output) / fs::path(inputs[i]).filename());
       for (size_t k = 0; k < i; ++k)

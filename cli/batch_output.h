@@ -21,11 +21,11 @@ struct BatchOutputs {
   io::Status check(std::span<const BatchInput> loaded) const;
 };
 
-/// The outputs of a run over `inputs`: with one input, `output` is its output file; with several,
-/// a folder that receives DIR/<input's file name> each (two inputs of one name are refused).
-/// `extra` are further files the run reads (--limits, --policy).
+/// The outputs of a run over `inputs`: `output` is the output file of a single input, or (with
+/// several inputs, or `folder`) a folder that receives DIR/<input's file name> each (two inputs of
+/// one name are refused). `extra` are further files the run reads (--limits, --policy).
 io::Result<BatchOutputs> planOutputs(std::span<const std::string> inputs, const std::string& output, const std::string& report,
-                                     std::span<const std::string> extra);
+                                     std::span<const std::string> extra, bool folder = false);
 
 /// Saves each input's changed clips (results[i].changed) into its output in one io::saveFile,
 /// input by input; a save that fails turns its clips' rows into errors. Then the report

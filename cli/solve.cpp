@@ -7,6 +7,7 @@
 
 #include "solve.h"
 
+#include "batch_output.h"
 #include "commands.h"
 #include "untangle/collision/backends.h"
 #include "untangle/core/motion_quality.h"
@@ -156,46 +157,11 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
 }
 
 int solveBatch(const SolveArgs& args) {
-  namespace fs = std::filesystem;
   if (args.inPlace) return fail("--in-place takes one input and one clip; with several inputs or --all, -o names a folder");
   if (!args.sheet.empty()) return fail("--sheet takes one input and one clip; draw a solved clip with `untangle sheet`");
-  const fs::path dir = args.output;
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec))
-    return fail(args.output + (fs::exists(fs::symlink_status(dir, ec)) ? ": is not a folder" : ": the folder does not exist") +
-                "; with several inputs or --all, -o names the folder that receives one file per input");
-
-  // DIR/<input's file name> per input, every path checked before any work: none may be an
-  // input, the limits or policy file, the report or another output; and, once the inputs have
-  // loaded (before anything is written), none may be a file an input references.
-  std::vector<fs::path> outputs;  // per input
-  for (size_t i = 0; i < args.inputs.size(); ++i) {
-    outputs.push_back(dir / fs::path(args.inputs[i]).filename());
-    for (size_t k = 0; k < i; ++k)
-      if (outputs[k].filename() == outputs[i].filename())
-        return fail(args.inputs[k] + " and " + args.inputs[i] + " would both be written to " + outputs[i].string() +
-                    "; solve them into different folders");
-  }
-  std::vector<fs::path> written = outputs;  // this run's outputs, the report last
-  if (!args.report.empty()) written.emplace_back(args.report);
-  std::vector<fs::path> reserved(args.inputs.begin(), args.inputs.end());
-  for (const std::string* p : {&args.limits, &args.collision.policy})
-    if (!p->empty()) reserved.emplace_back(*p);
-  auto checkAll = [&](const std::vector<fs::path>& inputs) -> io::Status {
-    for (size_t i = 0; i < written.size(); ++i) {
-      std::vector<fs::path> others = inputs;
-      for (size_t k = 0; k < written.size(); ++k)
-        if (k != i) others.push_back(written[k]);
-      if (auto s = io::checkOutputPath(written[i], others); !s) return s;
-    }
-    return io::Ok{};
-  };
-  if (auto s = checkAll(reserved); !s) return fail(s.error());
-  auto withSources = [&](std::span<const BatchInput> inputs) {
-    std::vector<fs::path> all = reserved;
-    for (auto& f : inputFiles(inputs)) all.push_back(std::move(f));
-    return all;
-  };
+  const std::vector<std::string> extra = {args.limits, args.collision.policy};
+  auto outputs = planOutputs(args.inputs, args.output, args.report, extra, true);
+  if (!outputs) return fail(outputs.error());
 
   BatchLoadOptions load;
   load.animation = args.animation;
@@ -207,7 +173,7 @@ int solveBatch(const SolveArgs& args) {
   BatchOptions batch;
   batch.backend = args.collision.backend;
   batch.threads = args.batch.threads;
-  batch.onLoaded = [&](std::span<const BatchInput> inputs) { return checkAll(withSources(inputs)); };
+  batch.onLoaded = [&](std::span<const BatchInput> inputs) { return outputs->check(inputs); };
   PlannerOptions options;
   options.fps = args.fps;
   options.substeps = args.substeps;
@@ -233,7 +199,7 @@ int solveBatch(const SolveArgs& args) {
     r.exitCode = result.collisionFree() ? kOk : kProblem;
     if (!args.report.empty()) {
       const double totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
-      io::SolveReportInfo info{input.path, outputs[job.file].string(), args.interpolation, args.limits,
+      io::SolveReportInfo info{input.path, outputs->perInput[job.file].string(), args.interpolation, args.limits,
                                {std::string(backend.name()), args.fps, args.substeps, input.setup->skin(), args.collision.ignore},
                                args.maxSubkeys, degrees(options.maxFreeTurn), planMs, totalMs};
       r.report = io::solveReport(c, clip, result, deviation(c, clip, result.clip, result.times), info);
@@ -246,34 +212,12 @@ int solveBatch(const SolveArgs& args) {
 
   // One output per input, its solved clips saved together, written in input order. A clip that
   // failed stays as it was in its file's output; a file none of whose clips was planned is not written.
-  std::vector<fs::path> reservedAll = withSources(run.inputs);
-  if (!args.report.empty()) reservedAll.emplace_back(args.report);
-  size_t files = 0;
-  for (size_t f = 0; f < run.inputs.size(); ++f) {
-    std::vector<io::ClipChange> changes;
-    for (const BatchJob& job : run.jobs)
-      if (job.file == f && run.results[job.index].changed) changes.push_back({job.animation, &*run.results[job.index].changed});
-    if (changes.empty()) continue;
-    auto file = io::saveFile(*run.inputs[f].asset, changes, outputs[f]);
-    io::Status status = file ? io::writeFiles({&*file, 1}, reservedAll) : io::Status(file.error());
-    if (!status) {
-      for (const BatchJob& job : run.jobs)
-        if (job.file == f && run.results[job.index].changed) {
-          run.results[job.index].result = "error: " + status.error().message;
-          run.results[job.index].exitCode = kBadInput;
-        }
-      continue;
-    }
-    ++files;
-    warnIfOutsideUris(*run.inputs[f].asset, outputs[f]);
-  }
-  if (!args.report.empty()) {
-    std::vector<fs::path> others = withSources(run.inputs);
-    others.insert(others.end(), outputs.begin(), outputs.end());
-    if (auto s = io::writeTextFile(args.report, runsJson(run, "input"), others); !s) return fail(s.error());
-  }
+  auto files = writeOutputs(run, *outputs, "input");
+  if (!files) return fail(files.error());
+  for (size_t f = 0; f < run.inputs.size(); ++f)
+    if (run.inputs[f].asset && std::filesystem::exists(outputs->perInput[f])) warnIfOutsideUris(*run.inputs[f].asset, outputs->perInput[f]);
   printTable(std::cout, run.results, {});
-  std::cout << "wrote " << files << (files == 1 ? " file" : " files") << " into " << args.output
+  std::cout << "wrote " << *files << (*files == 1 ? " file" : " files") << " into " << args.output
             << (args.report.empty() ? std::string() : ", the report to " + args.report) << "\n";
   return worstExitCode(run.results);
 }
