@@ -434,6 +434,24 @@ TEST_F(BadInput, TooManyLimbsAreDeclinedBeforeThePairTableIsBuilt) {
   EXPECT_TRUE(declined(file, "nodes", "more than the 1024 one character may have"));
 }
 
+// A name with ESC, newline or NUL printed raw could steer the terminal or break a line of output.
+TEST_F(BadInput, ControlCharactersInNamesAreShownAsQuestionMarks) {
+  const fs::path file = editedGltf(dir, "names.gltf", [](json& j) {
+    j["nodes"][0]["name"] = std::string("a\x1b[31mred\nb", 12);
+    if (j.contains("animations")) j["animations"][0]["name"] = "clip\r";
+  });
+  auto asset = io::load(file);
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  for (int n = 0; n < asset->character.skeleton.nodeCount(); ++n)
+    for (char c : asset->character.skeleton.node(n).name) EXPECT_GE(static_cast<unsigned char>(c), 0x20);
+  for (const Clip& clip : asset->animations)
+    for (char c : clip.name) EXPECT_GE(static_cast<unsigned char>(c), 0x20);
+  ASSERT_FALSE(asset->warnings.empty());
+  EXPECT_NE(asset->warnings.front().find("control characters"), std::string::npos) << asset->warnings.front();
+  const test::RunResult r = test::untangle("info '" + file.string() + "'");
+  EXPECT_EQ(r.out.find('\x1b'), std::string::npos);
+}
+
 TEST_F(BadInput, FilesNamedOverAndOverAreNotReadOverAndOver) {
   // Images: never decoded nor needed, so not read (one 16 MB image named 1,000 times was 16 GB
   // read by tinygltf, 2.2 s here; now 0.14 s in all). A missing one is still a warning.

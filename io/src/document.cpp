@@ -437,6 +437,15 @@ std::string jsonShapeFault(std::string_view text) {
   return "";
 }
 
+std::string printableName(const Document& doc, const std::string& name, const std::string& object, std::vector<std::string>& warnings) {
+  std::string out = name;
+  bool changed = false;
+  for (char& c : out)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?', changed = true;
+  if (changed) warnings.push_back(doc.file + ": " + object + ": the name holds control characters; shown and matched as " + quote(out));
+  return out;
+}
+
 Result<std::vector<uint8_t>> readFile(const std::filesystem::path& path) {
   // O_NONBLOCK: a FIFO without a writer must not hang the open; only regular files are read.
   const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);

@@ -52,6 +52,10 @@ inline constexpr size_t kMaxParserLine = 200;
 /// `s` for a message: control characters escaped, cut to `max` bytes (at a UTF-8 character
 /// boundary) with "…" appended when it was longer.
 std::string excerpt(std::string_view s, size_t max = kMaxQuoted);
+/// A name from the file as untangle shows and matches it: control characters (newlines, ESC,
+/// NUL) become '?', so a name cannot break a line of output or steer the terminal. Adds a warning
+/// naming `object` to `warnings` when it changed anything.
+std::string printableName(const Document& doc, const std::string& name, const std::string& object, std::vector<std::string>& warnings);
 /// `'excerpt(s)'`.
 inline std::string quote(std::string_view s) { return "'" + excerpt(s) + "'"; }
 /// True when `text` nests objects and arrays (outside strings) at most `limit` levels deep.

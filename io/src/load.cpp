@@ -106,9 +106,9 @@ Result<Node> nodeOf(const Document& doc, const nlohmann::ordered_json& json, int
                     std::vector<std::string>& warnings) {
   const tinygltf::Node& g = doc.model.nodes[static_cast<size_t>(index)];
   Node node;
-  node.name = g.name;
-  node.parent = parent;
   const std::string name = object("nodes", index);
+  node.name = printableName(doc, g.name, name, warnings);
+  node.parent = parent;
   if (auto s = checkNodeJson(doc, json, name); !s) return s.error();
   if (!allFinite(g.matrix) || !allFinite(g.translation) || !allFinite(g.rotation) || !allFinite(g.scale))
     return doc.error(name, "transform is not finite");

@@ -121,7 +121,7 @@ Status loadAnimations(const Document& doc, const std::vector<int>& toSkeleton, A
   const Model& m = doc.model;
   for (size_t a = 0; a < m.animations.size(); ++a) {
     Clip clip;
-    clip.name = m.animations[a].name;
+    clip.name = printableName(doc, m.animations[a].name, object("animations", static_cast<int>(a)), asset.warnings);
     AnimationSource source;
     source.index = static_cast<int>(a);
     std::map<std::pair<int, std::string>, size_t> targets;  // (node, path) → first channel
