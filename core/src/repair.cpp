@@ -42,6 +42,7 @@ void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double s
   const double firstFrame = start + std::ceil((w.from - start) * fps - 1e-9) / fps;
   for (double t = firstFrame; t <= w.to + 1e-9; t = start + (std::round((t - start) * fps) + 1.0) / fps)
     frames.push_back(static_cast<float>(std::min(t, w.to)));  // as the file stores times
+  if (frames.empty() || frames.back() < static_cast<float>(w.to)) frames.push_back(static_cast<float>(w.to));  // the clip's end, off the grid
   for (double t : frames) {
     if (containsTime(track.times, t)) continue;
     std::vector<double> value(4);
@@ -112,8 +113,9 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
     w.periodFrom = r.times[static_cast<size_t>(first)];
     w.periodTo = r.times[static_cast<size_t>(last)];
     const double ease = std::max(o.minEase, o.easeFraction * (w.periodTo - w.periodFrom));
-    w.from = std::max(start, w.periodFrom - ease);
-    w.to = std::min(end, w.periodTo + ease);
+    // On frames, so that the window's ends are keys the layer leaves as they were (w = 0 there).
+    w.from = std::max(start, start + std::floor((w.periodFrom - ease - start) * o.fps + 1e-9) / o.fps);
+    w.to = std::min(end, start + std::ceil((w.periodTo + ease - start) * o.fps - 1e-9) / o.fps);
     Pose corrected, current;
     Correction correction;
     bool found = false;
