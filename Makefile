@@ -25,6 +25,8 @@ bench: build
 	@$(BUILD)/bench/sampling_bench --benchmark_min_time=0.5
 	@bench/run_detection.sh $(BUILD)
 	@$(BUILD)/bench/planner_bench --benchmark_min_time=0.5 --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
+	@$(BUILD)/bench/repair_bench --benchmark_min_time=0.05
+	@$(BUILD)/bench/batch_bench
 
 # The committed humanoid files (tests check that they are what this writes).
 models: build
