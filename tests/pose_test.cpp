@@ -2,14 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include "support.h"
+
 namespace untangle {
 namespace {
-
-void expectNear(const Vec3& a, const Vec3& b, double tol = 1e-12) {
-  EXPECT_NEAR(a.x, b.x, tol);
-  EXPECT_NEAR(a.y, b.y, tol);
-  EXPECT_NEAR(a.z, b.z, tol);
-}
 
 // A planar arm: shoulder at (0, 1, 0), upper arm 0.3 along +X, forearm 0.25 along +X, hand tip.
 Skeleton arm() {
@@ -26,8 +22,8 @@ TEST(ForwardKinematics, RestPose) {
   const Skeleton s = arm();
   std::vector<Mat4> world(4);
   computeWorld(s, Pose::rest(s), world);
-  expectNear(Vec3(world[1][3]), {0.3, 1, 0});
-  expectNear(Vec3(world[3][3]), {0.65, 1, 0});
+  test::expectNear(Vec3(world[1][3]), {0.3, 1, 0});
+  test::expectNear(Vec3(world[3][3]), {0.65, 1, 0});
 }
 
 TEST(ForwardKinematics, KnownPoseByHand) {
@@ -38,16 +34,16 @@ TEST(ForwardKinematics, KnownPoseByHand) {
   pose.rotations[1] = axisAngle({0, 0, 1}, -kPi / 2);
   std::vector<Mat4> world(4);
   computeWorld(s, pose, world);
-  expectNear(Vec3(world[1][3]), {0, 1.3, 0});   // elbow straight above the shoulder
-  expectNear(Vec3(world[2][3]), {0.25, 1.3, 0});  // wrist 0.25 to the right of the elbow
-  expectNear(Vec3(world[3][3]), {0.35, 1.3, 0});
+  test::expectNear(Vec3(world[1][3]), {0, 1.3, 0});   // elbow straight above the shoulder
+  test::expectNear(Vec3(world[2][3]), {0.25, 1.3, 0});  // wrist 0.25 to the right of the elbow
+  test::expectNear(Vec3(world[3][3]), {0.35, 1.3, 0});
   // Scale on the elbow stretches what hangs below it, not the elbow itself.
   pose.scales[1] = Vec3(2.0);
   pose.translations[0] = Vec3(1, 1, 0);
   computeWorld(s, pose, world);
-  expectNear(Vec3(world[1][3]), {1, 1.3, 0});
-  expectNear(Vec3(world[2][3]), {1.5, 1.3, 0});
-  expectNear(Vec3(world[3][3]), {1.7, 1.3, 0});
+  test::expectNear(Vec3(world[1][3]), {1, 1.3, 0});
+  test::expectNear(Vec3(world[2][3]), {1.5, 1.3, 0});
+  test::expectNear(Vec3(world[3][3]), {1.7, 1.3, 0});
 }
 
 TEST(ForwardKinematics, UpdateFromOneJointMatchesFullRecompute) {
@@ -69,7 +65,7 @@ TEST(ForwardKinematics, RootWorldPlacesTheFigure) {
   Mat4 root(1.0);
   root[3] = Vec4(0, 0, 5, 1);
   computeWorld(s, Pose::rest(s), world, root);
-  expectNear(Vec3(world[2][3]), {0.55, 1, 5});
+  test::expectNear(Vec3(world[2][3]), {0.55, 1, 5});
 }
 
 }  // namespace

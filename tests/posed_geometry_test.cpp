@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support.h"
+
 #include "untangle/collision/backends.h"
 #include "untangle/collision/setup.h"
 #include "untangle/core/detect.h"
@@ -15,12 +17,6 @@
 
 namespace untangle {
 namespace {
-
-void expectNear(const Vec3& a, const Vec3& b, double tol = 1e-12) {
-  EXPECT_NEAR(a.x, b.x, tol);
-  EXPECT_NEAR(a.y, b.y, tol);
-  EXPECT_NEAR(a.z, b.z, tol);
-}
 
 Mat4 translation(double x, double y, double z) {
   Mat4 m(1.0);
@@ -33,8 +29,8 @@ TEST(PosedGeometry, MorphedPositionAddsWeightedDeltasOfExistingTargets) {
   m.mesh.positions = {{1, 2, 3}};
   m.morphTargets = {{{1, 0, 0}}, {{0, 1, 0}}};
   const std::vector<double> weights = {0.5, 2.0, 7.0};  // the third has no target: ignored
-  expectNear(morphedPosition(m, weights, 0), {1.5, 4.0, 3.0});
-  expectNear(morphedPosition(m, {}, 0), {1, 2, 3});
+  test::expectNear(morphedPosition(m, weights, 0), {1.5, 4.0, 3.0});
+  test::expectNear(morphedPosition(m, {}, 0), {1, 2, 3});
 }
 
 // Two joints: node 0 at T(1, 0, 0)·Rz(90°) with inverse bind T(−1, 0, 0), node 1 at T(0, 2, 0)
@@ -57,7 +53,7 @@ TEST(PosedGeometry, SkinningMatrixIsWorldTimesInverseBind) {
   const MeshInstance m = twoJointSkin();
   const std::vector<Mat4> world = twoJointWorld();
   // (2, 0, 0) → inverse bind (1, 0, 0) → Rz(90°) (0, 1, 0) → T (1, 1, 0).
-  expectNear(transformPoint(skinningMatrix(m, world, 0), Vec3(2, 0, 0)), {1, 1, 0});
+  test::expectNear(transformPoint(skinningMatrix(m, world, 0), Vec3(2, 0, 0)), {1, 1, 0});
   std::vector<Mat4> all;
   skinningMatrices(m, world, all);
   ASSERT_EQ(all.size(), 2u);
@@ -70,8 +66,8 @@ TEST(PosedGeometry, SkinVertexBlendsTransformedPoints) {
   std::vector<Mat4> skinning;
   skinningMatrices(m, twoJointWorld(), skinning);
   // 0.25 · (1, 1, 0) + 0.75 · (2, 2, 0) = (1.75, 1.75, 0).
-  expectNear(skinVertex(m, skinning, 0, Vec3(2, 0, 0)), {1.75, 1.75, 0});
-  expectNear(posedPositions(m, twoJointWorld())[0], {1.75, 1.75, 0});
+  test::expectNear(skinVertex(m, skinning, 0, Vec3(2, 0, 0)), {1.75, 1.75, 0});
+  test::expectNear(posedPositions(m, twoJointWorld())[0], {1.75, 1.75, 0});
 }
 
 TEST(PosedGeometry, BlendedSkinningMatrixIsTheWeightedSum) {
@@ -80,7 +76,7 @@ TEST(PosedGeometry, BlendedSkinningMatrixIsTheWeightedSum) {
   const std::vector<Mat4> skinning = {translation(4, 0, 0), translation(0, 4, 0)};
   const Mat4 blended = blendedSkinningMatrix(m, skinning, 0);
   EXPECT_EQ(Mat3(blended), Mat3(1.0));
-  expectNear(Vec3(blended[3]), {1, 3, 0});
+  test::expectNear(Vec3(blended[3]), {1, 3, 0});
 }
 
 TEST(PosedGeometry, RigidInstanceMovesWithItsNodeAfterMorphing) {
@@ -91,9 +87,9 @@ TEST(PosedGeometry, RigidInstanceMovesWithItsNodeAfterMorphing) {
   const std::vector<Mat4> world = {Mat4(1.0), translation(0, 0, 5)};
   const std::vector<double> weights = {1.0};
   const auto posed = posedPositions(m, world, weights);
-  expectNear(posed[0], {1, 0, 6});
-  expectNear(posed[1], {0, 1, 5});
-  expectNear(posedPositions(m, world)[0], {1, 0, 5});  // no weights: the stored position
+  test::expectNear(posed[0], {1, 0, 6});
+  test::expectNear(posed[1], {0, 1, 5});
+  test::expectNear(posedPositions(m, world)[0], {1, 0, 5});  // no weights: the stored position
 }
 
 TEST(PosedGeometry, VertexNormalsSumAreaWeightedFaceNormalsOverWeldGroups) {
@@ -106,11 +102,11 @@ TEST(PosedGeometry, VertexNormalsSumAreaWeightedFaceNormalsOverWeldGroups) {
   const auto n = vertexNormals(indices, weld, p);
   ASSERT_EQ(n.size(), 6u);
   const Vec3 both = Vec3(0, 2, 1) / std::sqrt(5.0);
-  expectNear(n[0], both);  // A and B through the weld group {0, 3}
-  expectNear(n[3], both);
-  expectNear(n[1], both);  // on both triangles
-  expectNear(n[2], {0, 0, 1});
-  expectNear(n[4], {0, 1, 0});
+  test::expectNear(n[0], both);  // A and B through the weld group {0, 3}
+  test::expectNear(n[3], both);
+  test::expectNear(n[1], both);  // on both triangles
+  test::expectNear(n[2], {0, 0, 1});
+  test::expectNear(n[4], {0, 1, 0});
   EXPECT_EQ(n[5], Vec3(0.0));  // no triangle: no normal
 }
 
@@ -125,15 +121,15 @@ TEST(PosedGeometry, RotationOfIgnoresTranslationAndPerAxisScale) {
 }
 
 TEST(PosedGeometry, AnyPerpendicular) {
-  expectNear(anyPerpendicular({0, 0, 1}), {0, 1, 0});   // Z × X
-  expectNear(anyPerpendicular({0, 0, -3}), {0, -1, 0}); // not normalized input: still unit
-  expectNear(anyPerpendicular({1, 0, 0}), {0, 0, 1});   // near ±X: X × Y
+  test::expectNear(anyPerpendicular({0, 0, 1}), {0, 1, 0});   // Z × X
+  test::expectNear(anyPerpendicular({0, 0, -3}), {0, -1, 0}); // not normalized input: still unit
+  test::expectNear(anyPerpendicular({1, 0, 0}), {0, 0, 1});   // near ±X: X × Y
   const Vec3 a = glm::normalize(Vec3(0.3, -0.5, 0.8)), p = anyPerpendicular(a);
   EXPECT_NEAR(glm::dot(a, p), 0.0, 1e-15);
   EXPECT_NEAR(glm::length(p), 1.0, 1e-15);
   // swingBetween's half turn uses it: Z onto −Z about Y.
-  expectNear(swingBetween({0, 0, 1}, {0, 0, -1}) * Vec3(0, 0, 1), {0, 0, -1});
-  expectNear(swingBetween({0, 0, 1}, {0, 0, -1}) * Vec3(0, 1, 0), {0, 1, 0});
+  test::expectNear(swingBetween({0, 0, 1}, {0, 0, -1}) * Vec3(0, 0, 1), {0, 0, -1});
+  test::expectNear(swingBetween({0, 0, 1}, {0, 0, -1}) * Vec3(0, 1, 0), {0, 1, 0});
 }
 
 TEST(PosedGeometry, ProjectOntoAxesKeepsOnlyTheJointsDegreesOfFreedom) {
@@ -202,7 +198,7 @@ TEST(DetectSamples, HandMovedIntoTheTorsoCollidesWithItOnly) {
     observed.push_back(i);
     EXPECT_EQ(pose.nodeCount(), s.nodeCount());
     ASSERT_EQ(world.size(), static_cast<size_t>(s.nodeCount()));
-    if (i == 1) expectNear(Vec3(world[static_cast<size_t>(hand)][3]), {0, 1.31, 0}, 1e-12);
+    if (i == 1) test::expectNear(Vec3(world[static_cast<size_t>(hand)][3]), {0, 1.31, 0}, 1e-12);
   });
   EXPECT_EQ(d.fault, "");
   EXPECT_EQ(observed, (std::vector<size_t>{0, 1}));

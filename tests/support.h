@@ -26,6 +26,13 @@ inline fs::path sourceDir() { return UNTANGLE_SOURCE_DIR; }
 inline fs::path sharedDir() { return UNTANGLE_SHARED_DIR; }
 inline fs::path cliPath() { return UNTANGLE_CLI; }
 
+/// Each coordinate of `a` within `tol` of `b`'s.
+inline void expectNear(const Vec3& a, const Vec3& b, double tol = 1e-12) {
+  EXPECT_NEAR(a.x, b.x, tol);
+  EXPECT_NEAR(a.y, b.y, tol);
+  EXPECT_NEAR(a.z, b.z, tol);
+}
+
 /// Skips the test (with the reason) when ../shared is not beside the checkout.
 #define UNTANGLE_REQUIRE_SHARED()                                                          \
   do {                                                                                     \
