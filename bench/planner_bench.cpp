@@ -31,9 +31,7 @@ void solve(benchmark::State& state, Case c, const std::string& backendName) {
     result = plan(*c.character, c.clip, *backend, options);
     benchmark::DoNotOptimize(result.subkeyTimes.data());
   }
-  long long after = 0, before = 0;
-  for (const auto& s : result.after) after += static_cast<long long>(s.size());
-  for (const auto& s : result.before) before += static_cast<long long>(s.size());
+  const long long before = collisionCount(result.before), after = collisionCount(result.after);
   state.counters["triangles"] = c.character->triangleCount();
   state.counters["collisions_before"] = static_cast<double>(before);
   state.counters["collisions_after"] = static_cast<double>(after);

@@ -27,9 +27,7 @@ void repairClip(benchmark::State& state, std::shared_ptr<Model> m, size_t clip) 
     result = repair(m->asset.character, m->asset.animations[clip], *backend, RepairOptions{});
     benchmark::DoNotOptimize(result.clip.tracks.data());
   }
-  long long before = 0, after = 0;
-  for (const auto& s : result.before) before += static_cast<long long>(s.size());
-  for (const auto& s : result.after) after += static_cast<long long>(s.size());
+  const long long before = collisionCount(result.before), after = collisionCount(result.after);
   state.counters["samples"] = static_cast<double>(result.times.size());
   state.counters["collisions_before"] = static_cast<double>(before);
   state.counters["collisions_after"] = static_cast<double>(after);

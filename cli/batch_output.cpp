@@ -11,13 +11,7 @@ io::Status BatchOutputs::check(std::span<const BatchInput> loaded) const {
   if (!report.empty()) written.push_back(report);
   std::vector<fs::path> inputs = reserved;
   for (auto& f : inputFiles(loaded)) inputs.push_back(std::move(f));
-  for (size_t i = 0; i < written.size(); ++i) {
-    std::vector<fs::path> others = inputs;
-    for (size_t k = 0; k < written.size(); ++k)
-      if (k != i) others.push_back(written[k]);
-    if (auto s = io::checkOutputPath(written[i], others); !s) return s;
-  }
-  return io::Ok{};
+  return io::checkOutputPaths(written, inputs);
 }
 
 io::Result<BatchOutputs> planOutputs(std::span<const std::string> inputs, const std::string& output, const std::string& report,

@@ -23,11 +23,7 @@ int run(const std::string& out, const std::string& docs) {
   for (const HumanoidScenario& s : humanoidScenarios())
     for (const char* ext : {".glb", ".json", ".png"}) outputs.push_back(std::filesystem::path(out) / (s.name + ext));
   if (!docs.empty()) outputs.push_back(std::filesystem::path(docs) / "lotus-sheet.png");
-  for (size_t i = 0; i < outputs.size(); ++i) {
-    std::vector<std::filesystem::path> others = outputs;
-    others.erase(others.begin() + static_cast<std::ptrdiff_t>(i));
-    if (auto s = io::checkOutputPath(outputs[i], others); !s) return fail(s.error());
-  }
+  if (auto s = io::checkOutputPaths(outputs); !s) return fail(s.error());
   const Character humanoid = makeHumanoid(34);
   std::vector<Clip> clips;
   for (const HumanoidScenario& s : humanoidScenarios()) clips.push_back(scenarioClip(humanoid, s));

@@ -25,12 +25,6 @@ struct RepairArgs {
   BatchArgs batch;
 };
 
-long long count(const std::vector<std::vector<LimbPair>>& perSample) {
-  long long n = 0;
-  for (const auto& s : perSample) n += static_cast<long long>(s.size());
-  return n;
-}
-
 int run(const RepairArgs& args) {
   const std::vector<std::string> extra = {args.collision.policy};
   auto outputs = planOutputs(args.inputs, args.output, args.report, extra);
@@ -61,8 +55,8 @@ int run(const RepairArgs& args) {
     if (!result.fault.empty()) return errorResult(input.path + ": animations[" + std::to_string(job.animation) + "]: " + result.fault);
     BatchResult r;
     r.samples = static_cast<long long>(result.times.size());
-    r.before = count(result.before);
-    r.after = count(result.after);
+    r.before = collisionCount(result.before);
+    r.after = collisionCount(result.after);
     r.changes = static_cast<long long>(result.windows.size());
     r.result = result.collisionFree() ? "free" : "collisions remain";
     r.exitCode = result.collisionFree() ? kOk : kProblem;

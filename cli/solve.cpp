@@ -19,12 +19,6 @@
 namespace untangle::cli {
 namespace {
 
-long long countCollisions(const std::vector<std::vector<LimbPair>>& perSample) {
-  long long n = 0;
-  for (const auto& s : perSample) n += static_cast<long long>(s.size());
-  return n;
-}
-
 // The paths solve writes (OUT, and the report and the sheet when asked).
 std::vector<std::filesystem::path> outputPaths(const SolveArgs& args) {
   std::vector<std::filesystem::path> paths = {args.output};
@@ -55,12 +49,12 @@ void warnIfOutsideUris(const io::Asset& asset, const std::filesystem::path& out)
 void printSummary(const SolveArgs& args, const PlanResult& result, std::string_view backend, double totalMs, double planMs) {
   std::cout << args.input << ": " << result.times.size() << " samples (" << args.fps << " fps x " << args.substeps << "), backend "
             << backend << "\n";
-  std::cout << "  collisions before: " << countCollisions(result.before) << "\n";
+  std::cout << "  collisions before: " << collisionCount(result.before) << "\n";
   std::cout << "  sub-keyframes: " << result.subkeyTimes.size();
   const double t0 = result.times.front();
   for (size_t i = 0; i < result.subkeyTimes.size(); ++i)
     std::cout << (i ? ", " : " at ") << "frame " << std::lround((result.subkeyTimes[i] - t0) * args.fps) << " (t=" << result.subkeyTimes[i] << ")";
-  std::cout << "\n  collisions after: " << countCollisions(result.after) << "\n";
+  std::cout << "\n  collisions after: " << collisionCount(result.after) << "\n";
   if (!result.collisionFree()) {
     std::set<double> frames;
     for (size_t s = 0; s < result.after.size(); ++s)
@@ -104,13 +98,7 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   else if (io::sameFile(args.output, asset.path)) return fail(args.output + ": is the input file; choose another output or pass --in-place");
   if (!args.limits.empty()) reserved.emplace_back(args.limits);
   for (auto& f : givenFiles(args.collision)) reserved.push_back(std::move(f));
-  const std::vector<std::filesystem::path> outputs = outputPaths(args);
-  for (size_t i = 0; i < outputs.size(); ++i) {
-    std::vector<std::filesystem::path> others = reserved;
-    for (size_t k = 0; k < outputs.size(); ++k)
-      if (k != i) others.push_back(outputs[k]);
-    if (auto s = io::checkOutputPath(outputs[i], others); !s) return fail(s.error());
-  }
+  if (auto s = io::checkOutputPaths(outputPaths(args), reserved); !s) return fail(s.error());
   const Character& c = asset.character;
   auto setup = makeSetup(args.input, c, args.collision);
   if (!setup) return kBadInput;
@@ -149,7 +137,7 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
     files.push_back(std::move(*png));
   }
   if (auto s = io::writeFiles(files, reserved); !s) return fail(s.error());
-  if (summary) *summary = {countCollisions(result.before), countCollisions(result.after), result.subkeyTimes.size(), planMs};
+  if (summary) *summary = {collisionCount(result.before), collisionCount(result.after), result.subkeyTimes.size(), planMs};
   if (!args.quiet) printSummary(args, result, backend->name(), totalMs, planMs);
   std::cout.flush();
   warnIfOutsideUris(asset, args.output);
@@ -192,8 +180,8 @@ int solveBatch(const SolveArgs& args) {
     if (!result.fault.empty()) return errorResult(input.path + ": animations[" + std::to_string(job.animation) + "]: " + result.fault);
     BatchResult r;
     r.samples = static_cast<long long>(result.times.size());
-    r.before = countCollisions(result.before);
-    r.after = countCollisions(result.after);
+    r.before = collisionCount(result.before);
+    r.after = collisionCount(result.after);
     r.changes = static_cast<long long>(result.subkeyTimes.size());
     r.result = result.collisionFree() ? "free" : "collisions remain";
     r.exitCode = result.collisionFree() ? kOk : kProblem;

@@ -15,12 +15,6 @@
 namespace untangle {
 namespace {
 
-long long collisions(const std::vector<std::vector<LimbPair>>& perSample) {
-  long long n = 0;
-  for (const auto& s : perSample) n += static_cast<long long>(s.size());
-  return n;
-}
-
 // Keys of `after` outside every window are those of `before`, bit for bit, and none was added there.
 void expectKeysOutsideWindowsKept(const Clip& before, const RepairResult& r) {
   for (const Track& after : r.clip.tracks) {
@@ -56,7 +50,7 @@ void repairModel(const char* file, const std::vector<int>& freeAfter) {
     SCOPED_TRACE(std::string(file) + " animation " + std::to_string(k) + " '" + clip.name + "'");
     const RepairResult r = repair(c, clip, *mesh, RepairOptions{});
     ASSERT_EQ(r.fault, "");
-    const long long before = collisions(r.before), after = collisions(r.after);
+    const long long before = collisionCount(r.before), after = collisionCount(r.after);
     const bool expectFree = std::find(freeAfter.begin(), freeAfter.end(), static_cast<int>(k)) != freeAfter.end();
     const MotionFigures f0 = motionFigures(c.skeleton, clip, 30, 4), f1 = motionFigures(c.skeleton, r.clip, 30, 4, &clip);
     std::printf("%s %zu '%s': %lld -> %lld collisions, %zu windows, deviation max %.1f mean %.2f deg, peak accel %.0f -> %.0f\n", file, k,
@@ -67,7 +61,7 @@ void repairModel(const char* file, const std::vector<int>& freeAfter) {
     }
     if (expectFree) {
       EXPECT_EQ(after, 0);
-      EXPECT_EQ(collisions(detectSamples(c, &r.clip, r.times, *reference).perSample), 0) << "the reference backend disagrees";
+      EXPECT_EQ(collisionCount(detectSamples(c, &r.clip, r.times, *reference).perSample), 0) << "the reference backend disagrees";
       EXPECT_LE(f1.deviationMeanDeg, 2.0);
       EXPECT_LE(f1.deviationMaxDeg, 20.0 + 0.5);  // 20° at the corrected frame, float-rounded keys
     } else {

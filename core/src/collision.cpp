@@ -21,4 +21,10 @@ std::vector<IntersectionPeriod> intersectionPeriods(std::span<const std::vector<
   return periods;
 }
 
+long long collisionCount(std::span<const std::vector<LimbPair>> perSample) {
+  long long n = 0;
+  for (const auto& s : perSample) n += static_cast<long long>(s.size());
+  return n;
+}
+
 }  // namespace untangle

@@ -181,13 +181,20 @@ Status checkOutputPath(const fs::path& out, std::span<const fs::path> reserved) 
   return Ok{};
 }
 
-Status writeFiles(std::span<const OutputFile> files, std::span<const fs::path> reserved) {
-  for (size_t i = 0; i < files.size(); ++i) {
+Status checkOutputPaths(std::span<const fs::path> outputs, std::span<const fs::path> reserved) {
+  for (size_t i = 0; i < outputs.size(); ++i) {
     std::vector<fs::path> others(reserved.begin(), reserved.end());
-    for (size_t k = 0; k < files.size(); ++k)
-      if (k != i) others.push_back(files[k].path);
-    if (auto s = checkOutputPath(files[i].path, others); !s) return s;
+    for (size_t k = 0; k < outputs.size(); ++k)
+      if (k != i) others.push_back(outputs[k]);
+    if (auto s = checkOutputPath(outputs[i], others); !s) return s;
   }
+  return Ok{};
+}
+
+Status writeFiles(std::span<const OutputFile> files, std::span<const fs::path> reserved) {
+  std::vector<fs::path> paths;
+  for (const OutputFile& f : files) paths.push_back(f.path);
+  if (auto s = checkOutputPaths(paths, reserved); !s) return s;
   installSignalCleanup();
   std::vector<TempFile> temps(files.size());
   for (size_t i = 0; i < files.size(); ++i) {

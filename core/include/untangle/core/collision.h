@@ -41,6 +41,9 @@ struct IntersectionPeriod {
 /// by pair, then by first sample.
 std::vector<IntersectionPeriod> intersectionPeriods(std::span<const std::vector<LimbPair>> perSample);
 
+/// Collisions in all: (sample, limb pair) count, the N of `samples=S colliding_samples=C collisions=N`.
+long long collisionCount(std::span<const std::vector<LimbPair>> perSample);
+
 class CollisionBackend {
  public:
   virtual ~CollisionBackend() = default;

@@ -33,6 +33,10 @@ bool sameFile(const std::filesystem::path& a, const std::filesystem::path& b);
 /// files they reference, its other outputs; compared as files, so links and hard links count).
 Status checkOutputPath(const std::filesystem::path& out, std::span<const std::filesystem::path> reserved = {});
 
+/// checkOutputPath for each of `outputs` against `reserved` and against the other outputs: the
+/// check a run that writes several files makes before any work.
+Status checkOutputPaths(std::span<const std::filesystem::path> outputs, std::span<const std::filesystem::path> reserved = {});
+
 /// Writes every file of `files` (all or none), after checking each path against `reserved` and
 /// against the other files.
 Status writeFiles(std::span<const OutputFile> files, std::span<const std::filesystem::path> reserved = {});
