@@ -54,7 +54,7 @@ int run(const CheckArgs& args) {
   if (!detection.fault.empty()) return fail(args.file + ": " + (clip ? "animations[" + std::to_string(animation) + "]: " : "") + detection.fault);
 
   // A pair reads "A x B" with the names in alphabetical order (as the scenarios' checker prints them).
-  const std::vector<std::string> names = limbNames(c);
+  const std::vector<std::string> names = c.limbNames();
   auto pairName = [&](const LimbPair& p) {
     const std::string &a = names[static_cast<size_t>(p.a)], &b = names[static_cast<size_t>(p.b)];
     return a <= b ? a + " x " + b : b + " x " + a;

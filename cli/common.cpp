@@ -75,18 +75,11 @@ std::vector<std::filesystem::path> withGivenFiles(std::vector<std::filesystem::p
   return files;
 }
 
-std::vector<std::string> limbNames(const Character& character) {
-  const LimbTree tree = character.limbTree();
-  std::vector<std::string> names(static_cast<size_t>(character.skeleton.nodeCount()));
-  for (int limb : tree.limbs()) names[static_cast<size_t>(limb)] = character.limbName(limb);
-  return names;
-}
-
 std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const Character& character, const CollisionArgs& args) {
   CollisionOptions options;
   options.skin = args.skin;
   options.skinRel = args.skinRel;
-  const std::vector<std::string> names = limbNames(character);
+  const std::vector<std::string> names = character.limbNames();
   auto find = [&](const std::string& name) {
     for (size_t i = 0; i < names.size(); ++i)
       if (!names[i].empty() && names[i] == name) return static_cast<int>(i);

@@ -48,8 +48,6 @@ std::vector<std::filesystem::path> withGivenFiles(std::vector<std::filesystem::p
 /// The collision setup for `character` with the user's options; null after printing an error.
 std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const Character& character, const CollisionArgs& args);
 
-/// Limb names per node (docs/COLLISION_POLICY.md rule 4), "" for nodes that are not limbs.
-std::vector<std::string> limbNames(const Character& character);
 
 /// The most samples one run checks: 2,000,000 (over 4 hours at 30 fps × 4 substeps), so that a
 /// huge key time or frame rate is refused before the sample list is allocated.

@@ -105,7 +105,7 @@ int run(const std::string& file, const std::string& animation, const InputArgs& 
   const Skeleton& s = c.skeleton;
   const LimbTree tree = c.limbTree();
   const std::vector<int> triangles = c.trianglesPerNode();
-  std::vector<std::string> names = limbNames(c);
+  std::vector<std::string> names = c.limbNames();
   for (int i = 0; i < s.nodeCount(); ++i)
     if (names[static_cast<size_t>(i)].empty())
       names[static_cast<size_t>(i)] = s.node(i).name.empty() ? "#" + std::to_string(c.sourceIndex[static_cast<size_t>(i)]) : s.node(i).name;

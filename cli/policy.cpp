@@ -19,7 +19,7 @@ namespace untangle::cli {
 io::Result<std::vector<PolicyPair>> loadPolicy(const std::string& path, const std::string& file, const Character& character) {
   auto policy = io::readPolicyFile(path);
   if (!policy) return policy.error();
-  const std::vector<std::string> names = limbNames(character);
+  const std::vector<std::string> names = character.limbNames();
   std::unordered_map<std::string, int> byName;
   for (size_t i = 0; i < names.size(); ++i)
     if (!names[i].empty()) byName.emplace(names[i], static_cast<int>(i));
@@ -108,7 +108,7 @@ int run(PolicyArgs& args) {
   const LearnedPolicy policy = learnPolicy(setup, asset.animations, args.options);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
-  const std::vector<std::string> names = limbNames(c);
+  const std::vector<std::string> names = c.limbNames();
   auto pairName = [&](const LimbPair& p) {
     const std::string &a = names[static_cast<size_t>(p.a)], &b = names[static_cast<size_t>(p.b)];
     return a <= b ? a + " x " + b : b + " x " + a;

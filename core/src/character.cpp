@@ -42,6 +42,13 @@ int Character::triangleCount() const {
   return n;
 }
 
+std::vector<std::string> Character::limbNames() const {
+  std::vector<std::string> names(static_cast<size_t>(skeleton.nodeCount()));
+  const LimbTree tree = limbTree();  // kept: limbs() views into it
+  for (int limb : tree.limbs()) names[static_cast<size_t>(limb)] = limbName(limb);
+  return names;
+}
+
 std::string Character::limbName(int node) const {
   const int index = sourceIndex.empty() ? node : sourceIndex[static_cast<size_t>(node)];
   const std::string& nodeName = skeleton.node(node).name;

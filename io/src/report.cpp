@@ -12,13 +12,6 @@ using json = nlohmann::ordered_json;
 
 std::string text(const json& j) { return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n"; }
 
-// Limb names per node, "" for nodes that are not limbs.
-std::vector<std::string> limbNames(const Character& c, const LimbTree& tree) {
-  std::vector<std::string> names(static_cast<size_t>(c.skeleton.nodeCount()));
-  for (int limb : tree.limbs()) names[static_cast<size_t>(limb)] = c.limbName(limb);
-  return names;
-}
-
 // A pair's names in alphabetical order (as the scenarios' checker prints them).
 json pairJson(const std::vector<std::string>& names, const LimbPair& p) {
   const std::string& a = names[static_cast<size_t>(p.a)];
@@ -28,7 +21,7 @@ json pairJson(const std::vector<std::string>& names, const LimbPair& p) {
 
 json collisionsJson(const Character& c, std::span<const double> times, std::span<const std::vector<LimbPair>> perSample, int substeps) {
   const LimbTree tree = c.limbTree();
-  const std::vector<std::string> names = limbNames(c, tree);
+  const std::vector<std::string> names = c.limbNames();
   long long collisions = 0, colliding = 0;
   json samples = json::array();
   for (size_t s = 0; s < perSample.size(); ++s) {
@@ -59,7 +52,7 @@ json detectionJson(const DetectionInfo& d) {
 
 json correctionJson(const Character& c, const Correction& k) {
   const LimbTree tree = c.limbTree();
-  const std::vector<std::string> names = limbNames(c, tree);
+  const std::vector<std::string> names = c.limbNames();
   json fixed = json::array(), changed = json::array();
   for (int f : k.fixedLimbs) fixed.push_back(names[static_cast<size_t>(f)]);
   for (int j : k.changedJoints) changed.push_back(c.skeleton.node(j).name);
@@ -114,8 +107,7 @@ std::string solveReport(const Character& c, const Clip& plain, const PlanResult&
 
 std::string repairReport(const Character& c, const Clip& original, const RepairResult& r, const MotionFigures& before,
                          const MotionFigures& after, const RepairReportInfo& info) {
-  const LimbTree tree = c.limbTree();
-  const std::vector<std::string> names = limbNames(c, tree);
+  const std::vector<std::string> names = c.limbNames();
   json options = {{"animation", original.name}};
   options.update(detectionJson(info.detection));
   json windows = json::array();

@@ -57,6 +57,8 @@ struct Character {
   /// unnamed node, `name#index` when two limbs share a name. `index` is the node's index in the
   /// source file when known (`sourceIndex`), else its skeleton index.
   std::string limbName(int node) const;
+  /// limbName of every limb, indexed by node; "" for nodes that are not limbs.
+  std::vector<std::string> limbNames() const;
   std::vector<int> sourceIndex;  ///< skeleton node → index in the source file (may be empty)
 };
 
