@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libstb-dev libcli11-dev
   libtbb-dev
+  python3-numpy  # tests: ../shared/tools/motion_quality.py cross-checks core/motion_quality.h
 )
 # Benchmark peers: installed when asked (UNTANGLE_WITH_PEERS=1), used only by bench/.
 if [[ "${UNTANGLE_WITH_PEERS:-0}" == 1 ]]; then

@@ -25,11 +25,13 @@ std::string lastError() { return std::strerror(errno); }
 constexpr size_t kPendingSlots = 64;
 constexpr size_t kPathBytes = 4096;
 std::array<std::array<char, kPathBytes>, kPendingSlots> gPending{};
-std::array<std::atomic<bool>, kPendingSlots> gPendingUsed{};
+// A slot is free, taken (its name being filled in: the handler skips it) or armed.
+enum SlotState : int { kFree, kTaken, kArmed };
+std::array<std::atomic<int>, kPendingSlots> gPendingState{};
 
 extern "C" void removePendingAndExit(int signal) {
   for (size_t i = 0; i < kPendingSlots; ++i)
-    if (gPendingUsed[i].load()) ::unlink(gPending[i].data());
+    if (gPendingState[i].load() == kArmed) ::unlink(gPending[i].data());
   std::signal(signal, SIG_DFL);  // then die of the signal as the process would have
   std::raise(signal);
 }
@@ -65,20 +67,24 @@ class TempFile {
     std::string name = path_.string();
     if (name.size() >= kPathBytes) return Error{target.string() + ": cannot write: the path is too long"};
     for (size_t i = 0; i < kPendingSlots && slot_ < 0; ++i) {
-      bool expected = false;
-      if (gPendingUsed[i].load() || !gPendingUsed[i].compare_exchange_strong(expected, true)) continue;
+      int expected = kFree;
+      if (!gPendingState[i].compare_exchange_strong(expected, kTaken)) continue;
       slot_ = static_cast<int>(i);
     }
-    fd_ = ::mkstemp(name.data());  // O_CREAT | O_EXCL, mode 0600: never an existing file or link
+    // mkstemp fills in the name in place, so it runs on the handler's own copy: from the moment the
+    // file exists the handler unlinks the right name (a signal between creation and a later copy
+    // left the file behind). Without a free slot the name is not registered.
+    char* registered = slot_ >= 0 ? gPending[static_cast<size_t>(slot_)].data() : name.data();
+    if (slot_ >= 0) {
+      std::memcpy(registered, name.c_str(), name.size() + 1);
+      gPendingState[static_cast<size_t>(slot_)].store(kArmed);
+    }
+    fd_ = ::mkstemp(registered);  // O_CREAT | O_EXCL, mode 0600: never an existing file or link
     if (fd_ < 0) {
       releaseSlot();
       return Error{target.string() + ": cannot write: " + lastError()};
     }
-    path_ = name;
-    if (slot_ >= 0) {
-      std::memcpy(gPending[static_cast<size_t>(slot_)].data(), name.c_str(), name.size() + 1);
-      gPendingUsed[static_cast<size_t>(slot_)].store(true);
-    }
+    path_ = std::string(registered);
     return Ok{};
   }
 
@@ -128,7 +134,7 @@ class TempFile {
     return static_cast<mode_t>(mask);
   }
   void releaseSlot() {
-    if (slot_ >= 0) gPendingUsed[static_cast<size_t>(slot_)].store(false);
+    if (slot_ >= 0) gPendingState[static_cast<size_t>(slot_)].store(kFree);
     slot_ = -1;
   }
   void discard() {
