@@ -97,12 +97,13 @@ class Planner {
       if (LimbTree::positionInMember(members[m], limb) >= 0) return static_cast<int>(m);
     return -1;
   }
+  bool oneMember(const LimbPair& pair) const { return s_.isAncestorOrSelf(pair.a, pair.b) || s_.isAncestorOrSelf(pair.b, pair.a); }
   static int sharedPrefix(const std::vector<int>& a, const std::vector<int>& b) {
     int n = 0;
     while (static_cast<size_t>(n) < std::min(a.size(), b.size()) && a[static_cast<size_t>(n)] == b[static_cast<size_t>(n)]) ++n;
     return n - 1;  // position of the last shared limb (−1: none)
   }
-  Choice choose(const LimbPair& pair, const std::vector<LimbPair>& now);
+  Choice choose(const LimbPair& pair, const std::vector<LimbPair>& now, int otherThan = -1);
   bool move(const std::vector<int>& member, int fixed, int start);
   bool aroundIsFree(const std::vector<int>& member);
   std::vector<Quat> candidates(const std::vector<int>& member, int position);
@@ -123,6 +124,7 @@ class Planner {
   std::vector<Mat4> world_;
   std::vector<Mat4> before_, after_;  // world transforms at the frames before and after the corrected one
   int tried_ = 0;
+  int budget_ = 0;  // tried_ may reach this in the current member's search
   int depth_ = 0;
   double frameTime_ = 0.0;
   int frameSample_ = 0;
@@ -130,8 +132,9 @@ class Planner {
 };
 
 // Section 4.1: the member to move, its starting limb and its fixed limbs, other collisions of
-// the same member at that frame merged in.
-Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair>& now) {
+// the same member at that frame merged in. With `otherThan` (a member index), the pair's other
+// member: beyond the paper, tried when the one that moved most cannot clear the pair alone.
+Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair>& now, int otherThan) {
   const auto members = tree_.members();
   Choice choice;
   auto startAndFixed = [&](const std::vector<int>& member, const LimbPair& p, int& start, int& fixed) {
@@ -147,8 +150,7 @@ Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair
     fixed = sharedPrefix(member, members[static_cast<size_t>(memberContaining(other))]);
     return start > fixed;
   };
-  const bool oneMember = s_.isAncestorOrSelf(pair.a, pair.b) || s_.isAncestorOrSelf(pair.b, pair.a);
-  if (oneMember) {
+  if (oneMember(pair)) {
     choice.member = memberContaining(s_.isAncestorOrSelf(pair.a, pair.b) ? pair.b : pair.a);
   } else {
     // Two members: the one whose end points moved most between the frames around t moves.
@@ -161,7 +163,7 @@ Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair
         sum += glm::length(endPoint(member, i, after_) - endPoint(member, i, before_));
       return sum;
     };
-    choice.member = motion(ma) >= motion(mb) ? ma : mb;
+    choice.member = otherThan >= 0 ? (otherThan == ma ? mb : ma) : motion(ma) >= motion(mb) ? ma : mb;
   }
   const auto& member = members[static_cast<size_t>(choice.member)];
   startAndFixed(member, pair, choice.start, choice.fixed);
@@ -216,6 +218,17 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
       samples.push_back({glm::length(q - e), q});
     }
   }
+  // Beyond the paper: rings around E itself, for corrections that must stay small (repair), where
+  // the planes between E0 and E1 of a baked clip's neighbouring frames hold few positions near E.
+  const Vec3 along = (e - b) / radius, across = anyPerpendicular(along), third = glm::cross(along, across);
+  for (int ring = 1; ring <= o_.coneRings; ++ring) {
+    const double angle = std::min(o_.maxFreeTurn, kPi) * ring / o_.coneRings;
+    for (int k = 0; k < o_.pointsPerCircle; ++k) {
+      const double a = 2.0 * kPi * (k + 0.5 * (ring % 2)) / o_.pointsPerCircle;
+      const Vec3 q = b + radius * (std::cos(angle) * along + std::sin(angle) * (std::cos(a) * across + std::sin(a) * third));
+      samples.push_back({glm::length(q - e), q});
+    }
+  }
   std::stable_sort(samples.begin(), samples.end(), [](const Sample& x, const Sample& y) { return x.score < y.score; });
 
   const int parent = s_.parent(limb);
@@ -252,7 +265,7 @@ bool Planner::move(const std::vector<int>& member, int fixed, int start) {
   // Below a limb that just moved, only the nearest positions: a far one undoes what the parent did.
   if (depth_ > 0 && positions.size() > static_cast<size_t>(o_.childCandidates)) positions.resize(static_cast<size_t>(o_.childCandidates));
   for (const Quat& q : positions) {
-    if (++tried_ > o_.maxCandidates) break;
+    if (++tried_ > budget_) break;
     pose_.rotations = saved;
     pose_.rotations[static_cast<size_t>(limb)] = q;
     apply();
@@ -273,7 +286,7 @@ bool Planner::move(const std::vector<int>& member, int fixed, int start) {
   }
   pose_.rotations = saved;
   apply();
-  if (start - 1 <= fixed || tried_ > o_.maxCandidates) return false;
+  if (start - 1 <= fixed || tried_ > budget_) return false;
   return move(member, fixed, start - 1);
 }
 
@@ -366,7 +379,14 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
       correction.fixedLimbs.assign(member.begin(), member.begin() + choice.fixed + 1);
     }
     fallback_.reset();
-    if (!move(member, choice.fixed, choice.start)) {
+    budget_ = tried_ + o_.maxCandidates;
+    bool moved = move(member, choice.fixed, choice.start);
+    if (!moved && !fallback_ && !oneMember(pair)) {  // the pair's other member, from the same pose, with its own budget
+      const Choice other = choose(pair, colliding, choice.member);
+      budget_ = tried_ + o_.maxCandidates;
+      moved = move(members[static_cast<size_t>(other.member)], other.fixed, other.start);
+    }
+    if (!moved) {
       if (!fallback_ || betweenFrames) break;
       pose_.rotations = *fallback_;  // free at the frame, if not around it
     }

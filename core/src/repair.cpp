@@ -3,17 +3,33 @@
 #include <algorithm>
 #include <cmath>
 
+#include "untangle/core/collision.h"
 #include "untangle/core/detect.h"
 
 namespace untangle {
 namespace {
 
-// w(t) of the layer: 1 over [p0, p1], smoothstep down to 0 at `from` and `to`.
-double layerWeight(double t, double from, double p0, double p1, double to) {
-  auto smooth = [](double u) { return u <= 0.0 ? 0.0 : u >= 1.0 ? 1.0 : u * u * (3.0 - 2.0 * u); };
-  if (t < p0) return p0 > from ? smooth((t - from) / (p0 - from)) : 1.0;
-  if (t > p1) return to > p1 ? smooth((to - t) / (to - p1)) : 1.0;
-  return 1.0;
+double smoothstep(double u) { return u <= 0.0 ? 0.0 : u >= 1.0 ? 1.0 : u * u * (3.0 - 2.0 * u); }
+
+// w(t) of a layer: at each frame g of the period the weight it needs, eased out to 0 over `ease`
+// seconds on both sides — the smallest smooth envelope over what the period needs.
+struct LayerWeight {
+  std::vector<std::pair<double, double>> needed;  // (frame time, weight), in the period
+  double ease = 0.0;
+  double operator()(double t) const {
+    double w = 0.0;
+    for (const auto& [at, need] : needed) w = std::max(w, need * smoothstep(1.0 - std::abs(t - at) / ease));
+    return w;
+  }
+};
+
+// The pose of `clip` at `t` with the layer's turns at weight `weight`.
+void layeredPose(const Clip& clip, const Skeleton& s, double t, const std::vector<std::pair<int, Quat>>& deltas, double weight, Pose& pose) {
+  samplePose(clip, s, t, pose);
+  for (const auto& [node, delta] : deltas) {
+    Quat& q = pose.rotations[static_cast<size_t>(node)];
+    q = glm::normalize(glm::slerp(Quat(1, 0, 0, 0), delta, weight) * q);
+  }
 }
 
 // The rotation track of `node`, created (holding the rest rotation at the clip's ends) when the
@@ -37,7 +53,7 @@ Track& rotationTrack(Clip& clip, const Skeleton& s, int node, double start, doub
 // Step 3 of repair.h on one track: keys on every frame of [from, to] (added with the track's own
 // value where missing, so the curve outside the window is untouched), then every key inside the
 // window turned by slerp(1, Δ, w).
-void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double start, double fps) {
+void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, const LayerWeight& layerWeight, double start, double fps) {
   std::vector<double> frames;
   const double firstFrame = start + std::ceil((w.from - start) * fps - 1e-9) / fps;
   for (double t = firstFrame; t <= w.to + 1e-9; t = start + (std::round((t - start) * fps) + 1.0) / fps)
@@ -52,7 +68,7 @@ void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double s
   for (size_t k = 0; k < track.times.size(); ++k) {
     const double t = track.times[k];
     if (t < w.from - 1e-9 || t > w.to + 1e-9) continue;
-    const double weight = layerWeight(t, w.from, w.periodFrom, w.periodTo, w.to);
+    const double weight = layerWeight(t);
     if (weight <= 0.0) continue;
     const Quat turn = glm::slerp(Quat(1, 0, 0, 0), delta, weight);
     auto rotate = [&](std::vector<double>& v) {
@@ -65,6 +81,54 @@ void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double s
     rotate(track.inTangents);  // CUBICSPLINE: the tangents turn with their key (the layer's own rate of turn is left out)
     rotate(track.outTangents);
   }
+}
+
+// Step 3's weights: for each frame of the period (samples first..last), the smallest of
+// kLevels at which the layer frees the samples nearest that frame (1 when none does: the corrected
+// frame's own weight). A layer as strong as the worst frame needs over the whole period would turn
+// the joints further, for longer, than the collision asks for.
+LayerWeight neededWeights(const Character& c, const Clip& clip, std::span<const double> times, int first, int last,
+                          const std::vector<std::pair<int, Quat>>& deltas, double ease, CollisionBackend& backend, int substeps) {
+  constexpr double kLevels[] = {0.25, 0.5, 0.75, 1.0};
+  LayerWeight weight;
+  weight.ease = ease;
+  Pose pose;
+  std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
+  std::vector<LimbPair> pairs;
+  auto freeAt = [&](double t, double level) {
+    layeredPose(clip, c.skeleton, t, deltas, level, pose);
+    computeWorld(c.skeleton, pose, world);
+    if (!worldFault(c, world, t).empty()) return false;
+    backend.setPose(world, pose);
+    backend.collidingPairs(pairs);
+    return pairs.empty();
+  };
+  const int k = substeps, lastSample = static_cast<int>(times.size()) - 1;
+  for (int frame = (first + k / 2) / k * k; frame <= std::min(lastSample, (last + k / 2) / k * k); frame += k) {
+    double need = 1.0;
+    for (double level : kLevels) {
+      bool free = true;
+      for (int i = std::max(0, frame - k / 2); i <= std::min(lastSample, frame + (k - 1) / 2) && free; ++i) free = freeAt(times[static_cast<size_t>(i)], level);
+      if (free) {
+        need = level;
+        break;
+      }
+    }
+    weight.needed.push_back({times[static_cast<size_t>(frame)], need});
+  }
+  return weight;
+}
+
+// Per joint that differs, the turn Δ = b · a⁻¹ (in the parent's frame, the shorter way).
+std::vector<std::pair<int, Quat>> turnsBetween(const Pose& a, const Pose& b) {
+  std::vector<std::pair<int, Quat>> turns;
+  for (size_t node = 0; node < a.rotations.size(); ++node) {
+    if (angleBetween(a.rotations[node], b.rotations[node]) < 1e-9) continue;
+    Quat delta = glm::normalize(b.rotations[node] * glm::conjugate(a.rotations[node]));
+    if (delta.w < 0) delta = -delta;
+    turns.push_back({static_cast<int>(node), delta});
+  }
+  return turns;
 }
 
 }  // namespace
@@ -88,10 +152,14 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
   PlannerOptions planner = o.planner;
   planner.fps = o.fps;
   planner.substeps = o.substeps;
-  FrameCorrector corrector(c, backend, planner);
+  // Two searches: the paper's candidate planes first, then rings around the limb's own end point
+  // (PlannerOptions::coneRings), which hold the small turns a baked pose often needs.
+  FrameCorrector paper(c, backend, planner);
+  planner.coneRings = o.coneRings;
+  FrameCorrector fine(c, backend, planner);
   std::vector<std::pair<LimbPair, int>> givenUp;  // (pair, first sample) of periods without a free pose
   std::vector<std::vector<LimbPair>>& now = r.after;
-  for (int round = 0; round < o.maxCorrections; ++round) {
+  for (int round = 0; round < o.maxCorrections && r.fault.empty(); ++round) {
     // The longest period not given up (ties: the earliest), as the planner chooses (section 4.1).
     const auto periods = intersectionPeriods(now);
     const IntersectionPeriod* longest = nullptr;
@@ -101,7 +169,8 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
     }
     if (!longest) break;
     // Its centre frame (any frame: a baked clip has a key on each, they are ours to layer over);
-    // when no free pose is found there, the frames at a quarter and three quarters, then its ends.
+    // when no layer from there frees the window better, the frames at a quarter and three
+    // quarters, then its ends; each with the paper's search, then the fine one.
     const int k = o.substeps;
     auto frameNear = [&](int sample) { return std::min(static_cast<int>(r.times.size()) - 1, (sample + k / 2) / k * k); };
     const int first = longest->first, last = longest->last;
@@ -114,49 +183,63 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
     w.periodTo = r.times[static_cast<size_t>(last)];
     const double ease = std::max(o.minEase, o.easeFraction * (w.periodTo - w.periodFrom));
     // On frames, so that the window's ends are keys the layer leaves as they were (w = 0 there).
-    w.from = std::max(start, start + std::floor((w.periodFrom - ease - start) * o.fps + 1e-9) / o.fps);
-    w.to = std::min(end, start + std::ceil((w.periodTo + ease - start) * o.fps - 1e-9) / o.fps);
-    Pose corrected, current;
+    // The ease runs from the period's outer frames (neededWeights), which may lie half a frame outside it.
+    const double outerFrom = std::min(w.periodFrom, r.times[static_cast<size_t>(frameNear(first))]);
+    const double outerTo = std::max(w.periodTo, r.times[static_cast<size_t>(frameNear(last))]);
+    w.from = std::max(start, start + std::floor((outerFrom - ease - start) * o.fps + 1e-9) / o.fps);
+    w.to = std::min(end, start + std::ceil((outerTo + ease - start) * o.fps - 1e-9) / o.fps);
+    const auto from = std::lower_bound(r.times.begin(), r.times.end(), w.from - 1e-9);
+    const auto to = std::upper_bound(from, r.times.end(), w.to + 1e-9);
+    const size_t offset = static_cast<size_t>(from - r.times.begin());
+    const std::span<const std::vector<LimbPair>> was(now.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from));
     Correction correction;
-    bool found = false;
-    for (size_t i = 0; i < tries.size() && !found; ++i) {
-      w.frameTime = r.times[static_cast<size_t>(tries[i])];
-      correction = Correction{};
-      found = corrector.correct(r.clip, w.frameTime, w.pair, corrected, correction, &clip);
+    bool accepted = false;
+    for (FrameCorrector* corrector : {&paper, &fine}) {
+      for (size_t i = 0; i < tries.size() && !accepted && r.fault.empty(); ++i) {
+        RepairWindow layer = w;
+        layer.frameTime = r.times[static_cast<size_t>(tries[i])];
+        correction = Correction{};
+        Pose corrected, current;
+        const bool found = corrector->correct(r.clip, layer.frameTime, layer.pair, corrected, correction, &clip);
+        samplePose(r.clip, c.skeleton, layer.frameTime, current);
+        const auto deltas = found ? turnsBetween(current, corrected) : std::vector<std::pair<int, Quat>>{};
+        if (deltas.empty()) {
+          correction.reason = found ? "the free pose found is the clip's own pose (no joint changed)"
+                                    : "no collision-free position among the " + std::to_string(correction.candidatesTried) + " candidates tried";
+          continue;
+        }
+        Clip layered = r.clip;
+        const LayerWeight weight = neededWeights(c, r.clip, r.times, first, last, deltas, ease, backend, k);
+        double strongest = 0.0;
+        for (const auto& [at, need] : weight.needed) strongest = std::max(strongest, need);
+        for (const auto& [node, delta] : deltas) {
+          applyLayer(rotationTrack(layered, c.skeleton, node, start, end), delta, layer, weight, start, o.fps);
+          layer.joints.push_back(node);
+          layer.maxAngleDeg = std::max(layer.maxAngleDeg, strongest * degrees(angleBetween(Quat(1, 0, 0, 0), delta)));
+        }
+        // The layer changed the motion inside its window only: detect there again. A layer that
+        // frees its frame but collides as often in its window (the eased motion around the
+        // frame runs into something else) is not kept.
+        SampleDetection again = detectSamples(c, &layered, std::span<const double>(from, to), backend);
+        if (!again.fault.empty()) {
+          r.fault = again.fault;
+          break;
+        }
+        if (collisionCount(again.perSample) >= collisionCount(was)) {
+          correction.reason = "the layer over the window collides as often as the clip did";
+          continue;
+        }
+        for (size_t j = 0; j < again.perSample.size(); ++j) now[offset + j] = std::move(again.perSample[j]);
+        r.clip = std::move(layered);
+        r.windows.push_back(layer);
+        accepted = true;
+      }
     }
-    samplePose(r.clip, c.skeleton, w.frameTime, current);
-    std::vector<std::pair<int, Quat>> deltas;
-    for (int node = 0; found && node < c.skeleton.nodeCount(); ++node) {
-      const Quat a = current.rotations[static_cast<size_t>(node)], b = corrected.rotations[static_cast<size_t>(node)];
-      if (angleBetween(a, b) < 1e-9) continue;
-      Quat delta = glm::normalize(b * glm::conjugate(a));
-      if (delta.w < 0) delta = -delta;  // the shorter way
-      deltas.push_back({node, delta});
-    }
-    if (deltas.empty()) {
-      correction.reason = found ? "the free pose found is the clip's own pose (no joint changed)"
-                                : "no collision-free position among the " + std::to_string(correction.candidatesTried) + " candidates tried";
+    if (!accepted && r.fault.empty()) {
       correction.periodFrom = w.periodFrom;
       correction.periodTo = w.periodTo;
       r.failed.push_back(correction);
       givenUp.push_back({longest->pair, longest->first});
-      continue;
-    }
-    for (const auto& [node, delta] : deltas) {
-      applyLayer(rotationTrack(r.clip, c.skeleton, node, start, end), delta, w, start, o.fps);
-      w.joints.push_back(node);
-      w.maxAngleDeg = std::max(w.maxAngleDeg, degrees(angleBetween(Quat(1, 0, 0, 0), delta)));
-    }
-    r.windows.push_back(w);
-    // The layer changed the motion inside its window only: detect there again.
-    const auto from = std::lower_bound(r.times.begin(), r.times.end(), w.from - 1e-9);
-    const auto to = std::upper_bound(from, r.times.end(), w.to + 1e-9);
-    const size_t offset = static_cast<size_t>(from - r.times.begin());
-    SampleDetection again = detectSamples(c, &r.clip, std::span<const double>(from, to), backend);
-    for (size_t i = 0; i < again.perSample.size(); ++i) now[offset + i] = std::move(again.perSample[i]);
-    if (!again.fault.empty()) {
-      r.fault = again.fault;
-      break;
     }
   }
   return r;

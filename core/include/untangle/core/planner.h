@@ -23,8 +23,11 @@ struct PlannerOptions {
   int maxSubkeys = 32;   ///< stop after this many sub-keyframes
   int planes = 7;        ///< candidate planes between the previous and next end points (4.2)
   int pointsPerCircle = 24;
-  int maxCandidates = 20000;  ///< candidate positions tried per sub-keyframe before giving up
+  int maxCandidates = 20000;  ///< candidate positions tried per member searched before giving up
   int childCandidates = 16;   ///< nearest positions tried for a limb moved below another (Fig. 2's inner Move)
+  /// Rings of positions around the limb's own end point, out to maxFreeTurn, added to the
+  /// candidates of 4.2 (0: the paper's planes only). Repair uses them: its turns are small.
+  int coneRings = 0;
   /// Joints without limits (glTF files carry none) may turn at most this far (radians) from their
   /// plain interpolation at the corrected frame: the default that keeps solved poses believable
   /// when no --limits file is given. Limited joints obey their limits instead.

@@ -30,6 +30,9 @@ struct RepairOptions {
   int maxCorrections = 48;   ///< layers per clip before giving up
   double minEase = 0.2;      ///< seconds of easing on each side of a period, at least
   double easeFraction = 0.5; ///< and at least this fraction of the period's length
+  /// Rings of the second search of step 2 (PlannerOptions::coneRings), when no layer from the
+  /// paper's candidates frees the period.
+  int coneRings = 4;
   /// The search of step 2. Its maxFreeTurn bounds how far a joint without limits turns from the
   /// original clip at the corrected frame: 20° by default, so that repairs stay small; and the
   /// candidates tried per frame are fewer than the planner's (a small turn is found early or not
