@@ -177,6 +177,11 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
     std::vector<int> tries;
     for (int sample : {(first + last) / 2, first + (last - first) / 4, last - (last - first) / 4, first, last})
       if (std::find(tries.begin(), tries.end(), frameNear(sample)) == tries.end()) tries.push_back(frameNear(sample));
+    // Then the period's own samples between frames: a fast limb can pass through another between
+    // two free keys. A layer as strong on both keys around t turns the motion at t by exactly its
+    // Δ (slerp(Δa, Δb, u) = Δ slerp(a, b, u)), so a pose found at t holds there.
+    for (int sample : {(first + last) / 2, first, last})
+      if (std::find(tries.begin(), tries.end(), sample) == tries.end()) tries.push_back(sample);
     RepairWindow w;
     w.pair = longest->pair;
     w.periodFrom = r.times[static_cast<size_t>(first)];

@@ -28,7 +28,7 @@ struct RepairOptions {
   double fps = 30.0;     ///< the frame grid of added keys; detection at fps × substeps
   int substeps = 4;
   int maxCorrections = 48;   ///< layers per clip before giving up
-  double minEase = 0.2;      ///< seconds of easing on each side of a period, at least
+  double minEase = 0.15;      ///< seconds of easing on each side of a period, at least
   double easeFraction = 0.5; ///< and at least this fraction of the period's length
   /// Rings of the second search of step 2 (PlannerOptions::coneRings), when no layer from the
   /// paper's candidates frees the period.
