@@ -78,7 +78,7 @@ int run(const CheckArgs& args) {
     std::cout << "  " << pairName(p.pair) << ": " << timeText((*times)[static_cast<size_t>(p.first)]) << "-"
               << timeText((*times)[static_cast<size_t>(p.last)]) << " s (" << p.length() << " samples)\n";
   if (!args.output.empty()) {
-    const io::DetectionInfo info{std::string(backend->name()), args.fps, args.substeps, setup->skin(), args.collision.ignore};
+    const io::DetectionInfo info{std::string(backend->name()), args.fps, args.substeps, setup->skin(), args.collision.ignore, args.collision.policy};
     if (auto s = io::writeTextFile(args.output, io::checkReport(args.file, c, clip, info, *times, detection.perSample), inputs); !s)
       return fail(s.error());
   }
@@ -132,7 +132,7 @@ int runMany(const CheckArgs& args) {
     r.result = r.before > 0 ? "collides" : "free";
     r.exitCode = r.before > 0 ? kProblem : kOk;
     if (!args.output.empty()) {
-      const io::DetectionInfo info{args.collision.backend, args.fps, args.substeps, input.setup->skin(), args.collision.ignore};
+      const io::DetectionInfo info{args.collision.backend, args.fps, args.substeps, input.setup->skin(), args.collision.ignore, args.collision.policy};
       r.report = io::checkReport(input.path, c, clip, info, *times, perSample);
     }
     return r;

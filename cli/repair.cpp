@@ -65,7 +65,7 @@ int run(const RepairArgs& args) {
       const MotionFigures after = motionFigures(c.skeleton, result.clip, args.fps, args.substeps, &clip);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
       const io::RepairReportInfo info{input.path, outputs->perInput[job.file].string(),
-                                      {std::string(backend.name()), args.fps, args.substeps, input.setup->skin(), args.collision.ignore}, ms};
+                                      {std::string(backend.name()), args.fps, args.substeps, input.setup->skin(), args.collision.ignore, args.collision.policy}, ms};
       r.report = io::repairReport(c, clip, result, before, after, info);
     }
     if (!result.windows.empty()) r.changed = std::move(result.clip);

@@ -122,7 +122,7 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   const double totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
   if (!args.report.empty()) {
     io::SolveReportInfo info{args.input, args.output, args.interpolation, args.limits,
-                             {std::string(backend->name()), args.fps, args.substeps, setup->skin(), args.collision.ignore},
+                             {std::string(backend->name()), args.fps, args.substeps, setup->skin(), args.collision.ignore, args.collision.policy},
                              args.maxSubkeys, degrees(options.maxFreeTurn), planMs, totalMs};
     const std::string report = io::solveReport(c, clip, result, deviation(c, clip, result.clip, result.times), info);
     files.push_back({args.report, {report.begin(), report.end()}});
@@ -188,7 +188,7 @@ int solveBatch(const SolveArgs& args) {
     if (!args.report.empty()) {
       const double totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
       io::SolveReportInfo info{input.path, outputs->perInput[job.file].string(), args.interpolation, args.limits,
-                               {std::string(backend.name()), args.fps, args.substeps, input.setup->skin(), args.collision.ignore},
+                               {std::string(backend.name()), args.fps, args.substeps, input.setup->skin(), args.collision.ignore, args.collision.policy},
                                args.maxSubkeys, degrees(options.maxFreeTurn), planMs, totalMs};
       r.report = io::solveReport(c, clip, result, deviation(c, clip, result.clip, result.times), info);
     }

@@ -34,8 +34,10 @@ void expectKeysOutsideWindowsKept(const Clip& before, const RepairResult& r) {
   }
 }
 
-// `freeAfter`: the clips (by index) that end free; every other colliding clip must improve.
-void repairModel(const char* file, const std::vector<int>& freeAfter) {
+// `freeAfter`: the clips (by index) that end free within issue 13's targets (mean deviation <= 2°,
+// max <= 20°); `freeOverMean`: free and within 20°, but above the 2° mean; every other colliding
+// clip must improve.
+void repairModel(const char* file, const std::vector<int>& freeAfter, const std::vector<int>& freeOverMean = {}) {
   auto asset = io::load(test::sharedDir() / "models" / file);
   ASSERT_TRUE(asset.ok()) << asset.error().message;
   const Character& c = asset->character;
@@ -51,7 +53,8 @@ void repairModel(const char* file, const std::vector<int>& freeAfter) {
     const RepairResult r = repair(c, clip, *mesh, RepairOptions{});
     ASSERT_EQ(r.fault, "");
     const long long before = collisionCount(r.before), after = collisionCount(r.after);
-    const bool expectFree = std::find(freeAfter.begin(), freeAfter.end(), static_cast<int>(k)) != freeAfter.end();
+    auto listed = [&](const std::vector<int>& clips) { return std::find(clips.begin(), clips.end(), static_cast<int>(k)) != clips.end(); };
+    const bool expectFree = listed(freeAfter) || listed(freeOverMean);
     const MotionFigures f0 = motionFigures(c.skeleton, clip, 30, 4), f1 = motionFigures(c.skeleton, r.clip, 30, 4, &clip);
     std::printf("%s %zu '%s': %lld -> %lld collisions, %zu windows, deviation max %.1f mean %.2f deg, peak accel %.0f -> %.0f\n", file, k,
                 clip.name.c_str(), before, after, r.windows.size(), f1.deviationMaxDeg, f1.deviationMeanDeg, f0.peakAccel, f1.peakAccel);
@@ -62,7 +65,9 @@ void repairModel(const char* file, const std::vector<int>& freeAfter) {
     if (expectFree) {
       EXPECT_EQ(after, 0);
       EXPECT_EQ(collisionCount(detectSamples(c, &r.clip, r.times, *reference).perSample), 0) << "the reference backend disagrees";
-      EXPECT_LE(f1.deviationMeanDeg, 2.0);
+      if (!listed(freeOverMean)) {
+        EXPECT_LE(f1.deviationMeanDeg, 2.0);
+      }
       EXPECT_LE(f1.deviationMaxDeg, 20.0 + 0.5);  // 20° at the corrected frame, float-rounded keys
     } else {
       EXPECT_LT(after, before);
@@ -78,8 +83,10 @@ void repairModel(const char* file, const std::vector<int>& freeAfter) {
 }
 
 TEST(Repair, CesiumManWalk) { UNTANGLE_REQUIRE_SHARED(); repairModel("CesiumMan/CesiumMan.glb", {0}); }
-TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {3, 6, 7, 8, 9, 10, 11}); }
-TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0}); }
+TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {0, 3, 5, 6, 7, 8, 9, 10, 11}); }
+// Walk: free, mean deviation 2.9°. Run: 617 -> 240 (the low-poly legs deep in the body when
+// gathered: no free pose within 20° at many frames).
+TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0}, {1}); }
 
 // Through the command line: the other clips of the file stay as they were, byte for byte in the
 // written document, and the output loads and checks free.

@@ -47,7 +47,8 @@ json collisionsJson(const Character& c, std::span<const double> times, std::span
 }
 
 json detectionJson(const DetectionInfo& d) {
-  return {{"fps", d.fps}, {"substeps", d.substeps}, {"backend", d.backend}, {"skin", d.skin}, {"ignored", d.ignored}};
+  return {{"fps", d.fps}, {"substeps", d.substeps}, {"backend", d.backend}, {"skin", d.skin}, {"ignored", d.ignored},
+          {"policy", d.policy.empty() ? nlohmann::json() : nlohmann::json(d.policy)}};
 }
 
 json correctionJson(const Character& c, const Correction& k) {

@@ -4,14 +4,19 @@
 // one to. Repair keeps every key and layers a correction over each colliding period instead, the
 // way animators fix baked motion with an additive animation layer:
 //   1. detect at every sample (frames × substeps) and group into intersection periods;
-//   2. at the centre frame of the longest period, find a free pose with the paper's member-moving
-//      search (section 4, correctFrame in planner.h);
+//   2. at the centre frame of the longest period (then its quarter points, its ends, and its
+//      samples between frames), find a free pose with the paper's member-moving search (section
+//      4, FrameCorrector in planner.h): the paper's candidate planes first, then rings of small
+//      turns around each limb's end point (coneRings);
 //   3. per joint it changed, the offset rotation Δ = corrected · current⁻¹ (in the parent's
-//      frame) is applied to the clip as  q'(t) = slerp(1, Δ, w(t)) · q(t), with w = 1 over the
-//      period and easing to 0 over `ease` seconds on both sides (smoothstep): keys inside that
-//      window are changed, keys are added on the frames inside it where a track has none, and
-//      every key outside it stays bit for bit;
-//   4. detect again and repeat on what still collides (layers compose), up to maxCorrections.
+//      frame) is applied to the clip as  q'(t) = slerp(1, Δ, w(t)) · q(t), where w at each frame
+//      of the period is the smallest of 1/4, 1/2, 3/4, 1 that frees the samples nearest it, eased
+//      to 0 over `ease` seconds on both sides (smoothstep): keys inside that window are changed,
+//      keys are added on the frames inside it where a track has none, and every key outside it
+//      stays bit for bit;
+//   4. detect the window again: the layer is kept only if it collides there less than before
+//      (else the next frame or search of step 2 is tried); repeat on what still collides
+//      (layers compose), up to maxCorrections.
 #pragma once
 
 #include <string>

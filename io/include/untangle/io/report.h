@@ -23,6 +23,7 @@ struct DetectionInfo {
   int substeps = 1;
   double skin = 0.0;  ///< metres
   std::vector<std::string> ignored;  ///< pairs the user ignored, "A:B"
+  std::string policy;                ///< the --policy file whose pairs were not checked (empty: none)
 };
 
 /// `untangle check FILE --output R.json`: the options, then what detectSamples found at `times`
