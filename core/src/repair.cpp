@@ -5,31 +5,19 @@
 
 #include "untangle/core/collision.h"
 #include "untangle/core/detect.h"
+#include "untangle/core/motion_quality.h"
 
 namespace untangle {
 namespace {
 
-double smoothstep(double u) { return u <= 0.0 ? 0.0 : u >= 1.0 ? 1.0 : u * u * (3.0 - 2.0 * u); }
-
-// w(t) of a layer: at each frame g of the period the weight it needs, eased out to 0 over `ease`
-// seconds on both sides — the smallest smooth envelope over what the period needs.
-struct LayerWeight {
-  std::vector<std::pair<double, double>> needed;  // (frame time, weight), in the period
-  double ease = 0.0;
-  double operator()(double t) const {
-    double w = 0.0;
-    for (const auto& [at, need] : needed) w = std::max(w, need * smoothstep(1.0 - std::abs(t - at) / ease));
-    return w;
-  }
-};
-
-// The pose of `clip` at `t` with the layer's turns at weight `weight`.
-void layeredPose(const Clip& clip, const Skeleton& s, double t, const std::vector<std::pair<int, Quat>>& deltas, double weight, Pose& pose) {
-  samplePose(clip, s, t, pose);
-  for (const auto& [node, delta] : deltas) {
-    Quat& q = pose.rotations[static_cast<size_t>(node)];
-    q = glm::normalize(glm::slerp(Quat(1, 0, 0, 0), delta, weight) * q);
-  }
+// w(t) of the layer: 1 over [p0, p1], smoothstep down to 0 at `from` and `to` (one smooth bump:
+// a layer whose strength varied from frame to frame would kink where it changes, and a kink is an
+// acceleration spike).
+double layerWeight(double t, double from, double p0, double p1, double to) {
+  auto smooth = [](double u) { return u <= 0.0 ? 0.0 : u >= 1.0 ? 1.0 : u * u * (3.0 - 2.0 * u); };
+  if (t < p0) return p0 > from ? smooth((t - from) / (p0 - from)) : 1.0;
+  if (t > p1) return to > p1 ? smooth((to - t) / (to - p1)) : 1.0;
+  return 1.0;
 }
 
 // The rotation track of `node`, created (holding the rest rotation at the clip's ends) when the
@@ -53,7 +41,7 @@ Track& rotationTrack(Clip& clip, const Skeleton& s, int node, double start, doub
 // Step 3 of repair.h on one track: keys on every frame of [from, to] (added with the track's own
 // value where missing, so the curve outside the window is untouched), then every key inside the
 // window turned by slerp(1, Δ, w).
-void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, const LayerWeight& layerWeight, double start, double fps) {
+void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double start, double fps) {
   std::vector<double> frames;
   const double firstFrame = start + std::ceil((w.from - start) * fps - 1e-9) / fps;
   for (double t = firstFrame; t <= w.to + 1e-9; t = start + (std::round((t - start) * fps) + 1.0) / fps)
@@ -68,7 +56,7 @@ void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, const La
   for (size_t k = 0; k < track.times.size(); ++k) {
     const double t = track.times[k];
     if (t < w.from - 1e-9 || t > w.to + 1e-9) continue;
-    const double weight = layerWeight(t);
+    const double weight = layerWeight(t, w.from, w.plateauFrom, w.plateauTo, w.to);
     if (weight <= 0.0) continue;
     const Quat turn = glm::slerp(Quat(1, 0, 0, 0), delta, weight);
     auto rotate = [&](std::vector<double>& v) {
@@ -83,40 +71,33 @@ void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, const La
   }
 }
 
-// Step 3's weights: for each frame of the period (samples first..last), the smallest of
-// kLevels at which the layer frees the samples nearest that frame (1 when none does: the corrected
-// frame's own weight). A layer as strong as the worst frame needs over the whole period would turn
-// the joints further, for longer, than the collision asks for.
-LayerWeight neededWeights(const Character& c, const Clip& clip, std::span<const double> times, int first, int last,
-                          const std::vector<std::pair<int, Quat>>& deltas, double ease, CollisionBackend& backend, int substeps) {
-  constexpr double kLevels[] = {0.25, 0.5, 0.75, 1.0};
-  LayerWeight weight;
-  weight.ease = ease;
-  Pose pose;
-  std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
-  std::vector<LimbPair> pairs;
-  auto freeAt = [&](double t, double level) {
-    layeredPose(clip, c.skeleton, t, deltas, level, pose);
-    computeWorld(c.skeleton, pose, world);
-    if (!worldFault(c, world, t).empty()) return false;
-    backend.setPose(world, pose);
-    backend.collidingPairs(pairs);
-    return pairs.empty();
-  };
-  const int k = substeps, lastSample = static_cast<int>(times.size()) - 1;
-  for (int frame = (first + k / 2) / k * k; frame <= std::min(lastSample, (last + k / 2) / k * k); frame += k) {
-    double need = 1.0;
-    for (double level : kLevels) {
-      bool free = true;
-      for (int i = std::max(0, frame - k / 2); i <= std::min(lastSample, frame + (k - 1) / 2) && free; ++i) free = freeAt(times[static_cast<size_t>(i)], level);
-      if (free) {
-        need = level;
-        break;
-      }
+// The easing time on each side of a layer turning a joint by up to `turnDeg`: at least minEase
+// and easeFraction of the period, and long enough that the layer's own angular acceleration stays
+// within half the clip's peak (`originalPeak`, rad/s²), so the repaired clip's peak stays within
+// about 1.5× the original's. Keyed on frames and played linearly between them, a smoothstep over
+// T seconds changes the turn rate by up to 6·Δ/T² × (1/fps) at each key, which detection at
+// `substeps` per frame sees as 6·Δ·substeps/T²; never more than maxEase.
+double easeFor(double turnDeg, double periodLength, double originalPeak, const RepairOptions& o) {
+  const double byPeak = originalPeak > 0.0 ? std::sqrt(6.0 * radians(turnDeg) * o.substeps / (0.5 * originalPeak)) : o.maxEase;
+  return std::min(o.maxEase, std::max({o.minEase, o.easeFraction * periodLength, byPeak}));
+}
+
+// True when no joint without limits that `layer` turns is, at any key in its window, further
+// than maxFreeTurn from `original`: the corrected frame's bound holds there by construction, but
+// layers overlap elsewhere and their turns add up.
+bool withinTurn(const Character& c, const Clip& original, const Clip& layered, const RepairWindow& layer, const RepairOptions& o) {
+  Pose a, b;
+  for (int node : layer.joints) {
+    if (!c.limits[static_cast<size_t>(node)].isFree()) continue;
+    const Track& track = layered.tracks[static_cast<size_t>(layered.findTrack(node, TrackPath::Rotation))];
+    for (double t : track.times) {
+      if (t < layer.from - 1e-9 || t > layer.to + 1e-9) continue;
+      samplePose(original, c.skeleton, t, a);
+      samplePose(layered, c.skeleton, t, b);
+      if (angleBetween(a.rotations[static_cast<size_t>(node)], b.rotations[static_cast<size_t>(node)]) > o.planner.maxFreeTurn + radians(0.01)) return false;
     }
-    weight.needed.push_back({times[static_cast<size_t>(frame)], need});
   }
-  return weight;
+  return true;
 }
 
 // Per joint that differs, the turn Δ = b · a⁻¹ (in the parent's frame, the shorter way).
@@ -159,6 +140,7 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
   FrameCorrector fine(c, backend, planner);
   std::vector<std::pair<LimbPair, int>> givenUp;  // (pair, first sample) of periods without a free pose
   std::vector<std::vector<LimbPair>>& now = r.after;
+  const double originalPeak = motionFigures(c.skeleton, clip, o.fps, o.substeps).peakAccel;
   for (int round = 0; round < o.maxCorrections && r.fault.empty(); ++round) {
     // The longest period not given up (ties: the earliest), as the planner chooses (section 4.1).
     const auto periods = intersectionPeriods(now);
@@ -186,17 +168,15 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
     w.pair = longest->pair;
     w.periodFrom = r.times[static_cast<size_t>(first)];
     w.periodTo = r.times[static_cast<size_t>(last)];
-    const double ease = std::max(o.minEase, o.easeFraction * (w.periodTo - w.periodFrom));
-    // On frames, so that the window's ends are keys the layer leaves as they were (w = 0 there).
-    // The ease runs from the period's outer frames (neededWeights), which may lie half a frame outside it.
-    const double outerFrom = std::min(w.periodFrom, r.times[static_cast<size_t>(frameNear(first))]);
-    const double outerTo = std::max(w.periodTo, r.times[static_cast<size_t>(frameNear(last))]);
-    w.from = std::max(start, start + std::floor((outerFrom - ease - start) * o.fps + 1e-9) / o.fps);
-    w.to = std::min(end, start + std::ceil((outerTo + ease - start) * o.fps - 1e-9) / o.fps);
-    const auto from = std::lower_bound(r.times.begin(), r.times.end(), w.from - 1e-9);
-    const auto to = std::upper_bound(from, r.times.end(), w.to + 1e-9);
-    const size_t offset = static_cast<size_t>(from - r.times.begin());
-    const std::span<const std::vector<LimbPair>> was(now.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from));
+    // Full strength from the frame at or before the period to the frame at or after it (a period
+    // between two frames needs both keys turned alike), on frames so that the window's ends are
+    // keys the layer leaves as they were (w = 0 there).
+    auto onFrame = [&](double t, bool up) {
+      const double f = (t - start) * o.fps;
+      return std::clamp(start + (up ? std::ceil(f - 1e-9) : std::floor(f + 1e-9)) / o.fps, start, end);
+    };
+    w.plateauFrom = onFrame(w.periodFrom, false);
+    w.plateauTo = onFrame(w.periodTo, true);
     Correction correction;
     bool accepted = false;
     for (FrameCorrector* corrector : {&paper, &fine}) {
@@ -213,25 +193,43 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
                                     : "no collision-free position among the " + std::to_string(correction.candidatesTried) + " candidates tried";
           continue;
         }
-        Clip layered = r.clip;
-        const LayerWeight weight = neededWeights(c, r.clip, r.times, first, last, deltas, ease, backend, k);
-        double strongest = 0.0;
-        for (const auto& [at, need] : weight.needed) strongest = std::max(strongest, need);
-        for (const auto& [node, delta] : deltas) {
-          applyLayer(rotationTrack(layered, c.skeleton, node, start, end), delta, layer, weight, start, o.fps);
-          layer.joints.push_back(node);
-          layer.maxAngleDeg = std::max(layer.maxAngleDeg, strongest * degrees(angleBetween(Quat(1, 0, 0, 0), delta)));
-        }
+        for (const auto& [node, delta] : deltas) layer.maxAngleDeg = std::max(layer.maxAngleDeg, degrees(angleBetween(Quat(1, 0, 0, 0), delta)));
+        const double ease = easeFor(layer.maxAngleDeg, w.periodTo - w.periodFrom, originalPeak, o);
+        layer.from = onFrame(layer.plateauFrom - ease, false);
+        layer.to = onFrame(layer.plateauTo + ease, true);
         // The layer changed the motion inside its window only: detect there again. A layer that
         // frees its frame but collides as often in its window (the eased motion around the
-        // frame runs into something else) is not kept.
-        SampleDetection again = detectSamples(c, &layered, std::span<const double>(from, to), backend);
-        if (!again.fault.empty()) {
-          r.fault = again.fault;
-          break;
+        // frame runs into something else) is not kept; one that does as well at a fraction of
+        // the turn found (the candidates are a coarse grid) is kept at that fraction.
+        for (const auto& [node, delta] : deltas) layer.joints.push_back(node);
+        const auto from = std::lower_bound(r.times.begin(), r.times.end(), layer.from - 1e-9);
+        const auto to = std::upper_bound(from, r.times.end(), layer.to + 1e-9);
+        const size_t offset = static_cast<size_t>(from - r.times.begin());
+        const std::span<const std::vector<LimbPair>> was(now.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from));
+        Clip layered;
+        SampleDetection again;
+        for (double strength : {1.0, 0.25, 0.5, 0.75}) {
+          Clip trial = r.clip;
+          for (const auto& [node, delta] : deltas)
+            applyLayer(rotationTrack(trial, c.skeleton, node, start, end), glm::slerp(Quat(1, 0, 0, 0), delta, strength), layer, start, o.fps);
+          SampleDetection d = detectSamples(c, &trial, std::span<const double>(from, to), backend);
+          if (!d.fault.empty() && strength == 1.0) r.fault = d.fault;
+          if (!d.fault.empty() || (strength < 1.0 && collisionCount(d.perSample) > collisionCount(again.perSample))) continue;
+          layered = std::move(trial);
+          again = std::move(d);
+          if (strength < 1.0) {
+            layer.maxAngleDeg *= strength;
+            break;
+          }
+          if (collisionCount(again.perSample) >= collisionCount(was)) break;
         }
+        if (!r.fault.empty()) break;
         if (collisionCount(again.perSample) >= collisionCount(was)) {
           correction.reason = "the layer over the window collides as often as the clip did";
+          continue;
+        }
+        if (!withinTurn(c, clip, layered, layer, o)) {
+          correction.reason = "with the layers before it, the layer turns a joint more than the largest turn allowed";
           continue;
         }
         for (size_t j = 0; j < again.perSample.size(); ++j) now[offset + j] = std::move(again.perSample[j]);

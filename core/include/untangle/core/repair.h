@@ -9,11 +9,12 @@
 //      4, FrameCorrector in planner.h): the paper's candidate planes first, then rings of small
 //      turns around each limb's end point (coneRings);
 //   3. per joint it changed, the offset rotation Δ = corrected · current⁻¹ (in the parent's
-//      frame) is applied to the clip as  q'(t) = slerp(1, Δ, w(t)) · q(t), where w at each frame
-//      of the period is the smallest of 1/4, 1/2, 3/4, 1 that frees the samples nearest it, eased
-//      to 0 over `ease` seconds on both sides (smoothstep): keys inside that window are changed,
-//      keys are added on the frames inside it where a track has none, and every key outside it
-//      stays bit for bit;
+//      frame) is applied to the clip as  q'(t) = slerp(1, Δ, w(t)) · q(t), with w = 1 from the
+//      frame at or before the period to the frame at or after it, easing to 0 over `ease`
+//      seconds on both sides (smoothstep; longer for a large turn on a smooth clip, so that the
+//      peak angular acceleration stays near the original's): keys inside that window are
+//      changed, keys are added on the frames inside it where a track has none, and every key
+//      outside it stays bit for bit;
 //   4. detect the window again: the layer is kept only if it collides there less than before
 //      (else the next frame or search of step 2 is tried); repeat on what still collides
 //      (layers compose), up to maxCorrections.
@@ -35,6 +36,9 @@ struct RepairOptions {
   int maxCorrections = 48;   ///< layers per clip before giving up
   double minEase = 0.15;      ///< seconds of easing on each side of a period, at least
   double easeFraction = 0.5; ///< and at least this fraction of the period's length
+  /// and long enough to keep the clip's peak angular acceleration within about 1.5× (repair.cpp,
+  /// easeFor), but never more than this
+  double maxEase = 1.0;
   /// Rings of the second search of step 2 (PlannerOptions::coneRings), when no layer from the
   /// paper's candidates frees the period.
   int coneRings = 4;
@@ -54,6 +58,7 @@ struct RepairOptions {
 struct RepairWindow {
   LimbPair pair;                   ///< the period's pair
   double periodFrom = 0.0, periodTo = 0.0;
+  double plateauFrom = 0.0, plateauTo = 0.0;  ///< full strength: the frames at or around the period
   double from = 0.0, to = 0.0;     ///< the eased window (clamped to the clip's key range)
   double frameTime = 0.0;          ///< where the free pose was found
   std::vector<int> joints;         ///< nodes whose rotation the layer changes
