@@ -115,5 +115,30 @@ TEST(Repair, TheCommandKeepsEveryOtherClip) {
   EXPECT_EQ(test::untangle("check '" + out + "' --animation Sitting --substeps 4 --policy '" + policy + "'").exitCode, 0);
 }
 
+// Clips with few keys (the humanoid's scenarios: two to nine keys, smooth between them): a layer
+// there is the sharpest thing in the motion, so its ease grows until the peak angular
+// acceleration stays within 1.5x the clip's own; on two-key clips (no acceleration at all) the
+// layer is eased over maxEase. Every clip ends free, keys outside the windows kept.
+TEST(Repair, SmoothClipsKeepTheirPeakAcceleration) {
+  auto asset = io::load(test::sourceDir() / "models/humanoid-scenarios.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  const Character& c = asset->character;
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, {}));
+  const RepairOptions options;
+  for (const Clip& clip : asset->animations) {
+    SCOPED_TRACE(clip.name);
+    const RepairResult r = repair(c, clip, *mesh, options);
+    EXPECT_TRUE(r.collisionFree());
+    ASSERT_FALSE(r.windows.empty());
+    const MotionFigures f0 = motionFigures(c.skeleton, clip, options.fps, options.substeps), f1 = motionFigures(c.skeleton, r.clip, options.fps, options.substeps);
+    if (f0.peakAccel > 1.0) {
+      EXPECT_LE(f1.peakAccel, 1.5 * f0.peakAccel);
+    } else {
+      for (const RepairWindow& w : r.windows) EXPECT_DOUBLE_EQ(w.ease, options.maxEase);
+    }
+    expectKeysOutsideWindowsKept(clip, r);
+  }
+}
+
 }  // namespace
 }  // namespace untangle

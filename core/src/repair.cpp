@@ -10,13 +10,14 @@
 namespace untangle {
 namespace {
 
-// w(t) of the layer: 1 over [p0, p1], smoothstep down to 0 at `from` and `to` (one smooth bump:
-// a layer whose strength varied from frame to frame would kink where it changes, and a kink is an
-// acceleration spike).
-double layerWeight(double t, double from, double p0, double p1, double to) {
+// w(t) of the layer: 1 over its plateau, smoothstep down to 0 `ease` seconds before and after it
+// (one smooth bump: a layer whose strength varied from frame to frame would kink where it
+// changes, and a kink is an acceleration spike). Near the clip's ends the window is cut, not the
+// ease: the bump keeps its shape, and the clip's first or last key turns with it.
+double layerWeight(double t, const RepairWindow& w) {
   auto smooth = [](double u) { return u <= 0.0 ? 0.0 : u >= 1.0 ? 1.0 : u * u * (3.0 - 2.0 * u); };
-  if (t < p0) return p0 > from ? smooth((t - from) / (p0 - from)) : 1.0;
-  if (t > p1) return to > p1 ? smooth((to - t) / (to - p1)) : 1.0;
+  if (t < w.plateauFrom) return smooth((t - (w.plateauFrom - w.ease)) / w.ease);
+  if (t > w.plateauTo) return smooth(((w.plateauTo + w.ease) - t) / w.ease);
   return 1.0;
 }
 
@@ -56,7 +57,7 @@ void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double s
   for (size_t k = 0; k < track.times.size(); ++k) {
     const double t = track.times[k];
     if (t < w.from - 1e-9 || t > w.to + 1e-9) continue;
-    const double weight = layerWeight(t, w.from, w.plateauFrom, w.plateauTo, w.to);
+    const double weight = layerWeight(t, w);
     if (weight <= 0.0) continue;
     const Quat turn = glm::slerp(Quat(1, 0, 0, 0), delta, weight);
     auto rotate = [&](std::vector<double>& v) {
@@ -69,17 +70,6 @@ void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double s
     rotate(track.inTangents);  // CUBICSPLINE: the tangents turn with their key (the layer's own rate of turn is left out)
     rotate(track.outTangents);
   }
-}
-
-// The easing time on each side of a layer turning a joint by up to `turnDeg`: at least minEase
-// and easeFraction of the period, and long enough that the layer's own angular acceleration stays
-// within half the clip's peak (`originalPeak`, rad/s²), so the repaired clip's peak stays within
-// about 1.5× the original's. Keyed on frames and played linearly between them, a smoothstep over
-// T seconds changes the turn rate by up to 6·Δ/T² × (1/fps) at each key, which detection at
-// `substeps` per frame sees as 6·Δ·substeps/T²; never more than maxEase.
-double easeFor(double turnDeg, double periodLength, double originalPeak, const RepairOptions& o) {
-  const double byPeak = originalPeak > 0.0 ? std::sqrt(6.0 * radians(turnDeg) * o.substeps / (0.5 * originalPeak)) : o.maxEase;
-  return std::min(o.maxEase, std::max({o.minEase, o.easeFraction * periodLength, byPeak}));
 }
 
 // True when no joint without limits that `layer` turns is, at any key in its window, further
@@ -118,133 +108,211 @@ bool RepairResult::collisionFree() const {
   return fault.empty() && std::all_of(after.begin(), after.end(), [](const auto& s) { return s.empty(); });
 }
 
-RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o) {
-  RepairResult r;
-  r.clip = clip;
-  const double start = clip.startTime(), end = clip.endTime();
-  r.times = sampleTimes(start, end, o.fps, o.substeps);
-  SampleDetection detected = detectSamples(c, &r.clip, r.times, backend);
-  r.before = detected.perSample;
-  r.after = r.before;
-  if (!detected.fault.empty()) {
-    r.fault = detected.fault;
-    return r;
-  }
-  PlannerOptions planner = o.planner;
-  planner.fps = o.fps;
-  planner.substeps = o.substeps;
+namespace {
+
+// Steps 2–4 of repair.h for one clip.
+class Repairer {
+ public:
+  Repairer(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o)
+      : c_(c), clip_(clip), backend_(backend), o_(o), start_(clip.startTime()), end_(clip.endTime()),
+        paper_(c, backend, plannerOptions(o, 0)), fine_(c, backend, plannerOptions(o, o.coneRings)),
+        originalPeak_(motionFigures(c.skeleton, clip, o.fps, o.substeps).peakAccel) {}
+
+  void run(RepairResult& r);
+
+ private:
   // Two searches: the paper's candidate planes first, then rings around the limb's own end point
   // (PlannerOptions::coneRings), which hold the small turns a baked pose often needs.
-  FrameCorrector paper(c, backend, planner);
-  planner.coneRings = o.coneRings;
-  FrameCorrector fine(c, backend, planner);
-  std::vector<std::pair<LimbPair, int>> givenUp;  // (pair, first sample) of periods without a free pose
-  std::vector<std::vector<LimbPair>>& now = r.after;
-  const double originalPeak = motionFigures(c.skeleton, clip, o.fps, o.substeps).peakAccel;
-  for (int round = 0; round < o.maxCorrections && r.fault.empty(); ++round) {
+  static PlannerOptions plannerOptions(const RepairOptions& o, int coneRings) {
+    PlannerOptions p = o.planner;
+    p.fps = o.fps;
+    p.substeps = o.substeps;
+    p.coneRings = coneRings;
+    return p;
+  }
+  double onFrame(double t, bool up) const {
+    const double f = (t - start_) * o_.fps;
+    return std::clamp(start_ + (up ? std::ceil(f - 1e-9) : std::floor(f + 1e-9)) / o_.fps, start_, end_);
+  }
+  std::vector<int> tryFrames(const IntersectionPeriod& period) const;
+  bool repairPeriod(const IntersectionPeriod& period, RepairResult& r, Correction& correction);
+  bool layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& deltas, RepairResult& r, std::string& reason);
+  double peakAfter(const Clip& layered) const { return motionFigures(c_.skeleton, layered, o_.fps, o_.substeps).peakAccel; }
+
+  const Character& c_;
+  const Clip& clip_;
+  CollisionBackend& backend_;
+  const RepairOptions& o_;
+  const double start_, end_;
+  FrameCorrector paper_, fine_;
+  const double originalPeak_;
+};
+
+// Where to look for a free pose: the period's centre frame (any frame: a baked clip has a key on
+// each, they are ours to layer over), then the frames at a quarter and three quarters, its ends,
+// and then its own samples between frames — a fast limb can pass through another between two
+// free keys, and a layer as strong on both keys around t turns the motion at t by exactly its Δ
+// (slerp(Δa, Δb, u) = Δ slerp(a, b, u)), so a pose found at t holds there.
+std::vector<int> Repairer::tryFrames(const IntersectionPeriod& period) const {
+  const int k = o_.substeps, lastSample = static_cast<int>(sampleTimes(start_, end_, o_.fps, k).size()) - 1;
+  auto frameNear = [&](int sample) { return std::min(lastSample, (sample + k / 2) / k * k); };
+  const int first = period.first, last = period.last;
+  std::vector<int> tries;
+  auto add = [&](int sample) {
+    if (std::find(tries.begin(), tries.end(), sample) == tries.end()) tries.push_back(sample);
+  };
+  for (int sample : {(first + last) / 2, first + (last - first) / 4, last - (last - first) / 4, first, last}) add(frameNear(sample));
+  for (int sample : {(first + last) / 2, first, last}) add(sample);
+  return tries;
+}
+
+// Steps 2–4 on one period: the first layer from tryFrames × {paper's search, fine search} that is
+// kept. False (with the last reason in `correction`) when none is.
+bool Repairer::repairPeriod(const IntersectionPeriod& period, RepairResult& r, Correction& correction) {
+  RepairWindow w;
+  w.pair = period.pair;
+  w.periodFrom = r.times[static_cast<size_t>(period.first)];
+  w.periodTo = r.times[static_cast<size_t>(period.last)];
+  // Full strength from the frame at or before the period to the frame at or after it.
+  w.plateauFrom = onFrame(w.periodFrom, false);
+  w.plateauTo = onFrame(w.periodTo, true);
+  for (FrameCorrector* corrector : {&paper_, &fine_}) {
+    for (int sample : tryFrames(period)) {
+      w.frameTime = r.times[static_cast<size_t>(sample)];
+      correction = Correction{};
+      Pose corrected, current;
+      const bool found = corrector->correct(r.clip, w.frameTime, w.pair, corrected, correction, &clip_);
+      samplePose(r.clip, c_.skeleton, w.frameTime, current);
+      const auto deltas = found ? turnsBetween(current, corrected) : std::vector<std::pair<int, Quat>>{};
+      if (deltas.empty()) {
+        correction.reason = found ? "the free pose found is the clip's own pose (no joint changed)"
+                                  : "no collision-free position among the " + std::to_string(correction.candidatesTried) + " candidates tried";
+        continue;
+      }
+      if (layer(w, deltas, r, correction.reason)) return true;
+      if (!r.fault.empty()) return false;
+    }
+  }
+  return false;
+}
+
+// Step 3 and 4 for the turns `deltas` found at w.frameTime: the layer at full strength, then at
+// 1/4, 1/2 or 3/4 of it when that frees its window as well (the candidates are a coarse grid);
+// eased over easeFor's time, doubled (up to maxEase) while the clip's peak angular acceleration
+// would exceed 1.5× the original's. Kept (r.clip, r.after, r.windows updated) only when its
+// window then collides less than before, and no joint without limits ends further than
+// maxFreeTurn from the original (the corrected frame's bound holds by construction; elsewhere
+// layers overlap and their turns add up).
+bool Repairer::layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& deltas, RepairResult& r, std::string& reason) {
+  double turn = 0.0;
+  for (const auto& [node, delta] : deltas) {
+    turn = std::max(turn, angleBetween(Quat(1, 0, 0, 0), delta));
+    w.joints.push_back(node);
+  }
+  // Keyed on frames and played linearly between them, a smoothstep over T seconds changes the turn
+  // rate by up to 6·Δ/T² × (1/fps) at each key, which sampling at `substeps` per frame sees as an
+  // acceleration of 6·Δ·substeps/T²: T keeps that within half the original's peak.
+  const double byPeak = originalPeak_ > 0.0 ? std::sqrt(6.0 * turn * o_.substeps / (0.5 * originalPeak_)) : o_.maxEase;
+  double ease = std::min(o_.maxEase, std::max({o_.minEase, o_.easeFraction * (w.periodTo - w.periodFrom), byPeak}));
+  for (;; ease = std::min(o_.maxEase, 2.0 * ease)) {
+    w.ease = ease;
+    w.from = onFrame(w.plateauFrom - ease, false);
+    w.to = onFrame(w.plateauTo + ease, true);
+    const auto from = std::lower_bound(r.times.begin(), r.times.end(), w.from - 1e-9);
+    const auto to = std::upper_bound(from, r.times.end(), w.to + 1e-9);
+    const size_t offset = static_cast<size_t>(from - r.times.begin());
+    const long long was = collisionCount(std::span<const std::vector<LimbPair>>(r.after.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from)));
+    // Full strength, then a binary search over 1/2, then 1/4 or 3/4.
+    Clip layered;
+    SampleDetection again;
+    double strength = 1.0;
+    // The layer at strength s, detected over the window; stops (false) once it collides more
+    // than `limit` times there, or at a faulty pose (d.fault).
+    auto build = [&](double s, long long limit, Clip& out, SampleDetection& d) {
+      out = r.clip;
+      for (const auto& [node, delta] : deltas)
+        applyLayer(rotationTrack(out, c_.skeleton, node, start_, end_), glm::slerp(Quat(1, 0, 0, 0), delta, s), w, start_, o_.fps);
+      d = SampleDetection{};
+      long long count = 0;
+      for (auto t = from; t != to; ++t) {
+        SampleDetection one = detectSamples(c_, &out, std::span<const double>(t, 1), backend_);
+        if (!one.fault.empty()) {
+          d.fault = one.fault;
+          return false;
+        }
+        count += static_cast<long long>(one.perSample[0].size());
+        if (count > limit) return false;
+        d.perSample.push_back(std::move(one.perSample[0]));
+      }
+      return true;
+    };
+    if (!build(1.0, was - 1, layered, again)) {
+      r.fault = again.fault;
+      if (r.fault.empty()) reason = "the layer over the window collides as often as the clip did";
+      return false;
+    }
+    for (double s = 0.5, step = 0.25; step >= 0.125; step /= 2) {
+      Clip trial;
+      SampleDetection d;
+      const bool asGood = build(s, collisionCount(again.perSample), trial, d);
+      if (asGood) {
+        layered = std::move(trial);
+        again = std::move(d);
+        strength = s;
+      }
+      s += asGood ? -step : step;  // tried 1/2, then 1/4 or 3/4
+    }
+    if (!withinTurn(c_, clip_, layered, w, o_)) {
+      reason = "with the layers before it, the layer turns a joint more than the largest turn allowed";
+      return false;
+    }
+    // A clip smoother than the gentlest layer (two keys: no acceleration at all) takes the layer
+    // eased over maxEase: no ease could keep its peak within 1.5× of nothing.
+    const double gentlest = 6.0 * strength * turn * o_.substeps / (o_.maxEase * o_.maxEase);
+    if (peakAfter(layered) > 1.5 * originalPeak_ && (ease < o_.maxEase || 1.5 * originalPeak_ >= gentlest)) {
+      if (ease < o_.maxEase) continue;
+      reason = "the layer raises the peak angular acceleration above 1.5 times the clip's own";
+      return false;
+    }
+    w.maxAngleDeg = strength * degrees(turn);
+    for (size_t j = 0; j < again.perSample.size(); ++j) r.after[offset + j] = std::move(again.perSample[j]);
+    r.clip = std::move(layered);
+    r.windows.push_back(w);
+    return true;
+  }
+}
+
+void Repairer::run(RepairResult& r) {
+  std::vector<std::pair<LimbPair, int>> givenUp;  // (pair, first sample) of periods no layer was kept for
+  for (int round = 0; round < o_.maxCorrections && r.fault.empty(); ++round) {
     // The longest period not given up (ties: the earliest), as the planner chooses (section 4.1).
-    const auto periods = intersectionPeriods(now);
+    const auto periods = intersectionPeriods(r.after);
     const IntersectionPeriod* longest = nullptr;
     for (const auto& p : periods) {
       if (std::find(givenUp.begin(), givenUp.end(), std::pair{p.pair, p.first}) != givenUp.end()) continue;
       if (!longest || p.length() > longest->length() || (p.length() == longest->length() && p.first < longest->first)) longest = &p;
     }
     if (!longest) break;
-    // Its centre frame (any frame: a baked clip has a key on each, they are ours to layer over);
-    // when no layer from there frees the window better, the frames at a quarter and three
-    // quarters, then its ends; each with the paper's search, then the fine one.
-    const int k = o.substeps;
-    auto frameNear = [&](int sample) { return std::min(static_cast<int>(r.times.size()) - 1, (sample + k / 2) / k * k); };
-    const int first = longest->first, last = longest->last;
-    std::vector<int> tries;
-    for (int sample : {(first + last) / 2, first + (last - first) / 4, last - (last - first) / 4, first, last})
-      if (std::find(tries.begin(), tries.end(), frameNear(sample)) == tries.end()) tries.push_back(frameNear(sample));
-    // Then the period's own samples between frames: a fast limb can pass through another between
-    // two free keys. A layer as strong on both keys around t turns the motion at t by exactly its
-    // Δ (slerp(Δa, Δb, u) = Δ slerp(a, b, u)), so a pose found at t holds there.
-    for (int sample : {(first + last) / 2, first, last})
-      if (std::find(tries.begin(), tries.end(), sample) == tries.end()) tries.push_back(sample);
-    RepairWindow w;
-    w.pair = longest->pair;
-    w.periodFrom = r.times[static_cast<size_t>(first)];
-    w.periodTo = r.times[static_cast<size_t>(last)];
-    // Full strength from the frame at or before the period to the frame at or after it (a period
-    // between two frames needs both keys turned alike), on frames so that the window's ends are
-    // keys the layer leaves as they were (w = 0 there).
-    auto onFrame = [&](double t, bool up) {
-      const double f = (t - start) * o.fps;
-      return std::clamp(start + (up ? std::ceil(f - 1e-9) : std::floor(f + 1e-9)) / o.fps, start, end);
-    };
-    w.plateauFrom = onFrame(w.periodFrom, false);
-    w.plateauTo = onFrame(w.periodTo, true);
     Correction correction;
-    bool accepted = false;
-    for (FrameCorrector* corrector : {&paper, &fine}) {
-      for (size_t i = 0; i < tries.size() && !accepted && r.fault.empty(); ++i) {
-        RepairWindow layer = w;
-        layer.frameTime = r.times[static_cast<size_t>(tries[i])];
-        correction = Correction{};
-        Pose corrected, current;
-        const bool found = corrector->correct(r.clip, layer.frameTime, layer.pair, corrected, correction, &clip);
-        samplePose(r.clip, c.skeleton, layer.frameTime, current);
-        const auto deltas = found ? turnsBetween(current, corrected) : std::vector<std::pair<int, Quat>>{};
-        if (deltas.empty()) {
-          correction.reason = found ? "the free pose found is the clip's own pose (no joint changed)"
-                                    : "no collision-free position among the " + std::to_string(correction.candidatesTried) + " candidates tried";
-          continue;
-        }
-        for (const auto& [node, delta] : deltas) layer.maxAngleDeg = std::max(layer.maxAngleDeg, degrees(angleBetween(Quat(1, 0, 0, 0), delta)));
-        const double ease = easeFor(layer.maxAngleDeg, w.periodTo - w.periodFrom, originalPeak, o);
-        layer.from = onFrame(layer.plateauFrom - ease, false);
-        layer.to = onFrame(layer.plateauTo + ease, true);
-        // The layer changed the motion inside its window only: detect there again. A layer that
-        // frees its frame but collides as often in its window (the eased motion around the
-        // frame runs into something else) is not kept; one that does as well at a fraction of
-        // the turn found (the candidates are a coarse grid) is kept at that fraction.
-        for (const auto& [node, delta] : deltas) layer.joints.push_back(node);
-        const auto from = std::lower_bound(r.times.begin(), r.times.end(), layer.from - 1e-9);
-        const auto to = std::upper_bound(from, r.times.end(), layer.to + 1e-9);
-        const size_t offset = static_cast<size_t>(from - r.times.begin());
-        const std::span<const std::vector<LimbPair>> was(now.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from));
-        Clip layered;
-        SampleDetection again;
-        for (double strength : {1.0, 0.25, 0.5, 0.75}) {
-          Clip trial = r.clip;
-          for (const auto& [node, delta] : deltas)
-            applyLayer(rotationTrack(trial, c.skeleton, node, start, end), glm::slerp(Quat(1, 0, 0, 0), delta, strength), layer, start, o.fps);
-          SampleDetection d = detectSamples(c, &trial, std::span<const double>(from, to), backend);
-          if (!d.fault.empty() && strength == 1.0) r.fault = d.fault;
-          if (!d.fault.empty() || (strength < 1.0 && collisionCount(d.perSample) > collisionCount(again.perSample))) continue;
-          layered = std::move(trial);
-          again = std::move(d);
-          if (strength < 1.0) {
-            layer.maxAngleDeg *= strength;
-            break;
-          }
-          if (collisionCount(again.perSample) >= collisionCount(was)) break;
-        }
-        if (!r.fault.empty()) break;
-        if (collisionCount(again.perSample) >= collisionCount(was)) {
-          correction.reason = "the layer over the window collides as often as the clip did";
-          continue;
-        }
-        if (!withinTurn(c, clip, layered, layer, o)) {
-          correction.reason = "with the layers before it, the layer turns a joint more than the largest turn allowed";
-          continue;
-        }
-        for (size_t j = 0; j < again.perSample.size(); ++j) now[offset + j] = std::move(again.perSample[j]);
-        r.clip = std::move(layered);
-        r.windows.push_back(layer);
-        accepted = true;
-      }
-    }
-    if (!accepted && r.fault.empty()) {
-      correction.periodFrom = w.periodFrom;
-      correction.periodTo = w.periodTo;
-      r.failed.push_back(correction);
-      givenUp.push_back({longest->pair, longest->first});
-    }
+    if (repairPeriod(*longest, r, correction) || !r.fault.empty()) continue;
+    correction.periodFrom = r.times[static_cast<size_t>(longest->first)];
+    correction.periodTo = r.times[static_cast<size_t>(longest->last)];
+    r.failed.push_back(correction);
+    givenUp.push_back({longest->pair, longest->first});
   }
+}
+
+}  // namespace
+
+RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o) {
+  RepairResult r;
+  r.clip = clip;
+  r.times = sampleTimes(clip.startTime(), clip.endTime(), o.fps, o.substeps);
+  SampleDetection detected = detectSamples(c, &r.clip, r.times, backend);
+  r.before = detected.perSample;
+  r.after = r.before;
+  r.fault = detected.fault;
+  if (r.fault.empty()) Repairer(c, clip, backend, o).run(r);
   return r;
 }
 

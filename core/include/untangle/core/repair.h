@@ -59,7 +59,8 @@ struct RepairWindow {
   LimbPair pair;                   ///< the period's pair
   double periodFrom = 0.0, periodTo = 0.0;
   double plateauFrom = 0.0, plateauTo = 0.0;  ///< full strength: the frames at or around the period
-  double from = 0.0, to = 0.0;     ///< the eased window (clamped to the clip's key range)
+  double ease = 0.0;               ///< seconds of easing on each side of the plateau
+  double from = 0.0, to = 0.0;     ///< the eased window on frames (clamped to the clip's key range)
   double frameTime = 0.0;          ///< where the free pose was found
   std::vector<int> joints;         ///< nodes whose rotation the layer changes
   double maxAngleDeg = 0.0;        ///< the largest |Δ| of the layer
