@@ -177,7 +177,7 @@ void loadOne(const std::string& path, const BatchLoadOptions& options, BatchInpu
     in.animations.push_back(-1);
   }
   // makeSetup prints its own error (naming the file) on stderr.
-  in.setup = makeSetup(in.path, in.asset->character, options.collision);
+  in.setup = makeSetup(in.path, in.asset->character, in.asset->animations, options.collision);
   if (!in.setup) {
     in.error = in.path + ": the collision options do not apply to this file (see the message above)";
     in.animations.clear();

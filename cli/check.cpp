@@ -40,7 +40,7 @@ int run(const CheckArgs& args) {
   if (!args.output.empty())
     if (auto s = io::checkOutputPath(args.output, inputs); !s) return fail(s.error());
   const Character& c = asset.character;
-  auto setup = makeSetup(args.file, c, args.collision);
+  auto setup = makeSetup(args.file, c, asset.animations, args.collision);
   if (!setup) return kBadInput;
   auto backend = makeBackend(args.collision.backend, setup);
   const Clip* clip = animation >= 0 ? &asset.animations[static_cast<size_t>(animation)] : nullptr;

@@ -61,12 +61,13 @@ void addCollisionOptions(CLI::App& cmd, CollisionArgs& args) {
       ->check(CLI::NonNegativeNumber & kFinite)
       ->excludes(skin)
       ->default_str("");
-  cmd.add_option("--policy", args.policy, "pair policy JSON (written by `untangle policy`): the limb pairs it lists are not checked")
+  cmd.add_option("--policy", args.policy, "pair policy JSON (written by `untangle policy`): the limb pairs it lists are not checked; "
+                 "`learn`: learn each file's policy as `untangle policy` would")
       ->default_str("");
 }
 
 std::vector<std::filesystem::path> givenFiles(const CollisionArgs& args) {
-  if (args.policy.empty()) return {};
+  if (args.policy.empty() || args.policy == kLearnPolicy) return {};
   return {args.policy};
 }
 
@@ -75,7 +76,8 @@ std::vector<std::filesystem::path> withGivenFiles(std::vector<std::filesystem::p
   return files;
 }
 
-std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const Character& character, const CollisionArgs& args) {
+std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const Character& character, std::span<const Clip> clips,
+                                                const CollisionArgs& args) {
   CollisionOptions options;
   options.skin = args.skin;
   options.skinRel = args.skinRel;
@@ -96,7 +98,7 @@ std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const C
     options.ignore.push_back({std::min(a, b), std::max(a, b)});
   }
   if (!args.policy.empty()) {
-    auto policy = loadPolicy(args.policy, file, character);
+    auto policy = policyFor(args.policy, file, character, clips);
     if (!policy) {
       fail(policy.error());
       return nullptr;

@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -46,7 +47,8 @@ std::vector<std::filesystem::path> givenFiles(const CollisionArgs& args);
 std::vector<std::filesystem::path> withGivenFiles(std::vector<std::filesystem::path> files, const CollisionArgs& args);
 
 /// The collision setup for `character` with the user's options; null after printing an error.
-std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const Character& character, const CollisionArgs& args);
+std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const Character& character, std::span<const Clip> clips,
+                                                const CollisionArgs& args);
 
 
 /// The most samples one run checks: 2,000,000 (over 4 hours at 30 fps × 4 substeps), so that a

@@ -96,7 +96,7 @@ int run(const std::string& file, const std::string& animation, const InputArgs& 
   if (!input) return kBadInput;
   std::vector<PolicyPair> policy;
   if (!policyPath.empty()) {
-    auto loaded = loadPolicy(policyPath, file, input->first.character);
+    auto loaded = policyFor(policyPath, file, input->first.character, input->first.animations);
     if (!loaded) return fail(loaded.error());
     policy = std::move(*loaded);
   }
@@ -149,7 +149,7 @@ void addInfo(CLI::App& app, int& exitCode) {
   auto args = std::make_shared<Args>();
   cmd->add_option("FILE", args->file, ".gltf or .glb file")->required();
   cmd->add_option("--animation", args->animation, "only this animation (name or index)");
-  cmd->add_option("--policy", args->policy, "also show the pairs this policy file (`untangle policy`) disables, and why");
+  cmd->add_option("--policy", args->policy, "also show the pairs this policy file (`untangle policy`) disables, and why; `learn`: the policy learned from this file");
   addInputOptions(*cmd, args->input);
   cmd->callback([args, &exitCode] { exitCode = run(args->file, args->animation, args->input, args->policy); });
 }

@@ -46,6 +46,12 @@ io::Result<std::vector<PolicyPair>> loadPolicy(const std::string& path, const st
   return pairs;
 }
 
+io::Result<std::vector<PolicyPair>> policyFor(const std::string& path, const std::string& file, const Character& character,
+                                             std::span<const Clip> clips) {
+  if (path != kLearnPolicy) return loadPolicy(path, file, character);
+  return learnPolicy(CollisionSetup::create(character, {}), clips, PolicyOptions{}).disabled;
+}
+
 std::shared_ptr<const CollisionSetup> setupWithPolicy(const Character& character, CollisionOptions options,
                                                       std::span<const PolicyPair> policy) {
   std::vector<LimbPair> byDefault;

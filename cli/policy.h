@@ -20,6 +20,15 @@ namespace untangle::cli {
 /// file in them.
 io::Result<std::vector<PolicyPair>> loadPolicy(const std::string& path, const std::string& file, const Character& character);
 
+/// `--policy learn`: the policy learned from the character and its clips in memory, as
+/// `untangle policy FILE` would write it with its defaults (one name for a folder of characters
+/// that each need their own). Any other value is a policy file (a file named "learn": ./learn).
+constexpr const char* kLearnPolicy = "learn";
+
+/// loadPolicy(path, ...), or with path == kLearnPolicy the learned policy's pairs.
+io::Result<std::vector<PolicyPair>> policyFor(const std::string& path, const std::string& file, const Character& character,
+                                             std::span<const Clip> clips);
+
 /// The collision setup for `character` with `options` (the user's ignores, skin offset) and every
 /// pair of `policy` not checked. Adjacent and rest-pose entries are what rule 5 skips by default,
 /// so they are added to CollisionOptions::ignore only when the setup would otherwise check them

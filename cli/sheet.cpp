@@ -52,7 +52,7 @@ int run(const SheetArgs& args) {
     rows.push_back({&solved, rows[0].keyTimes, subkeys});
   }
   if (auto s = io::checkOutputPath(args.out, inputs); !s) return fail(s.error());
-  auto setup = makeSetup(args.file, asset.character, args.collision);
+  auto setup = makeSetup(args.file, asset.character, asset.animations, args.collision);
   if (!setup) return kBadInput;
   auto backend = makeBackend(args.collision.backend, setup);
   SheetOptions options;

@@ -100,7 +100,7 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   for (auto& f : givenFiles(args.collision)) reserved.push_back(std::move(f));
   if (auto s = io::checkOutputPaths(outputPaths(args), reserved); !s) return fail(s.error());
   const Character& c = asset.character;
-  auto setup = makeSetup(args.input, c, args.collision);
+  auto setup = makeSetup(args.input, c, asset.animations, args.collision);
   if (!setup) return kBadInput;
   auto backend = makeBackend(args.collision.backend, setup);
   Clip clip = asset.animations[static_cast<size_t>(animation)];

@@ -115,6 +115,22 @@ TEST(Repair, TheCommandKeepsEveryOtherClip) {
   EXPECT_EQ(test::untangle("check '" + out + "' --animation Sitting --substeps 4 --policy '" + policy + "'").exitCode, 0);
 }
 
+// `--policy learn` is the policy `untangle policy` writes, learned in memory: the same repair, byte
+// for byte, and the report says which policy was used.
+TEST(Repair, LearnIsThePolicyFileLearnedInMemory) {
+  UNTANGLE_REQUIRE_SHARED();
+  test::TempDir dir;
+  const std::string in = (test::sharedDir() / "models/RobotExpressive/RobotExpressive.glb").string();
+  const std::string policy = (dir / "robot.policy.json").string();
+  ASSERT_EQ(test::untangle("policy '" + in + "' -o '" + policy + "'").exitCode, 0);
+  const std::string fromFile = (dir / "file.glb").string(), learned = (dir / "learned.glb").string(), report = (dir / "r.json").string();
+  ASSERT_EQ(test::untangle("repair '" + in + "' --animation Jump --policy '" + policy + "' -o '" + fromFile + "'").exitCode, 0);
+  const test::RunResult r = test::untangle("repair '" + in + "' --animation Jump --policy learn -o '" + learned + "' --report '" + report + "'");
+  ASSERT_EQ(r.exitCode, 0) << r.out << r.err;
+  EXPECT_EQ(test::readBytes(fromFile), test::readBytes(learned));
+  EXPECT_NE(test::readText(report).find("\"policy\": \"learn\""), std::string::npos);
+}
+
 // Clips with few keys (the humanoid's scenarios: two to nine keys, smooth between them): a layer
 // there is the sharpest thing in the motion, so its ease grows until the peak angular
 // acceleration stays within 1.5x the clip's own; on two-key clips (no acceleration at all) the
