@@ -84,7 +84,7 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
 
 TEST(Repair, CesiumManWalk) { UNTANGLE_REQUIRE_SHARED(); repairModel("CesiumMan/CesiumMan.glb", {0}); }
 TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {0, 3, 5, 6, 7, 8, 9, 10, 11}); }
-// Walk: free, mean deviation 2.9°. Run: 617 -> 240 (the low-poly legs deep in the body when
+// Walk: free, mean deviation 3.3°. Run: 617 -> 269 (the low-poly legs deep in the body when
 // gathered: no free pose within 20° at many frames).
 TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0}, {1}); }
 
