@@ -46,7 +46,8 @@ void warnIfOutsideUris(const io::Asset& asset, const std::filesystem::path& out)
   }
 }
 
-void printSummary(const SolveArgs& args, const PlanResult& result, std::string_view backend, double totalMs, double planMs) {
+void printSummary(const SolveArgs& args, const Skeleton& skeleton, const Clip& clip, const PlanResult& result, std::string_view backend,
+                  double totalMs, double planMs) {
   std::cout << args.input << ": " << result.times.size() << " samples (" << args.fps << " fps x " << args.substeps << "), backend "
             << backend << "\n";
   std::cout << "  collisions before: " << collisionCount(result.before) << "\n";
@@ -55,6 +56,10 @@ void printSummary(const SolveArgs& args, const PlanResult& result, std::string_v
   for (size_t i = 0; i < result.subkeyTimes.size(); ++i)
     std::cout << (i ? ", " : " at ") << "frame " << std::lround((result.subkeyTimes[i] - t0) * args.fps) << " (t=" << result.subkeyTimes[i] << ")";
   std::cout << "\n  collisions after: " << collisionCount(result.after) << "\n";
+  const MotionFigures plain = motionFigures(skeleton, clip, args.fps, args.substeps);
+  const MotionFigures solved = motionFigures(skeleton, result.clip, args.fps, args.substeps, &clip);
+  std::printf("  motion: effort %.0f -> %.0f rad²/s³, peak acceleration %.0f -> %.0f rad/s², deviation from the plain interpolation max %.1f°, mean %.2f°\n",
+              plain.effort, solved.effort, plain.peakAccel, solved.peakAccel, solved.deviationMaxDeg, solved.deviationMeanDeg);
   if (!result.collisionFree()) {
     std::set<double> frames;
     for (size_t s = 0; s < result.after.size(); ++s)
@@ -124,7 +129,7 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
     io::SolveReportInfo info{args.input, args.output, args.interpolation, args.limits,
                              {std::string(backend->name()), args.fps, args.substeps, setup->skin(), args.collision.ignore, args.collision.policy},
                              args.maxSubkeys, degrees(options.maxFreeTurn), planMs, totalMs};
-    const std::string report = io::solveReport(c, clip, result, deviation(c, clip, result.clip, result.times), info);
+    const std::string report = io::solveReport(c, clip, result, info);
     files.push_back({args.report, {report.begin(), report.end()}});
   }
   if (!args.sheet.empty()) {
@@ -138,7 +143,7 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   }
   if (auto s = io::writeFiles(files, reserved); !s) return fail(s.error());
   if (summary) *summary = {collisionCount(result.before), collisionCount(result.after), result.subkeyTimes.size(), planMs};
-  if (!args.quiet) printSummary(args, result, backend->name(), totalMs, planMs);
+  if (!args.quiet) printSummary(args, c.skeleton, clip, result, backend->name(), totalMs, planMs);
   std::cout.flush();
   warnIfOutsideUris(asset, args.output);
   return result.collisionFree() ? kOk : kProblem;
@@ -190,7 +195,7 @@ int solveBatch(const SolveArgs& args) {
       io::SolveReportInfo info{input.path, outputs->perInput[job.file].string(), args.interpolation, args.limits,
                                {std::string(backend.name()), args.fps, args.substeps, input.setup->skin(), args.collision.ignore, args.collision.policy},
                                args.maxSubkeys, degrees(options.maxFreeTurn), planMs, totalMs};
-      r.report = io::solveReport(c, clip, result, deviation(c, clip, result.clip, result.times), info);
+      r.report = io::solveReport(c, clip, result, info);
     }
     r.changed = std::move(result.clip);
     return r;

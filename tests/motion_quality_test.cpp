@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <nlohmann/json.hpp>
+
 #include "support.h"
 #include "untangle/core/motion_quality.h"
 #include "untangle/io/gltf.h"
@@ -70,6 +72,31 @@ TEST(MotionQuality, BakedClips) {
   UNTANGLE_REQUIRE_SHARED();
   compare(test::sharedDir() / "models" / "CesiumMan" / "CesiumMan.glb", 30);
   compare(test::sharedDir() / "models" / "Fox" / "Fox.glb", 30);
+}
+
+// `solve --report` gives the figures of the solution the tool gives (and its summary a line of
+// them), on every shared scenario.
+TEST(MotionQuality, SolveReportsTheToolsFigures) {
+  UNTANGLE_REQUIRE_SHARED();
+  test::TempDir dir;
+  const fs::path scenarios = test::sharedDir() / "scenarios";
+  for (const auto& [name, fps] : std::vector<std::pair<std::string, double>>{
+           {"cesium_arm_behind_back", 24}, {"cesium_lotus", 8}, {"figure_arms_fold_swap", 30}, {"robot_haymaker", 30}, {"figure_ankle_cross", 24}}) {
+    SCOPED_TRACE(name);
+    const fs::path in = scenarios / (name + ".glb"), out = dir / (name + ".glb"), report = dir / (name + ".json");
+    const test::RunResult r = test::untangle("solve '" + in.string() + "' -o '" + out.string() + "' --fps " + std::to_string(fps) +
+                                             " --report '" + report.string() + "'");
+    ASSERT_EQ(r.exitCode, 0) << r.out << r.err;
+    EXPECT_NE(r.out.find("  motion: effort "), std::string::npos) << r.out;
+    const auto expected = tool(out, fps, in);
+    if (!expected) GTEST_SKIP() << "motion_quality.py does not run here (it needs /usr/bin/python3 with python3-numpy)";
+    const nlohmann::json motion = nlohmann::json::parse(test::readText(report))["motion"];
+    EXPECT_EQ(motion["after"]["keys"].get<int>(), expected->keys);
+    expectWithin1Percent(motion["after"]["effort"].get<double>(), expected->accel, "effort");
+    expectWithin1Percent(motion["after"]["peak_accel"].get<double>(), expected->peak, "peak acceleration");
+    expectWithin1Percent(motion["deviation_max_deg"].get<double>(), expected->devMax, "deviation max");
+    expectWithin1Percent(motion["deviation_mean_deg"].get<double>(), expected->devMean, "deviation mean");
+  }
 }
 
 }  // namespace

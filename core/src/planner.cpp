@@ -108,6 +108,8 @@ class Planner {
   bool aroundIsFree(const std::vector<int>& member);
   std::vector<Quat> candidates(const std::vector<int>& member, int position);
   void addSubkey(double t, Correction& correction);
+  void simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
+  bool keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now);
   bool correctAt(int sample, const LimbPair& pair, Correction& correction);
 
   const Character& c_;
@@ -395,6 +397,82 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
   return success;
 }
 
+// Keeps the edit just made to clip_ at sub-key time t on `joints` when the motion around it
+// (between the keys on either side, as redetect looks) collides no more than before; else
+// restores `before` and `now`.
+bool Planner::keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now) {
+  const std::vector<std::vector<LimbPair>> was = now;
+  const std::string fault = redetect(now, t, joints);
+  if (fault.empty() && collisionCount(now) <= collisionCount(was)) return true;
+  clip_ = before;
+  now = was;
+  return false;
+}
+
+// Beyond the paper, after its loop (the anchor is OMPL's PathSimplifier: reduce vertices, then
+// smooth): (1) each sub-keyframe, the last added first, is removed when the motion stays as free
+// without it (a later one often does its work); (2) on each one left, each joint's key is
+// removed, or moved half or a quarter of the way toward what the track would be without it
+// (its neighbours), then toward the plain interpolation, as far as the motion stays as free.
+// Fewer keys and keys nearer their neighbours are less effort; nearer the plain interpolation,
+// less deviation from what the animator keyed.
+void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now) {
+  auto keyAt = [](const Track& track, double t) {
+    for (size_t k = 0; k < track.times.size(); ++k)
+      if (std::abs(track.times[k] - t) < 1e-6) return static_cast<int>(k);
+    return -1;
+  };
+  auto eraseKey = [](Track& track, int k) {
+    const size_t c = static_cast<size_t>(track.components), at = static_cast<size_t>(k) * c;
+    track.times.erase(track.times.begin() + k);
+    for (std::vector<double>* v : {&track.values, &track.inTangents, &track.outTangents})
+      if (!v->empty()) v->erase(v->begin() + static_cast<std::ptrdiff_t>(at), v->begin() + static_cast<std::ptrdiff_t>(at + c));
+  };
+  auto keyedJoints = [&](double t) {
+    std::vector<int> joints;
+    for (const Track& track : clip_.tracks)
+      if (track.path == TrackPath::Rotation && keyAt(track, t) >= 0) joints.push_back(track.node);
+    return joints;
+  };
+  for (size_t i = subkeys.size(); i-- > 0;) {
+    const double t = subkeys[i];
+    const std::vector<int> joints = keyedJoints(t);
+    const Clip before = clip_;
+    for (Track& track : clip_.tracks)
+      if (const int k = track.path == TrackPath::Rotation ? keyAt(track, t) : -1; k >= 0) eraseKey(track, k);
+    if (keepIfNoWorse(t, joints, before, now)) subkeys.erase(subkeys.begin() + static_cast<std::ptrdiff_t>(i));
+  }
+  Pose plain;
+  for (const double t : subkeys) {
+    samplePose(original, s_, t, plain);
+    for (const int node : keyedJoints(t)) {
+      const size_t index = static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation));
+      const int k = keyAt(clip_.tracks[index], t);
+      Clip before = clip_;
+      eraseKey(clip_.tracks[index], k);
+      if (keepIfNoWorse(t, {node}, before, now)) continue;
+      std::vector<double> v(4);
+      Track without = clip_.tracks[index];
+      eraseKey(without, k);
+      sampleTrack(without, t, v);
+      const Quat neighbours = quatFromXyzw(v[0], v[1], v[2], v[3]);
+      for (const Quat& target : {neighbours, plain.rotations[static_cast<size_t>(node)]}) {
+        for (const double share : {0.5, 0.25}) {
+          std::vector<double>& values = clip_.tracks[index].values;
+          const size_t at = 4 * static_cast<size_t>(k);
+          const Quat q = quatFromXyzw(values[at], values[at + 1], values[at + 2], values[at + 3]);
+          const Quat moved = glm::normalize(glm::slerp(q, glm::dot(q, target) < 0.0 ? -target : target, share));
+          before = clip_;
+          // As the file will store it (float), like every sub-key.
+          values[at] = static_cast<float>(moved.x), values[at + 1] = static_cast<float>(moved.y);
+          values[at + 2] = static_cast<float>(moved.z), values[at + 3] = static_cast<float>(moved.w);
+          if (keepIfNoWorse(t, {node}, before, now)) break;
+        }
+      }
+    }
+  }
+}
+
 PlanResult Planner::run(const Clip& clip) {
   PlanResult result;
   clip_ = clip;
@@ -458,6 +536,7 @@ PlanResult Planner::run(const Clip& clip) {
     result.fault = redetect(now, t, correction.changedJoints);
     if (!result.fault.empty()) break;
   }
+  if (o_.simplify && result.fault.empty()) simplify(clip, result.subkeyTimes, now);
   std::sort(result.subkeyTimes.begin(), result.subkeyTimes.end());
   result.after = now;
   result.clip = clip_;

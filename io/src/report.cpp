@@ -80,8 +80,9 @@ std::string checkReport(const std::string& file, const Character& character, con
   return text(report);
 }
 
-std::string solveReport(const Character& c, const Clip& plain, const PlanResult& r, const MotionDeviation& quality,
-                        const SolveReportInfo& info) {
+json figuresJson(const MotionFigures& f) { return {{"keys", f.keys}, {"effort", f.effort}, {"peak_accel", f.peakAccel}}; }
+
+std::string solveReport(const Character& c, const Clip& plain, const PlanResult& r, const SolveReportInfo& info) {
   json options = {{"animation", plain.name}};
   options.update(detectionJson(info.detection));
   options["interpolation"] = info.interpolation;
@@ -93,6 +94,8 @@ std::string solveReport(const Character& c, const Clip& plain, const PlanResult&
   json subkeys = json::array();
   const double fps = info.detection.fps;
   for (double t : r.subkeyTimes) subkeys.push_back({{"time", t}, {"frame", std::lround((t - r.times.front()) * fps)}});
+  const MotionFigures before = motionFigures(c.skeleton, plain, fps, info.detection.substeps);
+  const MotionFigures after = motionFigures(c.skeleton, r.clip, fps, info.detection.substeps, &plain);
   const json report = {
       {"input", info.input}, {"output", info.output}, {"options", options},
       {"before", collisionsJson(c, r.times, r.before, info.detection.substeps)},
@@ -100,8 +103,9 @@ std::string solveReport(const Character& c, const Clip& plain, const PlanResult&
       {"subkeyframes", subkeys},
       {"after", collisionsJson(c, r.times, r.after, info.detection.substeps)},
       {"collision_free", r.collisionFree()},
-      {"quality", {{"max_joint_angle_change_deg", quality.maxAngleDeg}, {"mean_joint_angle_change_deg", quality.meanAngleDeg},
-                   {"max_joint_displacement_m", quality.maxDisplacement}}},
+      {"motion", {{"before", figuresJson(before)}, {"after", figuresJson(after)}, {"subkeys", r.subkeyTimes.size()},
+                  {"deviation_max_deg", after.deviationMaxDeg}, {"deviation_mean_deg", after.deviationMeanDeg},
+                  {"max_joint_displacement_m", deviation(c, plain, r.clip, r.times).maxDisplacement}}},
       {"timings", {{"plan_ms", info.planMs}, {"total_ms", info.totalMs}}}};
   return text(report);
 }
@@ -120,9 +124,6 @@ std::string repairReport(const Character& c, const Clip& original, const RepairR
   }
   json failed = json::array();
   for (const Correction& k : r.failed) failed.push_back(correctionJson(c, k));
-  auto figures = [](const MotionFigures& f) {
-    return json{{"keys", f.keys}, {"effort", f.effort}, {"peak_accel", f.peakAccel}};
-  };
   const json report = {
       {"input", info.input}, {"output", info.output}, {"options", options},
       {"before", collisionsJson(c, r.times, r.before, info.detection.substeps)},
@@ -130,7 +131,7 @@ std::string repairReport(const Character& c, const Clip& original, const RepairR
       {"failed", failed},
       {"after", collisionsJson(c, r.times, r.after, info.detection.substeps)},
       {"collision_free", r.collisionFree()},
-      {"motion", {{"before", figures(before)}, {"after", figures(after)},
+      {"motion", {{"before", figuresJson(before)}, {"after", figuresJson(after)},
                   {"deviation_max_deg", after.deviationMaxDeg}, {"deviation_mean_deg", after.deviationMeanDeg}}},
       {"timings", {{"total_ms", info.ms}}}};
   return text(report);

@@ -32,6 +32,10 @@ struct PlannerOptions {
   /// plain interpolation at the corrected frame: the default that keeps solved poses believable
   /// when no --limits file is given. Limited joints obey their limits instead.
   double maxFreeTurn = radians(90.0);
+  /// After the paper's loop, remove the sub-keyframes the motion does not need and move the rest
+  /// toward their neighbours and the plain interpolation as far as it stays free (planner.cpp,
+  /// Planner::simplify).
+  bool simplify = true;
 };
 
 /// One correction (one sub-keyframe), as the report shows it.

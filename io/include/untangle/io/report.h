@@ -41,9 +41,10 @@ struct SolveReportInfo {
 
 /// `untangle solve IN -o OUT --report R.json`: options, collisions before and after, each
 /// correction (a failed one with its reason; one without a frame in reach has no time or frame),
-/// the sub-keyframes, and the deviation from the plain interpolation.
-std::string solveReport(const Character& character, const Clip& plain, const PlanResult& result, const MotionDeviation& quality,
-                        const SolveReportInfo& info);
+/// the sub-keyframes, and the motion's figures (motionFigures: keys, effort, peak angular
+/// acceleration) of the plain interpolation and of the solution, with the solution's deviation
+/// from it (max, mean degrees) and the largest move of a joint (metres).
+std::string solveReport(const Character& character, const Clip& plain, const PlanResult& result, const SolveReportInfo& info);
 
 struct RepairReportInfo {
   std::string input, output;
