@@ -127,6 +127,7 @@ class Planner {
   std::vector<Mat4> before_, after_;  // world transforms at the frames before and after the corrected one
   int tried_ = 0;
   int budget_ = 0;  // tried_ may reach this in the current member's search
+  bool wholeSpan_ = false;  // aroundIsFree checks from the key before the frame to the key after it
   int depth_ = 0;
   double frameTime_ = 0.0;
   int frameSample_ = 0;
@@ -293,15 +294,24 @@ bool Planner::move(const std::vector<int>& member, int fixed, int start) {
 }
 
 // True when, with the current pose inserted as a sub-keyframe, no limb of `member` collides at the
-// samples between the frames before and after the corrected one.
+// samples between the frames before and after the corrected one (wholeSpan_: between the keys
+// before and after it).
 bool Planner::aroundIsFree(const std::vector<int>& member) {
+  const int k = o_.substeps;
+  int lo = std::max(0, frameSample_ - k), hi = std::min(static_cast<int>(times_.size()) - 1, frameSample_ + k);
+  if (wholeSpan_) {
+    const std::vector<double> keys = clip_.keyTimes();
+    const auto next = std::upper_bound(keys.begin(), keys.end(), frameTime_ + 1e-9);
+    const double before = next == keys.begin() ? times_.front() : *(next - 1), after = next == keys.end() ? times_.back() : *next;
+    lo = static_cast<int>(std::lower_bound(times_.begin(), times_.end(), before) - times_.begin());
+    hi = static_cast<int>(std::upper_bound(times_.begin(), times_.end(), after) - times_.begin()) - 1;
+  }
   const Clip keep = clip_;
   Correction scratch;
   addSubkey(frameTime_, scratch);
   Pose p;
   bool free = true;
-  const int k = o_.substeps;
-  for (int i = std::max(0, frameSample_ - k); i <= std::min(static_cast<int>(times_.size()) - 1, frameSample_ + k) && free; ++i) {
+  for (int i = lo; i <= hi && free; ++i) {
     if (i == frameSample_) continue;
     samplePose(clip_, s_, times_[static_cast<size_t>(i)], p);
     computeWorld(s_, p, world_);
@@ -381,11 +391,11 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
       correction.fixedLimbs.assign(member.begin(), member.begin() + choice.fixed + 1);
     }
     fallback_.reset();
-    budget_ = tried_ + o_.maxCandidates;
+    budget_ = tried_ + (wholeSpan_ ? o_.spanCandidates : o_.maxCandidates);
     bool moved = move(member, choice.fixed, choice.start);
     if (!moved && !fallback_ && !oneMember(pair)) {  // the pair's other member, from the same pose, with its own budget
       const Choice other = choose(pair, colliding, choice.member);
-      budget_ = tried_ + o_.maxCandidates;
+      budget_ = tried_ + (wholeSpan_ ? o_.spanCandidates : o_.maxCandidates);
       moved = move(members[static_cast<size_t>(other.member)], other.fixed, other.start);
     }
     if (!moved) {
@@ -521,7 +531,17 @@ PlanResult Planner::run(const Clip& clip) {
     const double t = times_[static_cast<size_t>(bestSample)];
     correction.time = t;
     correction.frame = bestSample / o_.substeps;
-    const bool success = correctAt(bestSample, longest->pair, correction);
+    // Beyond the paper: first a short search for a pose that frees the member over the whole span
+    // between the keys around the frame (one sub-keyframe where the nearest pose would need
+    // several, as an animator keys it), then the paper's search.
+    const Correction unsearched = correction;
+    wholeSpan_ = o_.spanCandidates > 0;
+    bool success = wholeSpan_ && correctAt(bestSample, longest->pair, correction);
+    wholeSpan_ = false;
+    if (!success) {
+      correction = unsearched;
+      success = correctAt(bestSample, longest->pair, correction);
+    }
     if (success) addSubkey(t, correction);
     correction.success = success && !correction.changedJoints.empty();
     if (!correction.success)
@@ -550,8 +570,14 @@ bool PlanResult::collisionFree() const {
 }
 
 PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options) {
-  Planner planner(character, backend, options);
-  return planner.run(clip);
+  PlanResult result = Planner(character, backend, options).run(clip);
+  if (result.collisionFree() || !result.fault.empty() || options.spanCandidates == 0) return result;
+  // The whole-span search changes which frames the later corrections find free; when its plan
+  // is not free, the paper's search alone is planned too and the better plan kept.
+  PlannerOptions paperOnly = options;
+  paperOnly.spanCandidates = 0;
+  PlanResult other = Planner(character, backend, paperOnly).run(clip);
+  return collisionCount(other.after) < collisionCount(result.after) ? other : result;
 }
 
 struct FrameCorrector::Impl {
