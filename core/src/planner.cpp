@@ -31,6 +31,40 @@ std::vector<Vec3> leafTips(const Character& c) {
   return tip;
 }
 
+// The index of the key of `track` at time t (to 1 µs), -1 when there is none.
+int keyAt(const Track& track, double t) {
+  for (size_t k = 0; k < track.times.size(); ++k)
+    if (std::abs(track.times[k] - t) < 1e-6) return static_cast<int>(k);
+  return -1;
+}
+
+void eraseKey(Track& track, int k) {
+  const size_t c = static_cast<size_t>(track.components), at = static_cast<size_t>(k) * c;
+  track.times.erase(track.times.begin() + k);
+  for (std::vector<double>* v : {&track.values, &track.inTangents, &track.outTangents})
+    if (!v->empty()) v->erase(v->begin() + static_cast<std::ptrdiff_t>(at), v->begin() + static_cast<std::ptrdiff_t>(at + c));
+}
+
+// The nodes whose rotation track has a key at t.
+std::vector<int> keyedJoints(const Clip& clip, double t) {
+  std::vector<int> joints;
+  for (const Track& track : clip.tracks)
+    if (track.path == TrackPath::Rotation && keyAt(track, t) >= 0) joints.push_back(track.node);
+  return joints;
+}
+
+// Sets key k of a rotation track to q, as the file will store it (float), like every sub-key.
+void setRotationKey(Track& track, int k, const Quat& q) {
+  const size_t at = 4 * static_cast<size_t>(k);
+  track.values[at] = static_cast<float>(q.x), track.values[at + 1] = static_cast<float>(q.y);
+  track.values[at + 2] = static_cast<float>(q.z), track.values[at + 3] = static_cast<float>(q.w);
+}
+
+Quat rotationKey(const Track& track, int k) {
+  const size_t at = 4 * static_cast<size_t>(k);
+  return quatFromXyzw(track.values[at], track.values[at + 1], track.values[at + 2], track.values[at + 3]);
+}
+
 class Planner {
  public:
   Planner(const Character& c, CollisionBackend& backend, const PlannerOptions& o)
@@ -427,26 +461,9 @@ bool Planner::keepIfNoWorse(double t, const std::vector<int>& joints, const Clip
 // Fewer keys and keys nearer their neighbours are less effort; nearer the plain interpolation,
 // less deviation from what the animator keyed.
 void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now) {
-  auto keyAt = [](const Track& track, double t) {
-    for (size_t k = 0; k < track.times.size(); ++k)
-      if (std::abs(track.times[k] - t) < 1e-6) return static_cast<int>(k);
-    return -1;
-  };
-  auto eraseKey = [](Track& track, int k) {
-    const size_t c = static_cast<size_t>(track.components), at = static_cast<size_t>(k) * c;
-    track.times.erase(track.times.begin() + k);
-    for (std::vector<double>* v : {&track.values, &track.inTangents, &track.outTangents})
-      if (!v->empty()) v->erase(v->begin() + static_cast<std::ptrdiff_t>(at), v->begin() + static_cast<std::ptrdiff_t>(at + c));
-  };
-  auto keyedJoints = [&](double t) {
-    std::vector<int> joints;
-    for (const Track& track : clip_.tracks)
-      if (track.path == TrackPath::Rotation && keyAt(track, t) >= 0) joints.push_back(track.node);
-    return joints;
-  };
   for (size_t i = subkeys.size(); i-- > 0;) {
     const double t = subkeys[i];
-    const std::vector<int> joints = keyedJoints(t);
+    const std::vector<int> joints = keyedJoints(clip_, t);
     const Clip before = clip_;
     for (Track& track : clip_.tracks)
       if (const int k = track.path == TrackPath::Rotation ? keyAt(track, t) : -1; k >= 0) eraseKey(track, k);
@@ -455,7 +472,7 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
   Pose plain;
   for (const double t : subkeys) {
     samplePose(original, s_, t, plain);
-    for (const int node : keyedJoints(t)) {
+    for (const int node : keyedJoints(clip_, t)) {
       const size_t index = static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation));
       const int k = keyAt(clip_.tracks[index], t);
       Clip before = clip_;
@@ -468,14 +485,9 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
       const Quat neighbours = quatFromXyzw(v[0], v[1], v[2], v[3]);
       for (const Quat& target : {neighbours, plain.rotations[static_cast<size_t>(node)]}) {
         for (const double share : {0.5, 0.25}) {
-          std::vector<double>& values = clip_.tracks[index].values;
-          const size_t at = 4 * static_cast<size_t>(k);
-          const Quat q = quatFromXyzw(values[at], values[at + 1], values[at + 2], values[at + 3]);
-          const Quat moved = glm::normalize(glm::slerp(q, glm::dot(q, target) < 0.0 ? -target : target, share));
+          const Quat q = rotationKey(clip_.tracks[index], k);
           before = clip_;
-          // As the file will store it (float), like every sub-key.
-          values[at] = static_cast<float>(moved.x), values[at + 1] = static_cast<float>(moved.y);
-          values[at + 2] = static_cast<float>(moved.z), values[at + 3] = static_cast<float>(moved.w);
+          setRotationKey(clip_.tracks[index], k, glm::normalize(glm::slerp(q, glm::dot(q, target) < 0.0 ? -target : target, share)));
           if (keepIfNoWorse(t, {node}, before, now)) break;
         }
       }
