@@ -345,13 +345,15 @@ bool Planner::aroundIsFree(const std::vector<int>& member) {
   addSubkey(frameTime_, scratch);
   Pose p;
   bool free = true;
-  for (int i = lo; i <= hi && free; ++i) {
-    if (i == frameSample_) continue;
-    samplePose(clip_, s_, times_[static_cast<size_t>(i)], p);
-    computeWorld(s_, p, world_);
-    backend_.setPose(world_, p);
-    for (size_t m = 0; m < member.size() && free; ++m) free = !backend_.collides(member[m]);
-  }
+  // Outward from the frame: a collision the new key causes shows nearest it first.
+  for (int d = 1; d <= std::max(frameSample_ - lo, hi - frameSample_) && free; ++d)
+    for (const int i : {frameSample_ - d, frameSample_ + d}) {
+      if (i < lo || i > hi || !free) continue;
+      samplePose(clip_, s_, times_[static_cast<size_t>(i)], p);
+      computeWorld(s_, p, world_);
+      backend_.setPose(world_, p);
+      for (size_t m = 0; m < member.size() && free; ++m) free = !backend_.collides(member[m]);
+    }
   clip_ = keep;
   apply();
   return free;
@@ -442,15 +444,48 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
 }
 
 // Keeps the edit just made to clip_ at sub-key time t on `joints` when the motion around it
-// (between the keys on either side, as redetect looks) collides no more than before; else
-// restores `before` and `now`.
+// (between the keys on either side) collides no more than before, and updates `now` there; else
+// restores `before`. Stops at the first sample that makes it worse.
 bool Planner::keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now) {
-  const std::vector<std::vector<LimbPair>> was = now;
-  const std::string fault = redetect(now, t, joints);
-  if (fault.empty() && collisionCount(now) <= collisionCount(was)) return true;
-  clip_ = before;
-  now = was;
-  return false;
+  double lo = t, hi = t;
+  for (int node : joints) {
+    const std::vector<double>& keys = clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))].times;
+    const auto below = std::lower_bound(keys.begin(), keys.end(), t - 1e-6), above = std::upper_bound(keys.begin(), keys.end(), t + 1e-6);
+    lo = std::min(lo, below == keys.begin() ? times_.front() : *(below - 1));
+    hi = std::max(hi, above == keys.end() ? times_.back() : *above);
+  }
+  const size_t first = static_cast<size_t>(std::lower_bound(times_.begin(), times_.end(), lo - 1e-9) - times_.begin());
+  const size_t last = static_cast<size_t>(std::upper_bound(times_.begin(), times_.end(), hi + 1e-9) - times_.begin());
+  long long allowed = 0;
+  std::vector<size_t> order;
+  for (size_t i = first; i < last; ++i) allowed += static_cast<long long>(now[i].size()), order.push_back(i);
+  // The samples nearest the edited key first: a collision it causes shows there first.
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return std::abs(times_[a] - t) < std::abs(times_[b] - t); });
+  std::vector<std::vector<LimbPair>> fresh(last - first);
+  long long count = 0;
+  Pose p;
+  bool keep = true;
+  for (size_t i : order) {
+    samplePose(clip_, s_, times_[i], p);
+    computeWorld(s_, p, world_);
+    if (!worldFault(c_, world_, times_[i]).empty()) {
+      keep = false;
+      break;
+    }
+    backend_.setPose(world_, p);
+    backend_.collidingPairs(fresh[i - first]);
+    count += static_cast<long long>(fresh[i - first].size());
+    if (count > allowed) {
+      keep = false;
+      break;
+    }
+  }
+  if (!keep) {
+    clip_ = before;
+    return false;
+  }
+  for (size_t i = first; i < last; ++i) now[i] = std::move(fresh[i - first]);
+  return true;
 }
 
 // Beyond the paper, after its loop (the anchor is OMPL's PathSimplifier: reduce vertices, then
