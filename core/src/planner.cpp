@@ -140,7 +140,7 @@ class Planner {
   Choice choose(const LimbPair& pair, const std::vector<LimbPair>& now, int otherThan = -1);
   bool move(const std::vector<int>& member, int fixed, int start);
   bool aroundIsFree(const std::vector<int>& member);
-  std::vector<Quat> candidates(const std::vector<int>& member, int position);
+  std::vector<Quat> candidates(const std::vector<int>& member, int position, int joint);
   void addSubkey(double t, Correction& correction);
   void simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
   bool keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now);
@@ -218,10 +218,9 @@ Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair
 // perpendicular to E0E1 between the planes through E0 and E1 (the one through E first), ordered
 // by distance to E; as local joint rotations within the joint's limits (minimal swing; hinge and
 // 2-DOF joints projected onto their axes).
-std::vector<Quat> Planner::candidates(const std::vector<int>& member, int position) {
-  const int limb = member[static_cast<size_t>(position)];
+std::vector<Quat> Planner::candidates(const std::vector<int>& member, int position, int joint) {
   const size_t p = static_cast<size_t>(position);
-  const Vec3 b = Vec3(world_[static_cast<size_t>(limb)][3]);
+  const Vec3 b = Vec3(world_[static_cast<size_t>(joint)][3]);
   const Vec3 e = endPoint(member, p, world_);
   const Vec3 e0 = endPoint(member, p, before_), e1 = endPoint(member, p, after_);
   const double radius = glm::length(e - b);
@@ -229,9 +228,11 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
   if (radius < 1e-9) return out;
   Vec3 u = e1 - e0;
   double span = glm::length(u);
-  if (span < 1e-6 * radius) {  // the end point did not move: fall back to planes along BE
+  if (span < 1e-6 * radius) {
+    // The end point did not move between the frames: planes across BE instead, from E's own
+    // (x = 0, d = |BE|) back through B to the far side of the sphere (x = −2|BE|).
     u = (e - b) / radius;
-    span = radius;
+    span = -2.0 * radius;
   } else {
     u /= span;
   }
@@ -268,11 +269,11 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
   }
   std::stable_sort(samples.begin(), samples.end(), [](const Sample& x, const Sample& y) { return x.score < y.score; });
 
-  const int parent = s_.parent(limb);
+  const int parent = s_.parent(joint);
   const Quat parentRotation = parent < 0 ? Quat(1, 0, 0, 0) : rotationOf(world_[static_cast<size_t>(parent)]);
-  const Quat current = pose_.rotations[static_cast<size_t>(limb)];
-  const Quat rest = s_.node(limb).rest.rotation;
-  const JointLimits& limits = c_.limits[static_cast<size_t>(limb)];
+  const Quat current = pose_.rotations[static_cast<size_t>(joint)];
+  const Quat rest = s_.node(joint).rest.rotation;
+  const JointLimits& limits = c_.limits[static_cast<size_t>(joint)];
   const Vec3 from = (e - b) / radius;
   for (const Sample& sample : samples) {
     const Quat swing = swingBetween(from, glm::normalize(sample.point - b));
@@ -282,7 +283,7 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
       if (!limits.contains(offset)) continue;
       local = glm::normalize(rest * offset);
     }
-    if (limits.isFree() && angleBetween(local, interpolated_.rotations[static_cast<size_t>(limb)]) > o_.maxFreeTurn) continue;
+    if (limits.isFree() && angleBetween(local, interpolated_.rotations[static_cast<size_t>(joint)]) > o_.maxFreeTurn) continue;
     if (glm::dot(local, current) < 0.0) local = -local;
     if (angleBetween(local, current) < 1e-4) continue;
     if (std::any_of(out.begin(), out.end(), [&](const Quat& q) { return angleBetween(q, local) < 1e-4; })) continue;
@@ -298,13 +299,22 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
 bool Planner::move(const std::vector<int>& member, int fixed, int start) {
   const int limb = member[static_cast<size_t>(start)];
   const std::vector<Quat> saved = pose_.rotations;
-  std::vector<Quat> positions = candidates(member, start);
-  // Below a limb that just moved, only the nearest positions: a far one undoes what the parent did.
-  if (depth_ > 0 && positions.size() > static_cast<size_t>(o_.childCandidates)) positions.resize(static_cast<size_t>(o_.childCandidates));
-  for (const Quat& q : positions) {
+  // The limb's own joint, then (beyond the paper) the joints without triangles between it and the
+  // limb above it in the member (a neck between a torso and a head), nearest first: each turns
+  // the limb about another point.
+  std::vector<std::pair<int, Quat>> positions;
+  const int above = start > 0 ? member[static_cast<size_t>(start) - 1] : -1;
+  for (int joint = limb; joint >= 0 && joint != above; joint = s_.parent(joint)) {
+    std::vector<Quat> turns = candidates(member, start, joint);
+    // Below a limb that just moved, only the nearest positions: a far one undoes what the parent did.
+    if (depth_ > 0 && turns.size() > static_cast<size_t>(o_.childCandidates)) turns.resize(static_cast<size_t>(o_.childCandidates));
+    for (const Quat& q : turns) positions.push_back({joint, q});
+    if (above < 0) break;  // a member's root limb turns about its own joint only
+  }
+  for (const auto& [joint, q] : positions) {
     if (++tried_ > budget_) break;
     pose_.rotations = saved;
-    pose_.rotations[static_cast<size_t>(limb)] = q;
+    pose_.rotations[static_cast<size_t>(joint)] = q;
     apply();
     if (backend_.collides(limb)) continue;
     bool free = true;
