@@ -30,3 +30,17 @@ add_dependencies(batch_bench untangle)
 add_executable(repair_bench repair_bench.cpp)
 target_link_libraries(repair_bench PRIVATE untangle_collision untangle_io benchmark::benchmark untangle_warnings)
 target_compile_definitions(repair_bench PRIVATE UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+
+# The planner against OMPL (RRT-Connect + PathSimplifier) on the same scenarios, when libompl-dev
+# is installed (UNTANGLE_WITH_PEERS=1 make setup). OMPL is a benchmark peer only.
+option(UNTANGLE_WITH_OMPL "Benchmark OMPL as the planner's peer (needs libompl-dev)" ON)
+find_package(ompl QUIET)
+if(UNTANGLE_WITH_OMPL AND OMPL_FOUND)
+  add_executable(ompl_bench ompl_bench.cpp)
+  target_include_directories(ompl_bench SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+  # libompl itself: the other entries of OMPL_LIBRARIES (Boost, ODE) are its own link dependencies,
+  # which Debian's libompl.so carries, and their -dev packages need not be installed.
+  list(GET OMPL_LIBRARIES 0 untangle_ompl_library)
+  target_link_libraries(ompl_bench PRIVATE untangle_collision untangle_io benchmark::benchmark untangle_warnings ${untangle_ompl_library})
+  target_compile_definitions(ompl_bench PRIVATE UNTANGLE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+endif()

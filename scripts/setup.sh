@@ -14,7 +14,7 @@ packages=(
 )
 # Benchmark peers: installed when asked (UNTANGLE_WITH_PEERS=1), used only by bench/.
 if [[ "${UNTANGLE_WITH_PEERS:-0}" == 1 ]]; then
-  packages+=(libfcl-dev)
+  packages+=(libfcl-dev libompl-dev)
 fi
 
 # The Khronos glTF-Validator for the tests, from the npm registry, when Node.js is there.
