@@ -500,11 +500,13 @@ bool Planner::keepIfNoWorse(double t, const std::vector<int>& joints, const Clip
 
 // Beyond the paper, after its loop (the anchor is OMPL's PathSimplifier: reduce vertices, then
 // smooth): (1) each sub-keyframe, the last added first, is removed when the motion stays as free
-// without it (a later one often does its work); (2) on each one left, each joint's key is
-// removed, or moved half or a quarter of the way toward what the track would be without it
-// (its neighbours), then toward the plain interpolation, as far as the motion stays as free.
-// Fewer keys and keys nearer their neighbours are less effort; nearer the plain interpolation,
-// less deviation from what the animator keyed.
+// without it (a later one often does its work); (2) over three passes, the keys of each one left,
+// all its joints together, are moved half, a quarter or an eighth of the way toward what their
+// tracks would be without them (their neighbours), as OMPL's smoothing moves a path's vertices
+// toward the midpoint of theirs; (3) each joint's key is removed, or moved half or a quarter of
+// the way toward its neighbours, then toward the plain interpolation. Every step is kept only as
+// far as the motion stays as free. Fewer keys and keys nearer their neighbours are less effort;
+// nearer the plain interpolation, less deviation from what the animator keyed.
 void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now) {
   for (size_t i = subkeys.size(); i-- > 0;) {
     const double t = subkeys[i];
@@ -513,6 +515,33 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
     for (Track& track : clip_.tracks)
       if (const int k = track.path == TrackPath::Rotation ? keyAt(track, t) : -1; k >= 0) eraseKey(track, k);
     if (keepIfNoWorse(t, joints, before, now)) subkeys.erase(subkeys.begin() + static_cast<std::ptrdiff_t>(i));
+  }
+  // The value each keyed joint's track would have at t without its key there.
+  auto neighboursAt = [&](size_t index, int k, double t) {
+    Track without = clip_.tracks[index];
+    eraseKey(without, k);
+    std::vector<double> v(4);
+    sampleTrack(without, t, v);
+    return quatFromXyzw(v[0], v[1], v[2], v[3]);
+  };
+  for (int pass = 0; pass < 3; ++pass) {
+    for (const double t : subkeys) {
+      const std::vector<int> joints = keyedJoints(clip_, t);
+      std::vector<std::pair<size_t, Quat>> targets;
+      for (const int node : joints) {
+        const size_t index = static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation));
+        targets.push_back({index, neighboursAt(index, keyAt(clip_.tracks[index], t), t)});
+      }
+      for (const double share : {0.5, 0.25, 0.125}) {
+        const Clip before = clip_;
+        for (const auto& [index, target] : targets) {
+          const int k = keyAt(clip_.tracks[index], t);
+          const Quat q = rotationKey(clip_.tracks[index], k);
+          setRotationKey(clip_.tracks[index], k, glm::normalize(glm::slerp(q, glm::dot(q, target) < 0.0 ? -target : target, share)));
+        }
+        if (keepIfNoWorse(t, joints, before, now)) break;
+      }
+    }
   }
   Pose plain;
   for (const double t : subkeys) {
@@ -523,11 +552,7 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
       Clip before = clip_;
       eraseKey(clip_.tracks[index], k);
       if (keepIfNoWorse(t, {node}, before, now)) continue;
-      std::vector<double> v(4);
-      Track without = clip_.tracks[index];
-      eraseKey(without, k);
-      sampleTrack(without, t, v);
-      const Quat neighbours = quatFromXyzw(v[0], v[1], v[2], v[3]);
+      const Quat neighbours = neighboursAt(index, k, t);
       for (const Quat& target : {neighbours, plain.rotations[static_cast<size_t>(node)]}) {
         for (const double share : {0.5, 0.25}) {
           const Quat q = rotationKey(clip_.tracks[index], k);
