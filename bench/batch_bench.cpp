@@ -5,6 +5,8 @@
 //   check/shared-characters   the same without RecursiveSkeletons (a skinning stress test, not a
 //                             character: 84 skins on one mesh, 1.5 s of collision setup on one thread)
 //   solve/humanoid-scenarios  solve models/humanoid-scenarios.glb --all -o DIR (8 clips)
+//   repair/shared-characters  repair CesiumMan, Fox and RobotExpressive --all --policy learn -o DIR
+//                             (18 clips, 13 colliding)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -111,6 +113,16 @@ void registerAll() {
           ->Unit(benchmark::kMillisecond);
   static const fs::path out = fs::temp_directory_path() / ("untangle-batch-bench-" + std::to_string(::getpid()));
   fs::create_directories(out);
+  std::string baked;
+  for (const char* name : {"CesiumMan/CesiumMan.glb", "Fox/Fox.glb", "RobotExpressive/RobotExpressive.glb"})
+    if (fs::is_regular_file(models / name)) baked += " " + q(models / name);
+  if (!baked.empty())
+    benchmark::RegisterBenchmark("batch/repair/shared-characters", batch, "repair" + baked + " --all --policy learn -o " + q(out))
+        ->Arg(1)
+        ->Arg(2)
+        ->ArgName("threads")
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("batch/solve/humanoid-scenarios", batch,
                                "solve " + q(fs::path(UNTANGLE_SOURCE_DIR) / "models" / "humanoid-scenarios.glb") + " --all -o " + q(out))
       ->Arg(1)
