@@ -1,10 +1,13 @@
-// The planner's search (core/planner.h) beyond the paper's fixed limbs, on a real character:
-// RobotExpressive's head hangs from its body through four joints without triangles (Hips, Abdomen,
-// Torso, Neck), and those joints are degrees of freedom of the limb below them.
+// The planner's steps (core/planner.h) with hand-derived expectations: section 4.1's member choice
+// on the built-in humanoid, section 4.2's candidate end points, and, beyond the paper, joints
+// without triangles as degrees of freedom on a real character (RobotExpressive's head hangs from
+// its body through Hips, Abdomen, Torso and Neck, none with triangles).
 #include "support.h"
 #include "untangle/collision/backends.h"
 #include "untangle/collision/policy.h"
 #include "untangle/core/detect.h"
+#include "untangle/core/humanoid.h"
+#include "untangle/core/humanoid_scenarios.h"
 #include "untangle/core/planner.h"
 #include "untangle/io/gltf.h"
 
@@ -56,6 +59,74 @@ TEST(Planner, AJointWithoutTrianglesIsADegreeOfFreedomOfTheLimbBelow) {
     ++changed;
   }
   EXPECT_GT(changed, 0);
+}
+
+
+// Section 4.2 with B at the origin, E = (1, 0, 0) moving from E0 = (1, -0.5, 0) to E1 = (1, 0.5, 0):
+// the planes are y = const for y in {0 (through E), -0.5, -1/3, ..., 0.5} (7 spread from E0 to
+// E1), 24 points on each circle of the unit sphere, so 8 × 24 points, each at |p| = 1 on one of
+// those planes, sorted by distance to E; E lies on the great circle y = 0, so the nearest point is
+// within half a step (7.5°) of it.
+TEST(Planner, CandidateEndPointsLieOnTheSphereAndThePlanesNearestFirst) {
+  PlannerOptions o;
+  const Vec3 b(0, 0, 0), e(1, 0, 0), e0(1, -0.5, 0), e1(1, 0.5, 0);
+  const std::vector<Vec3> points = candidateEndPoints(b, e, e0, e1, o);
+  ASSERT_EQ(points.size(), 8u * 24u);
+  const double planes[] = {-0.5, -1.0 / 3, -1.0 / 6, 0.0, 1.0 / 6, 1.0 / 3, 0.5};
+  for (size_t i = 0; i < points.size(); ++i) {
+    EXPECT_NEAR(glm::length(points[i] - b), 1.0, 1e-12);
+    EXPECT_TRUE(std::any_of(std::begin(planes), std::end(planes), [&](double y) { return std::abs(points[i].y - y) < 1e-12; })) << points[i].y;
+    if (i > 0) {
+      EXPECT_LE(glm::length(points[i - 1] - e), glm::length(points[i] - e) + 1e-15);
+    }
+  }
+  EXPECT_LE(glm::length(points[0] - e), 2.0 * std::sin(radians(7.5)) + 1e-12);
+  // An end point that does not move: planes across BE, x = 1 down to x = -1, none of them outside
+  // the sphere (the two through its poles give no circle).
+  const std::vector<Vec3> still = candidateEndPoints(b, e, e, e, o);
+  EXPECT_EQ(still.size(), 5u * 24u);
+  for (const Vec3& p : still) EXPECT_NEAR(glm::length(p), 1.0, 1e-12);
+  EXPECT_TRUE(candidateEndPoints(b, b, e0, e1, o).empty());
+}
+
+// Section 4.1 on the humanoid's scenarios, the member, starting limb and fixed limbs as the paper
+// derives them: two members move the one that moved most (the right arm: the head and the feet
+// stay), from the colliding limb, fixing the limbs they share; within one member (the right forearm
+// against the torso above it) the limbs up to the one nearer the root are fixed.
+TEST(Planner, TheMemberThatMovedMostMovesFromTheCollidingLimbWithTheSharedLimbsFixed) {
+  const Character humanoid = makeHumanoid(34);
+  auto mesh = makeMeshBackend(CollisionSetup::create(humanoid, {}));
+  FrameCorrector corrector(humanoid, *mesh, PlannerOptions{});
+  auto node = [&](const char* name) { return nodeNamed(humanoid, name); };
+  struct Expected {
+    const char* scenario;
+    double t;
+    const char* a;
+    const char* b;
+    const char* start;
+    std::vector<std::string> fixed;
+  };
+  const Expected cases[] = {
+      {"hand-across-face", 0.7, "head", "right_hand", "right_hand", {"waist", "torso"}},
+      {"belly-to-shoulder-blade", 0.5, "right_forearm", "torso", "right_forearm", {"waist", "torso"}},
+      {"legs-cross", 0.5, "left_foot", "right_foot", "right_shin", {"waist"}},
+  };
+  for (const Expected& x : cases) {
+    SCOPED_TRACE(x.scenario);
+    const HumanoidScenario* scenario = nullptr;
+    for (const HumanoidScenario& s : humanoidScenarios())
+      if (s.name == x.scenario) scenario = &s;
+    ASSERT_NE(scenario, nullptr);
+    const Clip clip = scenarioClip(humanoid, *scenario);
+    const LimbPair pair{std::min(node(x.a), node(x.b)), std::max(node(x.a), node(x.b))};
+    Pose corrected;
+    Correction correction;
+    corrector.correct(clip, x.t, pair, corrected, correction);
+    EXPECT_EQ(humanoid.skeleton.node(correction.startLimb).name, x.start);
+    std::vector<std::string> fixed;
+    for (int limb : correction.fixedLimbs) fixed.push_back(humanoid.skeleton.node(limb).name);
+    EXPECT_EQ(fixed, x.fixed);
+  }
 }
 
 }  // namespace

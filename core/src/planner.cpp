@@ -218,14 +218,11 @@ Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair
 // perpendicular to E0E1 between the planes through E0 and E1 (the one through E first), ordered
 // by distance to E; as local joint rotations within the joint's limits (minimal swing; hinge and
 // 2-DOF joints projected onto their axes).
-std::vector<Quat> Planner::candidates(const std::vector<int>& member, int position, int joint) {
-  const size_t p = static_cast<size_t>(position);
-  const Vec3 b = Vec3(world_[static_cast<size_t>(joint)][3]);
-  const Vec3 e = endPoint(member, p, world_);
-  const Vec3 e0 = endPoint(member, p, before_), e1 = endPoint(member, p, after_);
+}  // namespace
+
+std::vector<Vec3> candidateEndPoints(const Vec3& b, const Vec3& e, const Vec3& e0, const Vec3& e1, const PlannerOptions& o) {
   const double radius = glm::length(e - b);
-  std::vector<Quat> out;
-  if (radius < 1e-9) return out;
+  if (radius < 1e-9) return {};
   Vec3 u = e1 - e0;
   double span = glm::length(u);
   if (span < 1e-6 * radius) {
@@ -242,16 +239,15 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
     Vec3 point;
   };
   std::vector<Sample> samples;
-  const double xe = glm::dot(e - e0, u);
-  std::vector<double> xs = {xe};
-  for (int k = 0; k < o_.planes; ++k) xs.push_back(span * k / std::max(1, o_.planes - 1));
+  std::vector<double> xs = {glm::dot(e - e0, u)};  // the plane through E first
+  for (int k = 0; k < o.planes; ++k) xs.push_back(span * k / std::max(1, o.planes - 1));
   for (double x : xs) {
     const double d = glm::dot(e0 + x * u - b, u);  // signed distance of the plane from B
     if (std::abs(d) >= radius) continue;
     const Vec3 centre = b + d * u;
     const double rho = std::sqrt(radius * radius - d * d);
-    for (int k = 0; k < o_.pointsPerCircle; ++k) {
-      const double a = 2.0 * kPi * k / o_.pointsPerCircle;
+    for (int k = 0; k < o.pointsPerCircle; ++k) {
+      const double a = 2.0 * kPi * k / o.pointsPerCircle;
       const Vec3 q = centre + rho * (std::cos(a) * v + std::sin(a) * w);
       samples.push_back({glm::length(q - e), q});
     }
@@ -259,24 +255,39 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
   // Beyond the paper: rings around E itself, for corrections that must stay small (repair), where
   // the planes between E0 and E1 of a baked clip's neighbouring frames hold few positions near E.
   const Vec3 along = (e - b) / radius, across = anyPerpendicular(along), third = glm::cross(along, across);
-  for (int ring = 1; ring <= o_.coneRings; ++ring) {
-    const double angle = std::min(o_.maxFreeTurn, kPi) * ring / o_.coneRings;
-    for (int k = 0; k < o_.pointsPerCircle; ++k) {
-      const double a = 2.0 * kPi * (k + 0.5 * (ring % 2)) / o_.pointsPerCircle;
+  for (int ring = 1; ring <= o.coneRings; ++ring) {
+    const double angle = std::min(o.maxFreeTurn, kPi) * ring / o.coneRings;
+    for (int k = 0; k < o.pointsPerCircle; ++k) {
+      const double a = 2.0 * kPi * (k + 0.5 * (ring % 2)) / o.pointsPerCircle;
       const Vec3 q = b + radius * (std::cos(angle) * along + std::sin(angle) * (std::cos(a) * across + std::sin(a) * third));
       samples.push_back({glm::length(q - e), q});
     }
   }
   std::stable_sort(samples.begin(), samples.end(), [](const Sample& x, const Sample& y) { return x.score < y.score; });
+  std::vector<Vec3> points;
+  points.reserve(samples.size());
+  for (const Sample& sample : samples) points.push_back(sample.point);
+  return points;
+}
 
+namespace {
+
+std::vector<Quat> Planner::candidates(const std::vector<int>& member, int position, int joint) {
+  const size_t p = static_cast<size_t>(position);
+  const Vec3 b = Vec3(world_[static_cast<size_t>(joint)][3]);
+  const Vec3 e = endPoint(member, p, world_);
+  const std::vector<Vec3> points = candidateEndPoints(b, e, endPoint(member, p, before_), endPoint(member, p, after_), o_);
+  std::vector<Quat> out;
+  if (points.empty()) return out;
+  const double radius = glm::length(e - b);
   const int parent = s_.parent(joint);
   const Quat parentRotation = parent < 0 ? Quat(1, 0, 0, 0) : rotationOf(world_[static_cast<size_t>(parent)]);
   const Quat current = pose_.rotations[static_cast<size_t>(joint)];
   const Quat rest = s_.node(joint).rest.rotation;
   const JointLimits& limits = c_.limits[static_cast<size_t>(joint)];
   const Vec3 from = (e - b) / radius;
-  for (const Sample& sample : samples) {
-    const Quat swing = swingBetween(from, glm::normalize(sample.point - b));
+  for (const Vec3& point : points) {
+    const Quat swing = swingBetween(from, glm::normalize(point - b));
     Quat local = glm::normalize(glm::conjugate(parentRotation) * swing * parentRotation * current);
     if (!limits.isFree()) {
       const Quat offset = projectOntoAxes(limits, glm::conjugate(rest) * local);

@@ -77,6 +77,14 @@ struct PlanResult {
 /// through CollisionBackend). Joint limits are `character.limits`. Deterministic.
 PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options);
 
+/// Section 4.2's candidate positions of a limb's end point E, turning about B: points of the sphere
+/// S(B, |BE|) on the plane through E and on options.planes planes perpendicular to E0E1 spread
+/// from the plane through E0 to the one through E1 (E0, E1: E at the frames before and after),
+/// options.pointsPerCircle on each circle; when E0 = E1, on planes across BE instead; then
+/// options.coneRings rings around E out to maxFreeTurn. Sorted by distance to E (ties: in that
+/// order). Empty when B = E.
+std::vector<Vec3> candidateEndPoints(const Vec3& b, const Vec3& e, const Vec3& e0, const Vec3& e1, const PlannerOptions& options);
+
 /// Section 4 on one frame, for callers that use the corrected pose their own way (repair layers it
 /// over a window of a baked clip). Holds the planner's per-character data, so build one and
 /// correct many frames with it.
