@@ -145,6 +145,9 @@ class Planner {
   void simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
   bool keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now);
   bool correctAt(int sample, const LimbPair& pair, Correction& correction);
+  const IntersectionPeriod* selectPeriod(const std::vector<IntersectionPeriod>& periods) const;
+  int chooseFrame(const IntersectionPeriod& period, const std::vector<int>& excluded) const;
+  void subkeyAt(int sample, Correction& correction);
 
   const Character& c_;
   const Skeleton& s_;
@@ -576,11 +579,56 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
   }
 }
 
+// Section 4.1: the longest intersection period (ties: the earliest).
+const IntersectionPeriod* Planner::selectPeriod(const std::vector<IntersectionPeriod>& periods) const {
+  const IntersectionPeriod* longest = &periods[0];
+  for (const auto& p : periods)
+    if (p.length() > longest->length() || (p.length() == longest->length() && p.first < longest->first)) longest = &p;
+  return longest;
+}
+
+// Section 4.1: the frame (every `substeps`-th sample) nearest the period's centre, within one frame
+// of the period, that holds no key and was not given up (`excluded`); -1 when there is none.
+int Planner::chooseFrame(const IntersectionPeriod& period, const std::vector<int>& excluded) const {
+  const double frameStep = 1.0 / o_.fps;
+  const std::vector<double> keyTimes = clip_.keyTimes();
+  const double centre = times_[static_cast<size_t>((period.first + period.last) / 2)];
+  const double from = times_[static_cast<size_t>(period.first)] - frameStep, to = times_[static_cast<size_t>(period.last)] + frameStep;
+  int best = -1;
+  for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps)) {
+    const double t = times_[i];
+    const bool given = std::find(excluded.begin(), excluded.end(), static_cast<int>(i)) != excluded.end();
+    if (containsTime(keyTimes, t) || given || t < from || t > to) continue;
+    if (best < 0 || std::abs(t - centre) < std::abs(times_[static_cast<size_t>(best)] - centre)) best = static_cast<int>(i);
+  }
+  return best;
+}
+
+// Sections 4.1 (the member) and 4.2 (its new position, Fig. 2's Move) at frame `sample`, the
+// pose found added as a sub-keyframe (section 3). Beyond the paper: first a short search for a
+// pose that frees the member over the whole span between the keys around the frame (one
+// sub-keyframe where the nearest pose would need several, as an animator keys it), then the
+// paper's search. `correction` says what was tried; correction.success when a key was added.
+void Planner::subkeyAt(int sample, Correction& correction) {
+  const Correction unsearched = correction;
+  wholeSpan_ = o_.spanCandidates > 0;
+  bool success = wholeSpan_ && correctAt(sample, correction.pair, correction);
+  wholeSpan_ = false;
+  if (!success) {
+    correction = unsearched;
+    success = correctAt(sample, correction.pair, correction);
+  }
+  if (success) addSubkey(times_[static_cast<size_t>(sample)], correction);
+  correction.success = success && !correction.changedJoints.empty();
+  if (!correction.success)
+    correction.reason = success ? "the free pose found is the plain interpolation itself (no joint changed), so it adds nothing"
+                                : "no collision-free position among the " + std::to_string(tried_) + " candidates tried for the member";
+}
+
 PlanResult Planner::run(const Clip& clip) {
   PlanResult result;
   clip_ = clip;
   times_ = sampleTimes(clip.startTime(), clip.endTime(), o_.fps, o_.substeps);
-  const double frameStep = 1.0 / o_.fps;
   result.times = times_;
   SampleDetection detected = detectSamples(c_, &clip_, times_, backend_);
   result.before = detected.perSample;
@@ -593,23 +641,10 @@ PlanResult Planner::run(const Clip& clip) {
   std::vector<std::vector<LimbPair>> now = std::move(detected.perSample);
   std::vector<int> excluded;  // frames (sample indices) where a correction failed or changed nothing
   while (static_cast<int>(result.subkeyTimes.size()) < o_.maxSubkeys) {
-    // Section 4.1: the longest intersection period (ties: the earliest), corrected at its centre.
     const auto periods = intersectionPeriods(now);
     if (periods.empty()) break;
-    const IntersectionPeriod* longest = &periods[0];
-    for (const auto& p : periods)
-      if (p.length() > longest->length() || (p.length() == longest->length() && p.first < longest->first)) longest = &p;
-    // The frame (every `substeps`-th sample) nearest the centre that holds no key and was not given up.
-    const std::vector<double> keyTimes = clip_.keyTimes();
-    const double centre = times_[static_cast<size_t>((longest->first + longest->last) / 2)];
-    int bestSample = -1;
-    for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps)) {
-      const double t = times_[i];
-      const bool keyed = containsTime(keyTimes, t);
-      const bool given = std::find(excluded.begin(), excluded.end(), static_cast<int>(i)) != excluded.end();
-      if (keyed || given || t < times_[static_cast<size_t>(longest->first)] - frameStep || t > times_[static_cast<size_t>(longest->last)] + frameStep) continue;
-      if (bestSample < 0 || std::abs(t - centre) < std::abs(times_[static_cast<size_t>(bestSample)] - centre)) bestSample = static_cast<int>(i);
-    }
+    const IntersectionPeriod* longest = selectPeriod(periods);
+    const int bestSample = chooseFrame(*longest, excluded);
     Correction correction;
     correction.pair = longest->pair;
     correction.periodFrom = times_[static_cast<size_t>(longest->first)];
@@ -624,22 +659,7 @@ PlanResult Planner::run(const Clip& clip) {
     const double t = times_[static_cast<size_t>(bestSample)];
     correction.time = t;
     correction.frame = bestSample / o_.substeps;
-    // Beyond the paper: first a short search for a pose that frees the member over the whole span
-    // between the keys around the frame (one sub-keyframe where the nearest pose would need
-    // several, as an animator keys it), then the paper's search.
-    const Correction unsearched = correction;
-    wholeSpan_ = o_.spanCandidates > 0;
-    bool success = wholeSpan_ && correctAt(bestSample, longest->pair, correction);
-    wholeSpan_ = false;
-    if (!success) {
-      correction = unsearched;
-      success = correctAt(bestSample, longest->pair, correction);
-    }
-    if (success) addSubkey(t, correction);
-    correction.success = success && !correction.changedJoints.empty();
-    if (!correction.success)
-      correction.reason = success ? "the free pose found is the plain interpolation itself (no joint changed), so it adds nothing"
-                                  : "no collision-free position among the " + std::to_string(tried_) + " candidates tried for the member";
+    subkeyAt(bestSample, correction);
     result.corrections.push_back(correction);
     if (!correction.success) {
       excluded.push_back(bestSample);
