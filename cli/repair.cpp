@@ -26,7 +26,8 @@ struct RepairArgs {
 };
 
 int run(const RepairArgs& args) {
-  const std::vector<std::string> extra = {args.collision.policy};
+  std::vector<std::string> extra;
+  for (const auto& f : givenFiles(args.collision)) extra.push_back(f.string());
   auto outputs = planOutputs(args.inputs, args.output, args.report, extra);
   if (!outputs) return fail(outputs.error());
   BatchLoadOptions load;

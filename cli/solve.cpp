@@ -152,7 +152,8 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
 int solveBatch(const SolveArgs& args) {
   if (args.inPlace) return fail("--in-place takes one input and one clip; with several inputs or --all, -o names a folder");
   if (!args.sheet.empty()) return fail("--sheet takes one input and one clip; draw a solved clip with `untangle sheet`");
-  const std::vector<std::string> extra = {args.limits, args.collision.policy};
+  std::vector<std::string> extra = {args.limits};
+  for (const auto& f : givenFiles(args.collision)) extra.push_back(f.string());
   auto outputs = planOutputs(args.inputs, args.output, args.report, extra, true);
   if (!outputs) return fail(outputs.error());
 

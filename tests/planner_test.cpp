@@ -1,7 +1,8 @@
 // The planner's steps (core/planner.h) with hand-derived expectations: section 4.1's member choice
 // on the built-in humanoid, section 4.2's candidate end points, and, beyond the paper, joints
 // without triangles as degrees of freedom on a real character (RobotExpressive's head hangs from
-// its body through Hips, Abdomen, Torso and Neck, none with triangles).
+// its body through Hips, Abdomen, Torso and Neck, none with triangles; only the Neck carries the
+// head alone, the others the arms too).
 #include "support.h"
 #include "untangle/collision/backends.h"
 #include "untangle/collision/policy.h"
@@ -21,8 +22,8 @@ int nodeNamed(const Character& c, const std::string& name) {
   return -1;
 }
 
-// Every limb's own joint fixed by its limits: only joints without triangles can clear the head
-// from the right shoulder in the Dance (they collide from 0.52 s to 1.91 s), and they do.
+// Every limb's own joint fixed by its limits: only a joint without triangles can clear the head
+// from the right shoulder in the Dance (they collide from 0.52 s to 1.91 s), and one does.
 TEST(Planner, AJointWithoutTrianglesIsADegreeOfFreedomOfTheLimbBelow) {
   UNTANGLE_REQUIRE_SHARED();
   auto asset = io::load(test::sharedDir() / "models/RobotExpressive/RobotExpressive.glb");

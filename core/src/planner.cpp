@@ -65,11 +65,21 @@ Quat rotationKey(const Track& track, int k) {
   return quatFromXyzw(track.values[at], track.values[at + 1], track.values[at + 2], track.values[at + 3]);
 }
 
+// Per node, how many limbs (nodes with triangles) lie at or below it.
+std::vector<int> subtreeLimbCounts(const Character& c) {
+  const std::vector<std::string> names = c.limbNames();
+  std::vector<int> count(static_cast<size_t>(c.skeleton.nodeCount()), 0);
+  for (int node = 0; node < c.skeleton.nodeCount(); ++node)
+    if (!names[static_cast<size_t>(node)].empty())
+      for (int n = node; n >= 0; n = c.skeleton.parent(n)) ++count[static_cast<size_t>(n)];
+  return count;
+}
+
 class Planner {
  public:
   Planner(const Character& c, CollisionBackend& backend, const PlannerOptions& o)
       : c_(c), s_(c.skeleton), tree_(c.limbTree()), backend_(backend), o_(o), tips_(leafTips(c)),
-        world_(static_cast<size_t>(s_.nodeCount())) {}
+        subtreeLimbs_(subtreeLimbCounts(c)), world_(static_cast<size_t>(s_.nodeCount())) {}
 
   PlanResult run(const Clip& clip);
   /// Section 4 at one sample of `clip`: leaves the corrected pose in pose_ when it returns true.
@@ -155,6 +165,7 @@ class Planner {
   CollisionBackend& backend_;
   const PlannerOptions& o_;
   std::vector<Vec3> tips_;
+  std::vector<int> subtreeLimbs_;  // per node, the limbs at or below it
   std::vector<double> times_;
   Clip clip_;
   Pose pose_;
@@ -319,6 +330,9 @@ bool Planner::move(const std::vector<int>& member, int fixed, int start) {
   std::vector<std::pair<int, Quat>> positions;
   const int above = start > 0 ? member[static_cast<size_t>(start) - 1] : -1;
   for (int joint = limb; joint >= 0 && joint != above; joint = s_.parent(joint)) {
+    // Only a joint that carries no other limb than this one's subtree (a neck, not a chest that
+    // also carries the arms): turning a branch point would move limbs this search never checks.
+    if (subtreeLimbs_[static_cast<size_t>(joint)] != subtreeLimbs_[static_cast<size_t>(limb)]) break;
     std::vector<Quat> turns = candidates(member, start, joint);
     // Below a limb that just moved, only the nearest positions: a far one undoes what the parent did.
     if (depth_ > 0 && turns.size() > static_cast<size_t>(o_.childCandidates)) turns.resize(static_cast<size_t>(o_.childCandidates));
@@ -445,11 +459,15 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
     const LimbPair pair = betweenFrames || std::find(colliding.begin(), colliding.end(), period) != colliding.end() ? period : colliding.front();
     const Choice choice = choose(pair, colliding);
     const auto& member = members[static_cast<size_t>(choice.member)];
-    if (correction.member < 0) {
-      correction.member = choice.member;
-      correction.startLimb = member[static_cast<size_t>(choice.start)];
-      correction.fixedLimbs.assign(member.begin(), member.begin() + choice.fixed + 1);
-    }
+    const bool first = correction.member < 0;
+    auto record = [&](const Choice& c) {  // the first round's member, as the report names it
+      if (!first) return;
+      const auto& m = members[static_cast<size_t>(c.member)];
+      correction.member = c.member;
+      correction.startLimb = m[static_cast<size_t>(c.start)];
+      correction.fixedLimbs.assign(m.begin(), m.begin() + c.fixed + 1);
+    };
+    record(choice);
     fallback_.reset();
     budget_ = tried_ + (wholeSpan_ ? o_.spanCandidates : o_.maxCandidates);
     bool moved = move(member, choice.fixed, choice.start);
@@ -457,9 +475,11 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
       const Choice other = choose(pair, colliding, choice.member);
       budget_ = tried_ + (wholeSpan_ ? o_.spanCandidates : o_.maxCandidates);
       moved = move(members[static_cast<size_t>(other.member)], other.fixed, other.start);
+      if (moved) record(other);
     }
     if (!moved) {
-      if (!fallback_ || betweenFrames) break;
+      // The whole-span pass takes no pose free at the frame only: the paper's search follows it.
+      if (!fallback_ || betweenFrames || wholeSpan_) break;
       pose_.rotations = *fallback_;  // free at the frame, if not around it
     }
   }
@@ -558,7 +578,7 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
     }
   }
   Pose plain;
-  for (const double t : subkeys) {
+  for (const double t : std::vector<double>(subkeys)) {
     samplePose(original, s_, t, plain);
     for (const int node : keyedJoints(clip_, t)) {
       const size_t index = static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation));
@@ -577,6 +597,7 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
       }
     }
   }
+  std::erase_if(subkeys, [&](double t) { return keyedJoints(clip_, t).empty(); });  // every joint's key removed
 }
 
 // Section 4.1: the longest intersection period (ties: the earliest).
@@ -669,7 +690,10 @@ PlanResult Planner::run(const Clip& clip) {
     result.fault = redetect(now, t, correction.changedJoints);
     if (!result.fault.empty()) break;
   }
-  if (o_.simplify && result.fault.empty()) simplify(clip, result.subkeyTimes, now);
+  if (o_.simplify && result.fault.empty()) {
+    simplify(clip, result.subkeyTimes, now);
+    for (Correction& k : result.corrections) k.removed = k.success && !containsTime(result.subkeyTimes, k.time);
+  }
   std::sort(result.subkeyTimes.begin(), result.subkeyTimes.end());
   result.after = now;
   result.clip = clip_;
@@ -690,7 +714,7 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
   PlannerOptions paperOnly = options;
   paperOnly.spanCandidates = 0;
   PlanResult other = Planner(character, backend, paperOnly).run(clip);
-  return collisionCount(other.after) < collisionCount(result.after) ? other : result;
+  return other.fault.empty() && collisionCount(other.after) < collisionCount(result.after) ? other : result;
 }
 
 struct FrameCorrector::Impl {

@@ -63,7 +63,11 @@ class TempFile {
   Status create(const fs::path& target) {
     // The name starts with a dot and is cut short so that a long target name still fits NAME_MAX.
     const std::string base = target.filename().string().substr(0, 100);
-    path_ = (target.parent_path().empty() ? fs::path(".") : target.parent_path()) / ("." + base + ".untangle-XXXXXX");
+    // The process id in the name: mkstemp fills the handler's own copy in place (below), so a
+    // signal while it tries names would have the handler unlink the name being tried; with our
+    // pid in it, that name can only be ours (or a dead process's leftover).
+    path_ = (target.parent_path().empty() ? fs::path(".") : target.parent_path()) /
+            ("." + base + ".untangle-" + std::to_string(::getpid()) + "-XXXXXX");
     std::string name = path_.string();
     if (name.size() >= kPathBytes) return Error{target.string() + ": cannot write: the path is too long"};
     for (size_t i = 0; i < kPendingSlots && slot_ < 0; ++i) {

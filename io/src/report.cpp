@@ -66,7 +66,7 @@ json correctionJson(const Character& c, const Correction& k) {
           {"fixed_limbs", fixed},
           {"candidates_tried", k.candidatesTried},
           {"changed_joints", changed},
-          {"result", k.success ? "sub-keyframe" : k.inReach ? "failed" : "no frame in reach"},
+          {"result", k.removed ? "removed by simplification" : k.success ? "sub-keyframe" : k.inReach ? "failed" : "no frame in reach"},
           {"reason", k.reason.empty() ? json() : json(k.reason)}};
 }
 

@@ -54,6 +54,7 @@ struct Correction {
   std::vector<int> changedJoints;
   int candidatesTried = 0;
   bool success = false;
+  bool removed = false;  ///< a sub-keyframe the simplification found the motion does not need
   std::string reason;  ///< why it failed, one sentence (empty on success)
 };
 
