@@ -3,6 +3,7 @@
 #include "untangle/core/clip.h"
 
 #include <cmath>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -146,6 +147,23 @@ TEST(InsertKey, CubicTrackLeavesExistingTangentsAlone) {
   EXPECT_EQ(t.inTangents, (std::vector<double>{1, 1, 1, 2, 2, 2, 2, 0, 0, 3, 3, 3}));
   // New key's tangent: Catmull-Rom from its neighbours (5 − 1) / (3 − 1) = 2 in x, 0 elsewhere.
   EXPECT_EQ(t.outTangents, (std::vector<double>{4, 4, 4, 5, 5, 5, 2, 0, 0, 6, 6, 6}));
+}
+
+// splitTrack keeps the curve: a translation's cubic exactly, a rotation's (unit keys) to second
+// order, a linear slerp exactly; sampled densely on both sides of the new key.
+TEST(SplitTrack, KeepsTheCurveItSplits) {
+  Track cubic = track(TrackPath::Translation, Interpolation::CubicSpline, {0, 1, 3}, {0, 0, 0, 1, 2, 0, 5, 0, -1});
+  cubic.inTangents = {1, 1, 1, 2, -2, 2, 3, 3, 3};
+  cubic.outTangents = {4, 4, 4, 5, 5, -5, 6, 6, 6};
+  Track rotation = track(TrackPath::Rotation, Interpolation::CubicSpline, {0, 1, 2}, {0, 0, 0, 1, 0, 0.3826834, 0, 0.9238795, 0.5, 0, 0, 0.8660254});
+  makeCatmullRom(rotation);
+  Track slerp = track(TrackPath::Rotation, Interpolation::Linear, {0, 2}, {0, 0, 0, 1, 0, 0.7071068, 0, 0.7071068});
+  for (auto [original, t, tolerance] : {std::tuple{&cubic, 1.7, 1e-12}, std::tuple{&rotation, 0.6, 1e-3}, std::tuple{&slerp, 0.5, 1e-7}}) {
+    Track split = *original;
+    splitTrack(split, t);
+    ASSERT_EQ(split.keyCount(), original->keyCount() + 1);
+    for (double u = 0.0; u <= original->times.back(); u += 0.01) expectValues(at(split, u), at(*original, u), tolerance);
+  }
 }
 
 TEST(InsertKey, RotationGoesOnThePreviousKeysHemisphere) {

@@ -115,6 +115,38 @@ TEST(Repair, TheCommandKeepsEveryOtherClip) {
   EXPECT_EQ(test::untangle("check '" + out + "' --animation Sitting --substeps 4 --policy '" + policy + "'").exitCode, 0);
 }
 
+// A CUBICSPLINE clip (RobotExpressive's Punch with Catmull-Rom tangents): the keys a layer adds at
+// its window's edges split the curve as it is, so outside the windows the motion plays as before
+// (to 0.01°: rotation keys are unit quaternions, so the split is exact to second order).
+TEST(Repair, ACubicClipPlaysAsBeforeOutsideTheWindows) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "models/RobotExpressive/RobotExpressive.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  const Character& c = asset->character;
+  Clip punch = asset->animations[5];
+  ASSERT_EQ(punch.name, "Punch");
+  for (Track& track : punch.tracks)
+    if (track.path == TrackPath::Rotation) makeCatmullRom(track);
+  const LearnedPolicy policy = learnPolicy(CollisionSetup::create(c, {}), asset->animations);
+  CollisionOptions options;
+  for (const PolicyPair& p : policy.disabled)
+    if (p.reason == PolicyReason::Always || p.reason == PolicyReason::AlwaysInClips) options.ignore.push_back(p.pair);
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, options));
+  RepairOptions o;
+  o.fps = 50;  // windows whose edges fall between the clip's own keys
+  const RepairResult r = repair(c, punch, *mesh, o);
+  ASSERT_FALSE(r.windows.empty());
+  Pose before, after;
+  double worst = 0.0;
+  for (double t = punch.startTime(); t <= punch.endTime(); t += 0.002) {
+    if (std::any_of(r.windows.begin(), r.windows.end(), [&](const RepairWindow& w) { return t > w.from - 1e-6 && t < w.to + 1e-6; })) continue;
+    samplePose(punch, c.skeleton, t, before);
+    samplePose(r.clip, c.skeleton, t, after);
+    for (size_t n = 0; n < before.rotations.size(); ++n) worst = std::max(worst, degrees(angleBetween(before.rotations[n], after.rotations[n])));
+  }
+  EXPECT_LT(worst, 0.01);
+}
+
 // `--policy learn` is the policy `untangle policy` writes, learned in memory: the same repair, byte
 // for byte, and the report says which policy was used.
 TEST(Repair, LearnIsThePolicyFileLearnedInMemory) {

@@ -150,6 +150,42 @@ int insertKey(Track& track, double time, std::span<const double> value) {
   return k;
 }
 
+void splitTrack(Track& track, double time) {
+  const size_t c = static_cast<size_t>(track.components);
+  std::vector<double> value(c);
+  sampleTrack(track, time, value);
+  const int n = track.keyCount();
+  if (track.interpolation != Interpolation::CubicSpline || n < 2 || time <= track.times.front() || time >= track.times.back()) {
+    insertKey(track, time, value);  // LINEAR or STEP: the sampled value splits the curve exactly
+    if (track.interpolation == Interpolation::CubicSpline) {  // outside the keys the curve is flat
+      const int k = static_cast<int>(std::lower_bound(track.times.begin(), track.times.end(), time) - track.times.begin());
+      std::fill_n(track.inTangents.begin() + static_cast<std::ptrdiff_t>(k * c), c, 0.0);
+      std::fill_n(track.outTangents.begin() + static_cast<std::ptrdiff_t>(k * c), c, 0.0);
+    }
+    return;
+  }
+  // d/dt of p(s) = h00·v_k + td·h10·b_k + h01·v_{k+1} + td·h11·a_{k+1}, s = (t − t_k) / td.
+  const int k = segmentOf(track.times, time);
+  const double t0 = track.times[static_cast<size_t>(k)], td = track.times[static_cast<size_t>(k) + 1] - t0, s = (time - t0) / td;
+  const double d00 = (6 * s * s - 6 * s) / td, d10 = 3 * s * s - 4 * s + 1, d01 = (-6 * s * s + 6 * s) / td, d11 = 3 * s * s - 2 * s;
+  const size_t i0 = static_cast<size_t>(k) * c, i1 = i0 + c;
+  std::vector<double> p(c), slope(c);
+  for (size_t i = 0; i < c; ++i) {
+    p[i] = (2 * s * s * s - 3 * s * s + 1) * track.values[i0 + i] + td * (s * s * s - 2 * s * s + s) * track.outTangents[i0 + i] +
+           (-2 * s * s * s + 3 * s * s) * track.values[i1 + i] + td * (s * s * s - s * s) * track.inTangents[i1 + i];
+    slope[i] = d00 * track.values[i0 + i] + d10 * track.outTangents[i0 + i] + d01 * track.values[i1 + i] + d11 * track.inTangents[i1 + i];
+  }
+  if (track.path == TrackPath::Rotation) {  // v = p/|p|, v' = (p' − v (v·p')) / |p|
+    const double length = std::sqrt(dot4(p, p));
+    const double along = dot4(value, slope);
+    for (size_t i = 0; i < c; ++i) slope[i] = (slope[i] - value[i] * along) / length;
+  }
+  const int at = insertKey(track, time, value);
+  const size_t a = static_cast<size_t>(at) * c;
+  const double sign = track.path == TrackPath::Rotation && dot4(track.value(at), value) < 0.0 ? -1.0 : 1.0;  // insertKey may flip the hemisphere
+  for (size_t i = 0; i < c; ++i) track.inTangents[a + i] = track.outTangents[a + i] = sign * slope[i];
+}
+
 double Clip::startTime() const {
   double t = std::numeric_limits<double>::infinity();
   for (const Track& track : tracks)

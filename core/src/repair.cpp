@@ -39,9 +39,9 @@ Track& rotationTrack(Clip& clip, const Skeleton& s, int node, double start, doub
   return clip.tracks.back();
 }
 
-// Step 3 of repair.h on one track: keys on every frame of [from, to] (added with the track's own
-// value where missing, so the curve outside the window is untouched), then every key inside the
-// window turned by slerp(1, Δ, w).
+// Step 3 of repair.h on one track: keys on every frame of [from, to] (added by splitTrack where
+// missing, so the curve outside the window plays as before — a CUBICSPLINE rotation to second
+// order), then every key inside the window turned by slerp(1, Δ, w).
 void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double start, double fps) {
   std::vector<double> frames;
   const double firstFrame = start + std::ceil((w.from - start) * fps - 1e-9) / fps;
@@ -49,10 +49,7 @@ void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double s
     frames.push_back(static_cast<float>(std::min(t, w.to)));  // as the file stores times
   if (frames.empty() || frames.back() < static_cast<float>(w.to)) frames.push_back(static_cast<float>(w.to));  // the clip's end, off the grid
   for (double t : frames) {
-    if (containsTime(track.times, t)) continue;
-    std::vector<double> value(4);
-    sampleTrack(track, t, value);
-    insertKey(track, t, value);
+    if (!containsTime(track.times, t)) splitTrack(track, t);
   }
   for (size_t k = 0; k < track.times.size(); ++k) {
     const double t = track.times[k];

@@ -58,6 +58,13 @@ void makeCatmullRom(Track& track);
 /// so the shortest-arc path follows the neighbours. Returns the new key's index.
 int insertKey(Track& track, double time, std::span<const double> value);
 
+/// Inserts a key at `time` (not an existing key time) on the curve as it is, so that the track plays
+/// as before: the sampled value; in a CUBICSPLINE track with the curve's own derivative as both
+/// tangents (exact for translations, scales and weights; for rotations, whose key values are unit
+/// quaternions, the normalized curve's value and derivative: equal to second order). Unlike
+/// insertKey, for callers that add keys only to change them afterwards (repair's layers).
+void splitTrack(Track& track, double time);
+
 /// An animation: tracks of node rotations, translations, scales and morph weights.
 struct Clip {
   std::string name;
