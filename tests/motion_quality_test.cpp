@@ -75,10 +75,13 @@ TEST(MotionQuality, BakedClips) {
 }
 
 // `solve --report` gives the figures of the solution the tool gives (and its summary a line of
-// them), on every shared scenario.
+// them), on every shared scenario; and against the hand solutions (issue 10): every scenario
+// solved and the total effort within the hand solutions' total (38.5k; per scenario, and the keys,
+// are not yet: bench/README.md).
 TEST(MotionQuality, SolveReportsTheToolsFigures) {
   UNTANGLE_REQUIRE_SHARED();
   test::TempDir dir;
+  double effort = 0.0, handEffort = 0.0;
   const fs::path scenarios = test::sharedDir() / "scenarios";
   for (const auto& [name, fps] : std::vector<std::pair<std::string, double>>{
            {"cesium_arm_behind_back", 24}, {"cesium_lotus", 8}, {"figure_arms_fold_swap", 30}, {"robot_haymaker", 30}, {"figure_ankle_cross", 24}}) {
@@ -96,7 +99,15 @@ TEST(MotionQuality, SolveReportsTheToolsFigures) {
     expectWithin1Percent(motion["after"]["peak_accel"].get<double>(), expected->peak, "peak acceleration");
     expectWithin1Percent(motion["deviation_max_deg"].get<double>(), expected->devMax, "deviation max");
     expectWithin1Percent(motion["deviation_mean_deg"].get<double>(), expected->devMean, "deviation mean");
+    EXPECT_TRUE(nlohmann::json::parse(test::readText(report))["collision_free"].get<bool>());
+    const auto hand = tool(scenarios / "solutions" / (name + "_solution.glb"), fps, in);
+    ASSERT_TRUE(hand.has_value());
+    std::printf("%s: %zu sub-keys, effort %.0f (hand %.0f), mean deviation %.2f (hand %.2f)\n", name.c_str(),
+                motion["subkeys"].get<size_t>(), expected->accel, hand->accel, expected->devMean, hand->devMean);
+    effort += expected->accel;
+    handEffort += hand->accel;
   }
+  EXPECT_LE(effort, handEffort);
 }
 
 }  // namespace
