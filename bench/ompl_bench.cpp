@@ -23,6 +23,7 @@
 #include "untangle/core/motion_quality.h"
 #include "untangle/core/planner.h"
 #include "untangle/core/posed_geometry.h"
+#include "shared_scenarios.h"
 #include "untangle/io/gltf.h"
 
 namespace untangle {
@@ -184,15 +185,7 @@ void registerCase(const std::string& name, const Case& c) {
 void registerAll() {
   auto humanoid = std::make_shared<Character>(makeHumanoid(34));
   for (const HumanoidScenario& s : humanoidScenarios()) registerCase("humanoid/" + s.name, Case{humanoid, scenarioClip(*humanoid, s), s.fps});
-  const std::filesystem::path shared = std::string(UNTANGLE_SHARED_DIR) + "/scenarios";
-  const std::pair<const char*, double> scenarios[] = {{"cesium_arm_behind_back", 24}, {"cesium_lotus", 8}, {"figure_arms_fold_swap", 30},
-                                                      {"robot_haymaker", 30}, {"figure_ankle_cross", 24}};
-  for (const auto& [name, fps] : scenarios) {
-    auto asset = io::load(shared / (std::string(name) + ".glb"));
-    if (!asset) continue;  // ../shared absent
-    auto character = std::make_shared<Character>(std::move(asset->character));
-    registerCase(std::string("shared/") + name, Case{character, asset->animations[0], fps});
-  }
+  for (SharedScenario& s : sharedScenarios()) registerCase("shared/" + s.name, Case{s.character, std::move(s.clip), s.fps});
 }
 
 }  // namespace

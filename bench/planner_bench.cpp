@@ -9,6 +9,7 @@
 #include "untangle/core/humanoid.h"
 #include "untangle/core/humanoid_scenarios.h"
 #include "untangle/core/planner.h"
+#include "shared_scenarios.h"
 #include "untangle/io/gltf.h"
 #include "untangle/render/sheet.h"
 
@@ -67,17 +68,9 @@ void registerAll() {
       benchmark::RegisterBenchmark(("solve/humanoid/" + s.name + "/" + b).c_str(), solve, Case{humanoid, scenarioClip(*humanoid, s), s.fps},
                                    std::string(b))
           ->Unit(benchmark::kMillisecond);
-  const std::filesystem::path shared = std::string(UNTANGLE_SHARED_DIR) + "/scenarios";
-  const std::pair<const char*, double> scenarios[] = {{"cesium_arm_behind_back", 24}, {"cesium_lotus", 8}, {"figure_arms_fold_swap", 30},
-                                                      {"robot_haymaker", 30}, {"figure_ankle_cross", 24}};
-  for (const auto& [name, fps] : scenarios) {
-    auto asset = io::load(shared / (std::string(name) + ".glb"));
-    if (!asset) continue;  // ../shared absent
-    auto character = std::make_shared<Character>(std::move(asset->character));
-    benchmark::RegisterBenchmark((std::string("solve/shared/") + name + "/mesh").c_str(), solve, Case{character, asset->animations[0], fps},
-                                 std::string("mesh"))
+  for (SharedScenario& s : sharedScenarios())
+    benchmark::RegisterBenchmark(("solve/shared/" + s.name + "/mesh").c_str(), solve, Case{s.character, std::move(s.clip), s.fps}, std::string("mesh"))
         ->Unit(benchmark::kMillisecond);
-  }
 }
 
 }  // namespace
