@@ -30,6 +30,7 @@ TEST(CliBadInput, NumbersThatDoNotFitOrAreNotFinite) {
   const std::string in = q(scenarios());
   expectBadInput("check " + in + " --animation 99999999999999999999", "no animation '99999999999999999999'");
   expectBadInput("info " + in + " --animation 99999999999999999999", "no animation '99999999999999999999'");
+  expectBadInput("info " + in + " --animation 99", "(the file has 8 animations: 0 'arm-behind-back', 1 'forearms-fold'");
   expectBadInput("check " + in + " --fps nan", "not a finite number");
   expectBadInput("check " + in + " --skin nan", "not a finite number");
   expectBadInput("check " + in + " --skin-rel inf", "not a finite number");

@@ -244,6 +244,8 @@ TEST(Policy, BadPolicyFilesAreExit2) {
   const std::string ok = R"({"a": "left_hand", "b": "torso", "reason": "user"})";
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"{", "not valid JSON"},
+      {"", "the file is empty"},
+      {" \n", "the file is empty"},
       {"[]", "expected a JSON object"},
       {R"({"disabled": []})", "not an untangle policy file"},
       {R"({"untangle_policy": 2, "disabled": []})", "version 2 is not supported"},

@@ -293,10 +293,11 @@ Result<int> Asset::findAnimation(std::string_view nameOrIndex) const {
       choices += ", … (" + std::to_string(animations.size()) + " in all)";
       break;
     }
-    choices += (k ? ", " : "") + std::to_string(k) + (animations[k].name.empty() ? "" : " " + quote(animations[k].name));
+    choices += (k ? ", " : "") + std::to_string(k) + (animations[k].name.empty() ? " (unnamed)" : " " + quote(animations[k].name));
   }
+  const std::string count = std::to_string(animations.size()) + (animations.size() == 1 ? " animation: " : " animations: ");
   return Error{path.string() + ": animations: no animation " + quote(nameOrIndex) + " (the file has " +
-               (animations.empty() ? std::string("none") : choices) + ")"};
+               (animations.empty() ? std::string("none") : count + choices) + ")"};
 }
 
 }  // namespace untangle::io

@@ -47,6 +47,7 @@ std::string policyJson(const PolicyFile& p) {
 }
 
 Result<PolicyFile> parsePolicyJson(std::string_view text, const std::string& name) {
+  if (text.find_first_not_of(" \t\r\n") == std::string_view::npos) return Error{name + ": the file is empty (expected an untangle policy file)"};
   if (const std::string fault = jsonShapeFault(text); !fault.empty()) return Error{name + ": JSON: " + fault};
   const json j = json::parse(text.begin(), text.end(), nullptr, false);
   if (j.is_discarded()) return Error{name + ": not valid JSON"};
