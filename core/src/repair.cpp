@@ -134,6 +134,8 @@ class Repairer {
   std::vector<int> tryFrames(const IntersectionPeriod& period) const;
   bool repairPeriod(const IntersectionPeriod& period, RepairResult& r, Correction& correction);
   bool layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& deltas, RepairResult& r, std::string& reason);
+  bool layered(const Clip& clip, const RepairWindow& w, const std::vector<std::pair<int, Quat>>& deltas, double strength,
+               std::span<const double> samples, long long limit, Clip& out, SampleDetection& d);
   double peakAfter(const Clip& layered) const { return motionFigures(c_.skeleton, layered, o_.fps, o_.substeps).peakAccel; }
 
   const Character& c_;
@@ -193,6 +195,28 @@ bool Repairer::repairPeriod(const IntersectionPeriod& period, RepairResult& r, C
   return false;
 }
 
+// `clip` with the layer at `strength` in `out`, detected at `samples` (its window) into d.perSample;
+// stops (false) once it collides there more than `limit` times, or at a faulty pose (d.fault).
+bool Repairer::layered(const Clip& clip, const RepairWindow& w, const std::vector<std::pair<int, Quat>>& deltas, double strength,
+                       std::span<const double> samples, long long limit, Clip& out, SampleDetection& d) {
+  out = clip;
+  for (const auto& [node, delta] : deltas)
+    applyLayer(rotationTrack(out, c_.skeleton, node, start_, end_), glm::slerp(Quat(1, 0, 0, 0), delta, strength), w, start_, o_.fps);
+  d = SampleDetection{};
+  long long count = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    SampleDetection one = detectSamples(c_, &out, samples.subspan(i, 1), backend_);
+    if (!one.fault.empty()) {
+      d.fault = one.fault;
+      return false;
+    }
+    count += static_cast<long long>(one.perSample[0].size());
+    if (count > limit) return false;
+    d.perSample.push_back(std::move(one.perSample[0]));
+  }
+  return true;
+}
+
 // Step 3 and 4 for the turns `deltas` found at w.frameTime: the layer at full strength, then at
 // 1/4, 1/2 or 3/4 of it when that frees its window as well (the candidates are a coarse grid);
 // eased over easeFor's time, doubled (up to maxEase) while the clip's peak angular acceleration
@@ -220,30 +244,12 @@ bool Repairer::layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& de
     const size_t offset = static_cast<size_t>(from - r.times.begin());
     const long long was = collisionCount(std::span<const std::vector<LimbPair>>(r.after.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from)));
     // Full strength, then a binary search over 1/2, then 1/4 or 3/4.
-    Clip layered;
+    Clip best;
     SampleDetection again;
     double strength = 1.0;
-    // The layer at strength s, detected over the window; stops (false) once it collides more
-    // than `limit` times there, or at a faulty pose (d.fault).
-    auto build = [&](double s, long long limit, Clip& out, SampleDetection& d) {
-      out = r.clip;
-      for (const auto& [node, delta] : deltas)
-        applyLayer(rotationTrack(out, c_.skeleton, node, start_, end_), glm::slerp(Quat(1, 0, 0, 0), delta, s), w, start_, o_.fps);
-      d = SampleDetection{};
-      long long count = 0;
-      for (auto t = from; t != to; ++t) {
-        SampleDetection one = detectSamples(c_, &out, std::span<const double>(t, 1), backend_);
-        if (!one.fault.empty()) {
-          d.fault = one.fault;
-          return false;
-        }
-        count += static_cast<long long>(one.perSample[0].size());
-        if (count > limit) return false;
-        d.perSample.push_back(std::move(one.perSample[0]));
-      }
-      return true;
-    };
-    if (!build(1.0, was - 1, layered, again)) {
+    const std::span<const double> samples(from, to);
+    auto build = [&](double s, long long limit, Clip& out, SampleDetection& d) { return layered(r.clip, w, deltas, s, samples, limit, out, d); };
+    if (!build(1.0, was - 1, best, again)) {
       r.fault = again.fault;
       if (r.fault.empty()) reason = "the layer over the window collides as often as the clip did";
       return false;
@@ -253,27 +259,27 @@ bool Repairer::layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& de
       SampleDetection d;
       const bool asGood = build(s, collisionCount(again.perSample), trial, d);
       if (asGood) {
-        layered = std::move(trial);
+        best = std::move(trial);
         again = std::move(d);
         strength = s;
       }
       s += asGood ? -step : step;  // tried 1/2, then 1/4 or 3/4
     }
-    if (!withinTurn(c_, clip_, layered, w, o_)) {
+    if (!withinTurn(c_, clip_, best, w, o_)) {
       reason = "with the layers before it, the layer turns a joint more than the largest turn allowed";
       return false;
     }
     // A clip smoother than the gentlest layer (two keys: no acceleration at all) takes the layer
     // eased over maxEase: no ease could keep its peak within 1.5× of nothing.
     const double gentlest = 6.0 * strength * turn * o_.substeps / (o_.maxEase * o_.maxEase);
-    if (peakAfter(layered) > 1.5 * originalPeak_ && (ease < o_.maxEase || 1.5 * originalPeak_ >= gentlest)) {
+    if (peakAfter(best) > 1.5 * originalPeak_ && (ease < o_.maxEase || 1.5 * originalPeak_ >= gentlest)) {
       if (ease < o_.maxEase) continue;
       reason = "the layer raises the peak angular acceleration above 1.5 times the clip's own";
       return false;
     }
     w.maxAngleDeg = strength * degrees(turn);
     for (size_t j = 0; j < again.perSample.size(); ++j) r.after[offset + j] = std::move(again.perSample[j]);
-    r.clip = std::move(layered);
+    r.clip = std::move(best);
     r.windows.push_back(w);
     return true;
   }
