@@ -27,6 +27,7 @@ bench: build
 	@$(BUILD)/bench/planner_bench --benchmark_min_time=0.5 --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 	@$(BUILD)/bench/repair_bench --benchmark_min_time=0.05
 	@$(BUILD)/bench/batch_bench
+	@if [ -x $(BUILD)/bench/ompl_bench ]; then $(BUILD)/bench/ompl_bench; else echo "ompl_bench not built (UNTANGLE_WITH_PEERS=1 make setup installs libompl-dev)"; fi
 
 # The committed humanoid files (tests check that they are what this writes).
 models: build
