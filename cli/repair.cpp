@@ -7,7 +7,6 @@
 #include "batch_output.h"
 #include "commands.h"
 #include "common.h"
-#include "untangle/core/motion_quality.h"
 #include "untangle/core/repair.h"
 #include "untangle/io/report.h"
 
@@ -62,12 +61,10 @@ int run(const RepairArgs& args) {
     r.result = result.collisionFree() ? "free" : "collisions remain";
     r.exitCode = result.collisionFree() ? kOk : kProblem;
     if (!args.report.empty()) {
-      const MotionFigures before = motionFigures(c.skeleton, clip, args.fps, args.substeps);
-      const MotionFigures after = motionFigures(c.skeleton, result.clip, args.fps, args.substeps, &clip);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
       const io::RepairReportInfo info{input.path, outputs->perInput[job.file].string(),
                                       {std::string(backend.name()), args.fps, args.substeps, input.setup->skin(), args.collision.ignore, args.collision.policy}, ms};
-      r.report = io::repairReport(c, clip, result, before, after, info);
+      r.report = io::repairReport(c, clip, result, info);
     }
     if (!result.windows.empty()) r.changed = std::move(result.clip);
     return r;

@@ -104,19 +104,24 @@ class Planner {
   // (existing keys and tangents stay): detect again at those samples only. On a faulty pose,
   // `now` ends before it and the fault is returned.
   std::string redetect(std::vector<std::vector<LimbPair>>& now, double t, const std::vector<int>& joints) {
-    double lo = t, hi = t;
-    for (int node : joints) {
-      const Track& track = clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))];
-      const auto at = std::lower_bound(track.times.begin(), track.times.end(), t - 1e-9);
-      lo = std::min(lo, at == track.times.begin() ? times_.front() : *(at - 1));
-      hi = std::max(hi, at + 1 >= track.times.end() ? times_.back() : *(at + 1));
-    }
-    const auto first = std::lower_bound(times_.begin(), times_.end(), lo), last = std::upper_bound(first, times_.end(), hi);
-    const size_t offset = static_cast<size_t>(first - times_.begin());
-    SampleDetection d = detectSamples(c_, &clip_, std::span<const double>(first, last), backend_);
+    const auto [offset, end] = samplesAround(t, joints);
+    SampleDetection d = detectSamples(c_, &clip_, std::span<const double>(times_).subspan(offset, end - offset), backend_);
     for (size_t i = 0; i < d.perSample.size(); ++i) now[offset + i] = std::move(d.perSample[i]);
     if (!d.fault.empty()) now.resize(offset + d.perSample.size());
     return d.fault;
+  }
+  // The samples [first, end) between the keys before and after t on the tracks of `joints` (a
+  // key at t itself is neither): all a key at t changes.
+  std::pair<size_t, size_t> samplesAround(double t, const std::vector<int>& joints) const {
+    double lo = t, hi = t;
+    for (int node : joints) {
+      const std::vector<double>& keys = clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))].times;
+      const auto below = std::lower_bound(keys.begin(), keys.end(), t - 1e-6), above = std::upper_bound(keys.begin(), keys.end(), t + 1e-6);
+      lo = std::min(lo, below == keys.begin() ? times_.front() : *(below - 1));
+      hi = std::max(hi, above == keys.end() ? times_.back() : *above);
+    }
+    return {static_cast<size_t>(std::lower_bound(times_.begin(), times_.end(), lo - 1e-9) - times_.begin()),
+            static_cast<size_t>(std::upper_bound(times_.begin(), times_.end(), hi + 1e-9) - times_.begin())};
   }
   void apply() {
     computeWorld(s_, pose_, world_);
@@ -491,15 +496,7 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
 // (between the keys on either side) collides no more than before, and updates `now` there; else
 // restores `before`. Stops at the first sample that makes it worse.
 bool Planner::keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now) {
-  double lo = t, hi = t;
-  for (int node : joints) {
-    const std::vector<double>& keys = clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))].times;
-    const auto below = std::lower_bound(keys.begin(), keys.end(), t - 1e-6), above = std::upper_bound(keys.begin(), keys.end(), t + 1e-6);
-    lo = std::min(lo, below == keys.begin() ? times_.front() : *(below - 1));
-    hi = std::max(hi, above == keys.end() ? times_.back() : *above);
-  }
-  const size_t first = static_cast<size_t>(std::lower_bound(times_.begin(), times_.end(), lo - 1e-9) - times_.begin());
-  const size_t last = static_cast<size_t>(std::upper_bound(times_.begin(), times_.end(), hi + 1e-9) - times_.begin());
+  const auto [first, last] = samplesAround(t, joints);
   long long allowed = 0;
   std::vector<size_t> order;
   for (size_t i = first; i < last; ++i) allowed += static_cast<long long>(now[i].size()), order.push_back(i);

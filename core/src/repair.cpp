@@ -131,7 +131,7 @@ class Repairer {
     const double f = (t - start_) * o_.fps;
     return std::clamp(start_ + (up ? std::ceil(f - 1e-9) : std::floor(f + 1e-9)) / o_.fps, start_, end_);
   }
-  std::vector<int> tryFrames(const IntersectionPeriod& period) const;
+  std::vector<int> tryFrames(const IntersectionPeriod& period, int lastSample) const;
   bool repairPeriod(const IntersectionPeriod& period, RepairResult& r, Correction& correction);
   bool layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& deltas, RepairResult& r, std::string& reason);
   bool layered(const Clip& clip, const RepairWindow& w, const std::vector<std::pair<int, Quat>>& deltas, double strength,
@@ -152,8 +152,8 @@ class Repairer {
 // and then its own samples between frames — a fast limb can pass through another between two
 // free keys, and a layer as strong on both keys around t turns the motion at t by exactly its Δ
 // (slerp(Δa, Δb, u) = Δ slerp(a, b, u)), so a pose found at t holds there.
-std::vector<int> Repairer::tryFrames(const IntersectionPeriod& period) const {
-  const int k = o_.substeps, lastSample = static_cast<int>(sampleTimes(start_, end_, o_.fps, k).size()) - 1;
+std::vector<int> Repairer::tryFrames(const IntersectionPeriod& period, int lastSample) const {
+  const int k = o_.substeps;
   auto frameNear = [&](int sample) { return std::min(lastSample, (sample + k / 2) / k * k); };
   const int first = period.first, last = period.last;
   std::vector<int> tries;
@@ -176,7 +176,7 @@ bool Repairer::repairPeriod(const IntersectionPeriod& period, RepairResult& r, C
   w.plateauFrom = onFrame(w.periodFrom, false);
   w.plateauTo = onFrame(w.periodTo, true);
   for (FrameCorrector* corrector : {&paper_, &fine_}) {
-    for (int sample : tryFrames(period)) {
+    for (int sample : tryFrames(period, static_cast<int>(r.times.size()) - 1)) {
       w.frameTime = r.times[static_cast<size_t>(sample)];
       correction = Correction{};
       Pose corrected, current;

@@ -82,6 +82,14 @@ std::string checkReport(const std::string& file, const Character& character, con
 
 json figuresJson(const MotionFigures& f) { return {{"keys", f.keys}, {"effort", f.effort}, {"peak_accel", f.peakAccel}}; }
 
+// The `motion` object both reports share: the figures of `before` and of `after`, with after's
+// deviation from before.
+json motionJson(const Skeleton& s, const Clip& before, const Clip& after, double fps, int substeps) {
+  const MotionFigures a = motionFigures(s, before, fps, substeps), b = motionFigures(s, after, fps, substeps, &before);
+  return {{"before", figuresJson(a)}, {"after", figuresJson(b)}, {"deviation_max_deg", b.deviationMaxDeg},
+          {"deviation_mean_deg", b.deviationMeanDeg}};
+}
+
 std::string solveReport(const Character& c, const Clip& plain, const PlanResult& r, const SolveReportInfo& info) {
   json options = {{"animation", plain.name}};
   options.update(detectionJson(info.detection));
@@ -94,8 +102,9 @@ std::string solveReport(const Character& c, const Clip& plain, const PlanResult&
   json subkeys = json::array();
   const double fps = info.detection.fps;
   for (double t : r.subkeyTimes) subkeys.push_back({{"time", t}, {"frame", std::lround((t - r.times.front()) * fps)}});
-  const MotionFigures before = motionFigures(c.skeleton, plain, fps, info.detection.substeps);
-  const MotionFigures after = motionFigures(c.skeleton, r.clip, fps, info.detection.substeps, &plain);
+  json motion = motionJson(c.skeleton, plain, r.clip, fps, info.detection.substeps);
+  motion["subkeys"] = r.subkeyTimes.size();
+  motion["max_joint_displacement_m"] = deviation(c, plain, r.clip, r.times).maxDisplacement;
   const json report = {
       {"input", info.input}, {"output", info.output}, {"options", options},
       {"before", collisionsJson(c, r.times, r.before, info.detection.substeps)},
@@ -103,15 +112,12 @@ std::string solveReport(const Character& c, const Clip& plain, const PlanResult&
       {"subkeyframes", subkeys},
       {"after", collisionsJson(c, r.times, r.after, info.detection.substeps)},
       {"collision_free", r.collisionFree()},
-      {"motion", {{"before", figuresJson(before)}, {"after", figuresJson(after)}, {"subkeys", r.subkeyTimes.size()},
-                  {"deviation_max_deg", after.deviationMaxDeg}, {"deviation_mean_deg", after.deviationMeanDeg},
-                  {"max_joint_displacement_m", deviation(c, plain, r.clip, r.times).maxDisplacement}}},
+      {"motion", motion},
       {"timings", {{"plan_ms", info.planMs}, {"total_ms", info.totalMs}}}};
   return text(report);
 }
 
-std::string repairReport(const Character& c, const Clip& original, const RepairResult& r, const MotionFigures& before,
-                         const MotionFigures& after, const RepairReportInfo& info) {
+std::string repairReport(const Character& c, const Clip& original, const RepairResult& r, const RepairReportInfo& info) {
   const std::vector<std::string> names = c.limbNames();
   json options = {{"animation", original.name}};
   options.update(detectionJson(info.detection));
@@ -131,8 +137,7 @@ std::string repairReport(const Character& c, const Clip& original, const RepairR
       {"failed", failed},
       {"after", collisionsJson(c, r.times, r.after, info.detection.substeps)},
       {"collision_free", r.collisionFree()},
-      {"motion", {{"before", figuresJson(before)}, {"after", figuresJson(after)},
-                  {"deviation_max_deg", after.deviationMaxDeg}, {"deviation_mean_deg", after.deviationMeanDeg}}},
+      {"motion", motionJson(c.skeleton, original, r.clip, info.detection.fps, info.detection.substeps)},
       {"timings", {{"total_ms", info.ms}}}};
   return text(report);
 }

@@ -54,8 +54,8 @@ struct RepairReportInfo {
 
 /// `untangle repair`'s report of one clip: collisions before and after, each window (period,
 /// eased span, joints, largest turn), the periods no free pose was found for, and the motion's
-/// figures before and after (`after` carries the deviation from `before`'s clip).
-std::string repairReport(const Character& character, const Clip& original, const RepairResult& result, const MotionFigures& before,
-                         const MotionFigures& after, const RepairReportInfo& info);
+/// figures (motionFigures) of the original and the repaired clip, with the repaired clip's deviation
+/// from the original.
+std::string repairReport(const Character& character, const Clip& original, const RepairResult& result, const RepairReportInfo& info);
 
 }  // namespace untangle::io
