@@ -225,23 +225,24 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
   Backends backends;
   std::atomic<bool> stop{false};
 
-  // The work ready to run: loads first (in input order), then clips, the most work first. Each
-  // task the group runs takes the best item ready at that moment, so the order adapts as files load.
+  // The work ready to run: loads first (in input order), then estimates (options.estimate), then
+  // clips, the most work first. Each task the group runs takes the best item ready at that moment,
+  // so the order adapts as files load.
+  enum class Kind { Run, Estimate, Load };  // ascending priority
   struct Item {
-    bool load;
+    Kind kind;
     double cost;
     size_t file, slot;
     bool operator<(const Item& o) const {  // priority_queue: the greatest first
-      if (load != o.load) return o.load;
-      if (load) return file > o.file;
-      if (cost != o.cost) return cost < o.cost;
+      if (kind != o.kind) return kind < o.kind;
+      if (kind == Kind::Run && cost != o.cost) return cost < o.cost;
       return std::tie(file, slot) > std::tie(o.file, o.slot);
     }
   };
   std::mutex mutex;
   std::priority_queue<Item> ready;
   size_t loadsLeft = paths.size();
-  for (size_t f = 0; f < paths.size(); ++f) ready.push({true, 0.0, f, 0});
+  for (size_t f = 0; f < paths.size(); ++f) ready.push({Kind::Load, 0.0, f, 0});
 
   // Every load and job runs isolated: where it waits inside (Embree's BVH builds use oneTBB,
   // parallelChunks), its thread runs only work of its own, never another job, which would start
@@ -258,7 +259,7 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
         item = ready.top();
         ready.pop();
       }
-      if (item.load) {
+      if (item.kind == Kind::Load) {
         BatchInput& in = run.inputs[item.file];
         try {
           tbb::this_task_arena::isolate([&] { loadOne(paths[item.file], load, in); });
@@ -273,7 +274,8 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
         {
           std::lock_guard lock(mutex);
           jobs[item.file] = mine;
-          for (size_t s = 0; s < mine.size(); ++s) ready.push({false, mine[s].cost, item.file, s});
+          for (size_t s = 0; s < mine.size(); ++s)
+            ready.push({options.estimate && mine[s].asset ? Kind::Estimate : Kind::Run, mine[s].cost, item.file, s});
           last = --loadsLeft == 0;
         }
         progress.loaded(mine.size());
@@ -285,9 +287,25 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
         for (size_t s = 0; s < mine.size(); ++s) group.run(take);
         return;
       }
-      if (stop) return;
       const BatchJob& job = jobs[item.file][item.slot];
       const BatchInput& input = run.inputs[item.file];
+      if (item.kind == Kind::Estimate) {
+        double cost = item.cost;
+        if (!stop) {
+          Context context(backends, input, job.file, options.backend);
+          try {
+            tbb::this_task_arena::isolate([&] { cost = options.estimate(job, context); });
+          } catch (const std::exception&) {  // the job itself will meet it and report it
+          }
+        }
+        {
+          std::lock_guard lock(mutex);
+          ready.push({Kind::Run, cost, item.file, item.slot});
+        }
+        group.run(take);
+        return;
+      }
+      if (stop) return;
       BatchResult& r = results[item.file][item.slot];
       const auto started = std::chrono::steady_clock::now();
       if (!job.asset) {

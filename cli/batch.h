@@ -10,7 +10,7 @@
 // runBatch loads every file once, picks its clips (--all, --animation A or the first) and builds
 // one CollisionSetup per file, then calls perJob(job, context) once per clip. Everything runs on
 // `threads` threads (oneTBB): a file's clips start as soon as that file has loaded (loads first,
-// then the clip with the most work among those ready), so one slow file does not hold the others
+// then estimates when options.estimate is set, then the clip with the most work among those ready), so one slow file does not hold the others
 // up. context.backend() is the calling thread's own collision backend for the job's file (backends
 // are not thread-safe; a thread keeps a few, built on first use and reused for later clips of the
 // same file); context.parallelChunks() lets a job split work it can divide (check's samples)
@@ -136,6 +136,11 @@ struct BatchOptions {
   /// against every input's files; an error stops the run: no further job starts and
   /// BatchRun::refused holds the message.
   std::function<io::Status(std::span<const BatchInput> inputs)> onLoaded;
+  /// When set, a job's work for ordering the jobs (the most first), in place of samples ×
+  /// triangles, which orders badly where the work depends on the clip's own motion (repair: on
+  /// how much of it collides). Each runs as a task of its own after its file has loaded and before
+  /// its job may start, with the thread's backend; an exception leaves samples × triangles.
+  std::function<double(const BatchJob& job, BatchContext& context)> estimate;
 };
 
 struct BatchRun {

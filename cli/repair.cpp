@@ -7,6 +7,7 @@
 #include "batch_output.h"
 #include "commands.h"
 #include "common.h"
+#include "untangle/core/detect.h"
 #include "untangle/core/repair.h"
 #include "untangle/io/report.h"
 
@@ -39,6 +40,18 @@ int run(const RepairArgs& args) {
   batch.backend = args.collision.backend;
   batch.threads = args.batch.threads;
   batch.onLoaded = [&](std::span<const BatchInput> inputs) { return outputs->check(inputs); };
+  // A repair's work is in its colliding periods, not its length: the clips that collide most
+  // (counted at the frames, a quarter of the samples) start first, so that one long repair does
+  // not start last and hold the batch's end.
+  batch.estimate = [&](const BatchJob& job, BatchContext& context) {
+    const Clip& clip = job.asset->animations[static_cast<size_t>(job.animation)];
+    const auto times = checkTimes(context.input().path, &clip, args.fps, args.substeps);  // bounded, or the job reports why
+    if (!times) return 0.0;
+    std::vector<double> frames;
+    for (size_t i = 0; i < times->size(); i += static_cast<size_t>(args.substeps)) frames.push_back((*times)[i]);
+    const SampleDetection d = detectSamples(job.asset->character, &clip, frames, context.backend());
+    return static_cast<double>(collisionCount(d.perSample)) + 1e-6 * static_cast<double>(frames.size());
+  };
   RepairOptions options;
   options.fps = args.fps;
   options.substeps = args.substeps;

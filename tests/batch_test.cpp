@@ -207,6 +207,27 @@ TEST(Batch, SolveAllWritesOneFileWithEveryClipSolvedTheSameOnOneAndTwoThreads) {
     EXPECT_EQ(std::stoll(cell(r, i, "collisions")), runs[i]["after"]["collisions"].get<long long>()) << kScenarioNames[i];
 }
 
+// repair orders its clips by their collisions (BatchOptions::estimate), not their length: what it
+// writes does not depend on that order or on the thread count.
+TEST(Batch, RepairAllWritesTheSameOnOneAndTwoThreads) {
+  UNTANGLE_REQUIRE_SHARED();
+  test::TempDir dir;
+  fs::create_directories(dir / "one");
+  fs::create_directories(dir / "two");
+  const std::string args = "repair " + q(cesium()) + " " + q(scenarios()) + " --all --policy learn -o ";
+  const test::RunResult one = test::untangle(args + q(dir / "one") + " --report " + q(dir / "one.json") + " --threads 1");
+  const test::RunResult two = test::untangle(args + q(dir / "two") + " --report " + q(dir / "two.json") + " --threads 2");
+  ASSERT_EQ(one.exitCode, 0) << one.out << one.err;
+  EXPECT_EQ(two.exitCode, 0) << two.out << two.err;
+  for (const char* name : {"CesiumMan.glb", "humanoid-scenarios.glb"})
+    EXPECT_EQ(test::readBytes(dir / "one" / name), test::readBytes(dir / "two" / name)) << name;
+  EXPECT_EQ(withoutRunFields(json::parse(test::readText(dir / "one.json"))), withoutRunFields(json::parse(test::readText(dir / "two.json"))));
+  const Table t = parseTable(one.out);
+  ASSERT_EQ(t.rows.size(), 1 + kScenarioNames.size()) << one.out;
+  EXPECT_EQ(cell(t, 0, "clip"), "#0");  // input order, whichever ran first
+  for (size_t i = 0; i < kScenarioNames.size(); ++i) EXPECT_EQ(cell(t, 1 + i, "clip"), kScenarioNames[i]);
+}
+
 TEST(Batch, SeveralFilesEachGoToTheFolderUnderTheirOwnName) {
   test::TempDir dir;
   fs::create_directories(dir / "out");

@@ -84,9 +84,41 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
 
 TEST(Repair, CesiumManWalk) { UNTANGLE_REQUIRE_SHARED(); repairModel("CesiumMan/CesiumMan.glb", {0}); }
 TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {0, 3, 5, 6, 7, 8, 9, 10, 11}); }
-// Walk: free, mean deviation 3.3°. Run: 617 -> 269 (the low-poly legs deep in the body when
+// Walk: free, mean deviation 2.4°. Run: 617 -> 258 (the low-poly legs deep in the body when
 // gathered: no free pose within 20° at many frames).
 TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0}, {1}); }
+
+// Step 5 (the simplification): on the clips with the most layers, it keeps the clip free, leaves
+// no more windows and no larger mean deviation than the layers as first made, and has something
+// to remove on at least one of them (a test that could not fail otherwise).
+TEST(Repair, TheSimplificationChangesLessAndStaysFree) {
+  UNTANGLE_REQUIRE_SHARED();
+  bool removedSome = false;
+  for (const auto& [file, animation] : {std::pair{"RobotExpressive/RobotExpressive.glb", "Dance"}, {"Fox/Fox.glb", "Walk"}, {"RobotExpressive/RobotExpressive.glb", "Running"}}) {
+    SCOPED_TRACE(std::string(file) + " " + animation);
+    auto asset = io::load(test::sharedDir() / "models" / file);
+    ASSERT_TRUE(asset.ok()) << asset.error().message;
+    const Character& c = asset->character;
+    CollisionOptions options;
+    for (const PolicyPair& p : learnPolicy(CollisionSetup::create(c, {}), asset->animations).disabled)
+      if (p.reason == PolicyReason::Always || p.reason == PolicyReason::AlwaysInClips) options.ignore.push_back(p.pair);
+    auto mesh = makeMeshBackend(CollisionSetup::create(c, options));
+    const Clip& clip = *std::find_if(asset->animations.begin(), asset->animations.end(), [&](const Clip& k) { return k.name == animation; });
+    RepairOptions plain;
+    plain.simplify = false;
+    const RepairResult made = repair(c, clip, *mesh, plain), simplified = repair(c, clip, *mesh, RepairOptions{});
+    ASSERT_TRUE(made.collisionFree());
+    EXPECT_TRUE(simplified.collisionFree());
+    EXPECT_LE(simplified.windows.size(), made.windows.size());
+    const double before = motionFigures(c.skeleton, made.clip, 30, 4, &clip).deviationMeanDeg;
+    const double after = motionFigures(c.skeleton, simplified.clip, 30, 4, &clip).deviationMeanDeg;
+    EXPECT_LE(after, before + 1e-9);
+    std::printf("%s %s: %zu -> %zu windows, mean deviation %.3f -> %.3f deg\n", file, animation, made.windows.size(), simplified.windows.size(), before, after);
+    removedSome = removedSome || after < before - 1e-6;
+    expectKeysOutsideWindowsKept(clip, simplified);
+  }
+  EXPECT_TRUE(removedSome);
+}
 
 // Through the command line: the other clips of the file stay as they were, byte for byte in the
 // written document, and the output loads and checks free.

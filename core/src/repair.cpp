@@ -69,16 +69,18 @@ void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double s
   }
 }
 
-// True when no joint without limits that `layer` turns is, at any key in its window, further
-// than maxFreeTurn from `original`: the corrected frame's bound holds there by construction, but
+// True when none of `joints` without limits is, at any of its keys in [from, to], further than
+// maxFreeTurn from `original`: the corrected frame's bound holds there by construction, but
 // layers overlap elsewhere and their turns add up.
-bool withinTurn(const Character& c, const Clip& original, const Clip& layered, const RepairWindow& layer, const RepairOptions& o) {
+bool withinTurn(const Character& c, const Clip& original, const Clip& layered, std::span<const int> joints, double from, double to,
+                const RepairOptions& o) {
   Pose a, b;
-  for (int node : layer.joints) {
+  for (int node : joints) {
     if (!c.limits[static_cast<size_t>(node)].isFree()) continue;
-    const Track& track = layered.tracks[static_cast<size_t>(layered.findTrack(node, TrackPath::Rotation))];
-    for (double t : track.times) {
-      if (t < layer.from - 1e-9 || t > layer.to + 1e-9) continue;
+    const int index = layered.findTrack(node, TrackPath::Rotation);
+    if (index < 0) continue;
+    for (double t : layered.tracks[static_cast<size_t>(index)].times) {
+      if (t < from - 1e-9 || t > to + 1e-9) continue;
       samplePose(original, c.skeleton, t, a);
       samplePose(layered, c.skeleton, t, b);
       if (angleBetween(a.rotations[static_cast<size_t>(node)], b.rotations[static_cast<size_t>(node)]) > o.planner.maxFreeTurn + radians(0.01)) return false;
@@ -135,8 +137,15 @@ class Repairer {
   bool repairPeriod(const IntersectionPeriod& period, RepairResult& r, Correction& correction);
   bool layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& deltas, RepairResult& r, std::string& reason);
   bool layered(const Clip& clip, const RepairWindow& w, const std::vector<std::pair<int, Quat>>& deltas, double strength,
-               std::span<const double> samples, long long limit, Clip& out, SampleDetection& d);
+               std::span<const double> samples, std::span<const std::vector<LimbPair>> before, long long limit, Clip& out, SampleDetection& d);
   double peakAfter(const Clip& layered) const { return motionFigures(c_.skeleton, layered, o_.fps, o_.substeps).peakAccel; }
+  Clip withLayer(const Clip& clip, const RepairWindow& w, const std::vector<std::pair<int, Quat>>& deltas, double strength) const;
+  bool detectWindow(const Clip& clip, std::span<const double> samples, std::span<const std::vector<LimbPair>> before, long long limit,
+                    SampleDetection& d);
+  using LayerTurns = std::vector<std::vector<std::pair<int, Quat>>>;
+  Clip rebuilt(const std::vector<RepairWindow>& windows, const LayerTurns& turns) const;
+  bool tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak);
+  void prune(RepairResult& r);
 
   const Character& c_;
   const Clip& clip_;
@@ -145,6 +154,7 @@ class Repairer {
   const double start_, end_;
   FrameCorrector paper_, fine_;
   const double originalPeak_;
+  LayerTurns turns_;  // per kept layer (r.windows), its turns at the strength kept
 };
 
 // Where to look for a free pose: the period's centre frame (any frame: a baked clip has a key on
@@ -196,23 +206,41 @@ bool Repairer::repairPeriod(const IntersectionPeriod& period, RepairResult& r, C
 }
 
 // `clip` with the layer at `strength` in `out`, detected at `samples` (its window) into d.perSample;
-// stops (false) once it collides there more than `limit` times, or at a faulty pose (d.fault).
+// false as detectWindow.
 bool Repairer::layered(const Clip& clip, const RepairWindow& w, const std::vector<std::pair<int, Quat>>& deltas, double strength,
-                       std::span<const double> samples, long long limit, Clip& out, SampleDetection& d) {
-  out = clip;
+                       std::span<const double> samples, std::span<const std::vector<LimbPair>> before, long long limit, Clip& out,
+                       SampleDetection& d) {
+  out = withLayer(clip, w, deltas, strength);
+  return detectWindow(out, samples, before, limit, d);
+}
+
+Clip Repairer::withLayer(const Clip& clip, const RepairWindow& w, const std::vector<std::pair<int, Quat>>& deltas, double strength) const {
+  Clip out = clip;
   for (const auto& [node, delta] : deltas)
     applyLayer(rotationTrack(out, c_.skeleton, node, start_, end_), glm::slerp(Quat(1, 0, 0, 0), delta, strength), w, start_, o_.fps);
+  return out;
+}
+
+// `clip` detected at `samples` into d.perSample (one per sample, in order); stops (false) once it
+// collides there more than `limit` times, or at a faulty pose (d.fault). The samples that collided
+// in the original clip (`before`, one per sample) go first: where a try fails, it fails there.
+bool Repairer::detectWindow(const Clip& clip, std::span<const double> samples, std::span<const std::vector<LimbPair>> before, long long limit,
+                            SampleDetection& d) {
+  std::vector<size_t> order(samples.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_partition(order.begin(), order.end(), [&](size_t i) { return !before[i].empty(); });
   d = SampleDetection{};
+  d.perSample.resize(samples.size());
   long long count = 0;
-  for (size_t i = 0; i < samples.size(); ++i) {
-    SampleDetection one = detectSamples(c_, &out, samples.subspan(i, 1), backend_);
+  for (size_t i : order) {
+    SampleDetection one = detectSamples(c_, &clip, samples.subspan(i, 1), backend_);
     if (!one.fault.empty()) {
       d.fault = one.fault;
       return false;
     }
     count += static_cast<long long>(one.perSample[0].size());
     if (count > limit) return false;
-    d.perSample.push_back(std::move(one.perSample[0]));
+    d.perSample[i] = std::move(one.perSample[0]);
   }
   return true;
 }
@@ -234,7 +262,7 @@ bool Repairer::layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& de
   // rate by up to 6·Δ/T² × (1/fps) at each key, which sampling at `substeps` per frame sees as an
   // acceleration of 6·Δ·substeps/T²: T keeps that within half the original's peak.
   const double byPeak = originalPeak_ > 0.0 ? std::sqrt(6.0 * turn * o_.substeps / (0.5 * originalPeak_)) : o_.maxEase;
-  double ease = std::min(o_.maxEase, std::max({o_.minEase, o_.easeFraction * (w.periodTo - w.periodFrom), byPeak}));
+  double ease = std::min(o_.maxEase, std::max(o_.minEase, byPeak));
   for (;; ease = std::min(o_.maxEase, 2.0 * ease)) {
     w.ease = ease;
     w.from = onFrame(w.plateauFrom - ease, false);
@@ -243,12 +271,15 @@ bool Repairer::layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& de
     const auto to = std::upper_bound(from, r.times.end(), w.to + 1e-9);
     const size_t offset = static_cast<size_t>(from - r.times.begin());
     const long long was = collisionCount(std::span<const std::vector<LimbPair>>(r.after.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from)));
+    // An ease too short even for the gentlest strength tried: the next, before any detection.
+    if (ease < o_.maxEase && peakAfter(withLayer(r.clip, w, deltas, 0.25)) > 1.5 * originalPeak_) continue;
     // Full strength, then a binary search over 1/2, then 1/4 or 3/4.
     Clip best;
     SampleDetection again;
     double strength = 1.0;
     const std::span<const double> samples(from, to);
-    auto build = [&](double s, long long limit, Clip& out, SampleDetection& d) { return layered(r.clip, w, deltas, s, samples, limit, out, d); };
+    const std::span<const std::vector<LimbPair>> before(r.before.begin() + static_cast<std::ptrdiff_t>(offset), samples.size());
+    auto build = [&](double s, long long limit, Clip& out, SampleDetection& d) { return layered(r.clip, w, deltas, s, samples, before, limit, out, d); };
     if (!build(1.0, was - 1, best, again)) {
       r.fault = again.fault;
       if (r.fault.empty()) reason = "the layer over the window collides as often as the clip did";
@@ -265,7 +296,7 @@ bool Repairer::layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& de
       }
       s += asGood ? -step : step;  // tried 1/2, then 1/4 or 3/4
     }
-    if (!withinTurn(c_, clip_, best, w, o_)) {
+    if (!withinTurn(c_, clip_, best, w.joints, w.from, w.to, o_)) {
       reason = "with the layers before it, the layer turns a joint more than the largest turn allowed";
       return false;
     }
@@ -281,6 +312,8 @@ bool Repairer::layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& de
     for (size_t j = 0; j < again.perSample.size(); ++j) r.after[offset + j] = std::move(again.perSample[j]);
     r.clip = std::move(best);
     r.windows.push_back(w);
+    turns_.emplace_back();
+    for (const auto& [node, delta] : deltas) turns_.back().push_back({node, glm::slerp(Quat(1, 0, 0, 0), delta, strength)});
     return true;
   }
 }
@@ -303,6 +336,106 @@ void Repairer::run(RepairResult& r) {
     r.failed.push_back(correction);
     givenUp.push_back({longest->pair, longest->first});
   }
+  prune(r);
+}
+
+// The original clip with each layer's turns (the same operations, in the same order, as they were
+// first applied: without a change, the very clip `run` made).
+Clip Repairer::rebuilt(const std::vector<RepairWindow>& windows, const LayerTurns& turns) const {
+  Clip out = clip_;
+  for (size_t i = 0; i < windows.size(); ++i)
+    for (const auto& [node, delta] : turns[i]) applyLayer(rotationTrack(out, c_.skeleton, node, start_, end_), delta, windows[i], start_, o_.fps);
+  return out;
+}
+
+// Step 5's test of `turns` in place of turns_, a change of layer `layer` only: kept (r.clip,
+// turns_, `peak` updated) when its window collides no more than now, no joint of a layer over the
+// window ends beyond maxFreeTurn, and the peak acceleration stays within max(now, 1.5× original).
+bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak) {
+  const RepairWindow& w = r.windows[layer];
+  const auto from = std::lower_bound(r.times.begin(), r.times.end(), w.from - 1e-9);
+  const auto to = std::upper_bound(from, r.times.end(), w.to + 1e-9);
+  const size_t offset = static_cast<size_t>(from - r.times.begin());
+  const long long now = collisionCount(std::span<const std::vector<LimbPair>>(r.after.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from)));
+  Clip clip = rebuilt(r.windows, turns);
+  SampleDetection d;
+  const std::span<const std::vector<LimbPair>> before(r.before.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from));
+  if (!detectWindow(clip, std::span<const double>(from, to), before, now, d)) return false;
+  std::vector<int> joints;
+  for (size_t j = 0; j < r.windows.size(); ++j) {
+    if (r.windows[j].from > w.to || r.windows[j].to < w.from) continue;
+    for (const auto& turn : turns[j]) joints.push_back(turn.first);
+  }
+  if (!withinTurn(c_, clip_, clip, joints, w.from, w.to, o_)) return false;
+  const double after = peakAfter(clip);
+  if (after > std::max(peak, 1.5 * originalPeak_)) return false;
+  for (size_t j = 0; j < d.perSample.size(); ++j) r.after[offset + j] = std::move(d.perSample[j]);
+  r.clip = std::move(clip);
+  turns_ = std::move(turns);
+  peak = after;
+  return true;
+}
+
+// Step 5, beyond the paper (the "reduce vertices" and "smooth" of OMPL's PathSimplifier): a layer
+// made early is often needed less once later ones hold. Largest first (turn × window), each layer
+// is dropped where the clip stays as free without it, else each of its joints is dropped, halved
+// or cut to 3/4; what is dropped leaves its keys as they were. The clip is detected whole once
+// more at the end, so r.after is that of the clip written.
+void Repairer::prune(RepairResult& r) {
+  if (!o_.simplify || r.windows.empty() || !r.fault.empty()) return;
+  std::vector<size_t> order(r.windows.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  auto cost = [&](size_t i) { return r.windows[i].maxAngleDeg * (r.windows[i].to - r.windows[i].from); };
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return cost(a) > cost(b); });
+  double peak = peakAfter(r.clip);
+  bool changed = false;
+  // A try costs a detection of its window: it is made only when it could lower the mean deviation
+  // (over the clip's rotation channels and its length, motion_quality.h) by 0.01° or more — on a
+  // rig of hundreds of joints a single joint's turn hardly shows in it.
+  const auto channels = std::count_if(r.clip.tracks.begin(), r.clip.tracks.end(), [](const Track& t) { return t.path == TrackPath::Rotation; });
+  const double perDegreeSecond = 1.0 / (std::max(end_ - start_, 1.0 / o_.fps) * static_cast<double>(std::max<std::ptrdiff_t>(channels, 1)));
+  auto worth = [&](size_t i, double gainDeg) { return gainDeg * (r.windows[i].to - r.windows[i].from) * perDegreeSecond >= 0.01; };
+  for (size_t i : order) {
+    auto scaled = [&](int only, double factor) {
+      LayerTurns turns = turns_;
+      auto& layer = turns[i];
+      for (auto& [node, delta] : layer)
+        if (only < 0 || node == only) delta = glm::slerp(Quat(1, 0, 0, 0), delta, factor);
+      if (factor == 0.0) std::erase_if(layer, [&](const auto& t) { return only < 0 || t.first == only; });
+      return turns;
+    };
+    if (!worth(i, r.windows[i].maxAngleDeg)) continue;
+    if (tryTurns(r, i, scaled(-1, 0.0), peak)) {
+      changed = true;
+      continue;
+    }
+    const auto joints = turns_[i];
+    for (const auto& [node, delta] : joints)
+      for (double factor : {0.0, 0.5})
+        if ((factor > 0.0 || joints.size() > 1) && worth(i, (1.0 - factor) * degrees(angleBetween(Quat(1, 0, 0, 0), delta))) &&
+            tryTurns(r, i, scaled(node, factor), peak)) {  // one joint: dropped above
+          changed = true;
+          break;
+        }
+  }
+  if (!changed) return;
+  // The windows as kept: their joints and largest turns now, the dropped ones gone.
+  std::vector<RepairWindow> kept;
+  for (size_t i = 0; i < r.windows.size(); ++i) {
+    if (turns_[i].empty()) continue;
+    RepairWindow w = r.windows[i];
+    w.joints.clear();
+    w.maxAngleDeg = 0.0;
+    for (const auto& [node, delta] : turns_[i]) {
+      w.joints.push_back(node);
+      w.maxAngleDeg = std::max(w.maxAngleDeg, degrees(angleBetween(Quat(1, 0, 0, 0), delta)));
+    }
+    kept.push_back(std::move(w));
+  }
+  r.windows = std::move(kept);
+  SampleDetection whole = detectSamples(c_, &r.clip, r.times, backend_);
+  r.after = whole.perSample;
+  r.fault = whole.fault;
 }
 
 }  // namespace

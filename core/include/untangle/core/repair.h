@@ -17,7 +17,9 @@
 //      outside it stays bit for bit;
 //   4. detect the window again: the layer is kept only if it collides there less than before
 //      (else the next frame or search of step 2 is tried); repeat on what still collides
-//      (layers compose), up to maxCorrections.
+//      (layers compose), up to maxCorrections;
+//   5. beyond the paper, as the planner's simplification: largest first, each layer is dropped, or
+//      each of its joints dropped or scaled down, where the clip stays as free without it.
 #pragma once
 
 #include <string>
@@ -34,14 +36,14 @@ struct RepairOptions {
   double fps = 30.0;     ///< the frame grid of added keys; detection at fps × substeps
   int substeps = 4;
   int maxCorrections = 48;   ///< layers per clip before giving up
-  double minEase = 0.15;      ///< seconds of easing on each side of a period, at least
-  double easeFraction = 0.5; ///< and at least this fraction of the period's length
+  double minEase = 0.067;    ///< seconds of easing on each side of a period, at least (2 frames at 30 fps)
   /// and long enough to keep the clip's peak angular acceleration within about 1.5× (repair.cpp,
   /// easeFor), but never more than this
   double maxEase = 1.0;
   /// Rings of the second search of step 2 (PlannerOptions::coneRings), when no layer from the
   /// paper's candidates frees the period.
   int coneRings = 4;
+  bool simplify = true;  ///< step 5
   /// The search of step 2. Its maxFreeTurn bounds how far a joint without limits turns from the
   /// original clip at the corrected frame: 20° by default, so that repairs stay small; and the
   /// candidates tried per frame are fewer than the planner's (a small turn is found early or not
