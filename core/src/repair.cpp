@@ -144,7 +144,7 @@ class Repairer {
                     SampleDetection& d);
   using LayerTurns = std::vector<std::vector<std::pair<int, Quat>>>;
   Clip rebuilt(const std::vector<RepairWindow>& windows, const LayerTurns& turns) const;
-  bool tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak);
+  bool tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak, const RepairWindow* narrower = nullptr);
   void prune(RepairResult& r);
 
   const Character& c_;
@@ -348,16 +348,18 @@ Clip Repairer::rebuilt(const std::vector<RepairWindow>& windows, const LayerTurn
   return out;
 }
 
-// Step 5's test of `turns` in place of turns_, a change of layer `layer` only: kept (r.clip,
-// turns_, `peak` updated) when its window collides no more than now, no joint of a layer over the
+// Step 5's test of `turns` in place of turns_ (and of `narrower` in place of the layer's window), a
+// change of layer `layer` only: kept (r.clip, r.windows, turns_, `peak` updated) when its window collides no more than now, no joint of a layer over the
 // window ends beyond maxFreeTurn, and the peak acceleration stays within max(now, 1.5× original).
-bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak) {
-  const RepairWindow& w = r.windows[layer];
+bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak, const RepairWindow* narrower) {
+  const RepairWindow& w = r.windows[layer];  // the window as it is: a narrower one lies inside it
   const auto from = std::lower_bound(r.times.begin(), r.times.end(), w.from - 1e-9);
   const auto to = std::upper_bound(from, r.times.end(), w.to + 1e-9);
   const size_t offset = static_cast<size_t>(from - r.times.begin());
   const long long now = collisionCount(std::span<const std::vector<LimbPair>>(r.after.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from)));
-  Clip clip = rebuilt(r.windows, turns);
+  std::vector<RepairWindow> windows = r.windows;
+  if (narrower) windows[layer] = *narrower;
+  Clip clip = rebuilt(windows, turns);
   SampleDetection d;
   const std::span<const std::vector<LimbPair>> before(r.before.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from));
   if (!detectWindow(clip, std::span<const double>(from, to), before, now, d)) return false;
@@ -371,6 +373,7 @@ bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double&
   if (after > std::max(peak, 1.5 * originalPeak_)) return false;
   for (size_t j = 0; j < d.perSample.size(); ++j) r.after[offset + j] = std::move(d.perSample[j]);
   r.clip = std::move(clip);
+  r.windows = std::move(windows);
   turns_ = std::move(turns);
   peak = after;
   return true;
@@ -378,8 +381,8 @@ bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double&
 
 // Step 5, beyond the paper (the "reduce vertices" and "smooth" of OMPL's PathSimplifier): a layer
 // made early is often needed less once later ones hold. Largest first (turn × window), each layer
-// is dropped where the clip stays as free without it, else each of its joints is dropped, halved
-// or cut to 3/4; what is dropped leaves its keys as they were. The clip is detected whole once
+// is dropped where the clip stays as free without it, else each of its joints is dropped or halved,
+// and its plateau narrowed toward the corrected frame; what is dropped leaves its keys as they were. The clip is detected whole once
 // more at the end, so r.after is that of the clip written.
 void Repairer::prune(RepairResult& r) {
   if (!o_.simplify || r.windows.empty() || !r.fault.empty()) return;
@@ -417,6 +420,19 @@ void Repairer::prune(RepairResult& r) {
           changed = true;
           break;
         }
+    // The plateau narrowed from each end, halfway toward the corrected frame and then halfway again.
+    for (const bool left : {true, false})
+      for (int step = 0; step < 2; ++step) {
+        RepairWindow w = r.windows[i];
+        double& end = left ? w.plateauFrom : w.plateauTo;
+        const double moved = onFrame(end + 0.5 * (w.frameTime - end), !left);
+        if (std::abs(moved - end) < 0.5 / o_.fps || !worth(i, r.windows[i].maxAngleDeg * std::abs(moved - end) / std::max(w.to - w.from, 1e-9))) break;
+        end = moved;
+        w.from = onFrame(w.plateauFrom - w.ease, false);
+        w.to = onFrame(w.plateauTo + w.ease, true);
+        if (!tryTurns(r, i, turns_, peak, &w)) break;
+        changed = true;
+      }
   }
   if (!changed) return;
   // The windows as kept: their joints and largest turns now, the dropped ones gone.
