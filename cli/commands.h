@@ -21,5 +21,6 @@ void addRepair(CLI::App& app, int& exitCode);
 void addDemo(CLI::App& app, int& exitCode);
 void addSheet(CLI::App& app, int& exitCode);
 void addPolicy(CLI::App& app, int& exitCode);
+void addBench(CLI::App& app, int& exitCode);
 
 }  // namespace untangle::cli

@@ -46,14 +46,20 @@ std::optional<std::pair<io::Asset, int>> loadInput(const std::string& file, cons
   return std::pair{std::move(*asset), *index};
 }
 
-void addCollisionOptions(CLI::App& cmd, CollisionArgs& args) {
-  std::vector<std::string> names;
+std::string backendHelp() {
   std::string help = "collision backend:";
-  for (const BackendInfo& b : backendRegistry()) {
-    names.emplace_back(b.name);
-    help += "\n  " + std::string(b.name) + ": " + std::string(b.summary);
-  }
-  cmd.add_option("--backend", args.backend, help)->check(CLI::IsMember(names));
+  for (const BackendInfo& b : backendRegistry()) help += "\n  " + std::string(b.name) + ": " + std::string(b.summary);
+  return help;
+}
+
+std::vector<std::string> backendNames() {
+  std::vector<std::string> names;
+  for (const BackendInfo& b : backendRegistry()) names.emplace_back(b.name);
+  return names;
+}
+
+void addCollisionOptions(CLI::App& cmd, CollisionArgs& args, bool backend) {
+  if (backend) cmd.add_option("--backend", args.backend, backendHelp())->check(CLI::IsMember(backendNames()));
   cmd.add_option("--ignore", args.ignore, "limb pair never checked, as A:B (limb names); repeatable")->default_str("");
   auto* skin = cmd.add_option("--skin", args.skin, "skin offset D in metres: contacts shallower than about 2D are not collisions")
                    ->check(CLI::NonNegativeNumber & kFinite);

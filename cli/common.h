@@ -39,7 +39,11 @@ struct CollisionArgs {
   double skinRel = -1.0;
   std::string policy;  ///< a pair policy file (`untangle policy`): its pairs are not checked
 };
-void addCollisionOptions(CLI::App& cmd, CollisionArgs& args);
+/// --backend (unless `backend` is false: the command takes its own), --ignore, --skin, --skin-rel, --policy.
+void addCollisionOptions(CLI::App& cmd, CollisionArgs& args, bool backend = true);
+/// The registered backends' names, and a help text with each one's summary.
+std::vector<std::string> backendNames();
+std::string backendHelp();
 
 /// The files the collision options name (the --policy file): inputs no output may replace.
 std::vector<std::filesystem::path> givenFiles(const CollisionArgs& args);

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   untangle::cli::addDemo(app, exitCode);
   untangle::cli::addSheet(app, exitCode);
   untangle::cli::addPolicy(app, exitCode);
+  untangle::cli::addBench(app, exitCode);
   // A first word that is not a command is named as such (CLI11 alone says "A subcommand is required").
   if (argc > 1 && argv[1][0] != '-') {
     std::string commands;
