@@ -1,62 +1,34 @@
-// The mesh backend: one Embree BVH per limb part, the narrow phase by ray queries along triangle
-// edges, every candidate confirmed by the exact triangle test (DESIGN.md "The mesh backend",
+// The mesh backend: one bounding-volume tree per limb part (topology by Embree's SAH builder,
+// rtcBuildBVH with our own nodes; boxes in double), the narrow phase a traversal of the two parts'
+// trees against each other that reaches the exact triangle test only where the two surfaces come
+// within a box of each other, and stops at the first contact (DESIGN.md "The mesh backend",
 // docs/COLLISION_POLICY.md rule 7).
 //
-// The exactness argument. Two closed triangles intersect only if an edge of one meets the other
-// (a degenerate triangle is the union of its edges), so for a limb pair every intersecting
-// triangle pair is found by casting the edges of A into B's BVH and the edges of B into A's —
-// provided each cast reports at least every triangle its edge meets. Each reported triangle is
-// decided by trianglesIntersect(), exact for the double inputs (coplanar and degenerate cases
-// included), on the same world positions the reference backend uses. Whether the proviso holds
-// depends on the target part's BVH:
-//
-// - Node frame (rigid parts whose node transform is a rotation and uniform scale, possibly
-//   mirrored): exact. The BVH holds user primitives whose bounds are the triangle's bounds widened
-//   by kMargin·(1 + the corner's distance from the node origin), kMargin = 1e-6, and rounded
-//   outwards to float; each ray is the edge lengthened by kMargin·(1 + |start|) at both ends, and
-//   the edges are culled in double against the target's box widened the same way. Embree calls
-//   occluded() for every primitive whose box its robust traversal reaches (RTC_SCENE_FLAG_ROBUST:
-//   "avoids optimizations that reduce arithmetic accuracy"), with no float triangle test in
-//   between. Rounding the ray to float moves it by at most 2^-24 ≈ 6e-8 of its coordinates and
-//   length, which stays inside the margin for every edge shorter than about 8·(1 + the target's
-//   distance from its node origin) node-frame units — any character mesh. So casts into rigid
-//   parts miss nothing, and a pair of two such parts is decided exactly.
-// - World space (skinned parts, and rigid parts whose node transform has a non-uniform scale or
-//   a shear): not exact at grazing contact. These BVHs hold native Embree triangles over the posed
-//   positions rounded to float, so Embree's float ray/triangle test chooses the candidates and only
-//   the triangles it reports reach the exact test (occludedFilter()). That test is watertight
-//   along the edges neighbouring triangles share, but works on vertices and rays that are off by
-//   up to 2^-24 of their world coordinates, in float arithmetic, and Embree's own issue tracker
-//   reports rays slipping through at vertices even in robust mode (embree issues #181, #387). So
-//   an edge crossing may be missed when its point lies within about 2^-24·C/sin θ of the crossed
-//   triangle's boundary (C: the largest world-coordinate magnitude involved, θ: the angle between
-//   the edge and the triangle), and an edge lying in the triangle's plane (coplanar contact) gets
-//   no reliable hit at all. A contact is missed only when every crossing of it, in both cast
-//   directions, is such a case: a contact grazing within float precision — about 1e-7 m for a
-//   character within 1 m of the origin, 6e-6 m at 100 m — or coplanar contact between two
-//   world-space parts (against a rigid part the coplanar edge is confirmed exactly). The ray's
-//   ends are lengthened by the margin, so crossings at an edge's ends are not the issue. The
-//   reference backend has no such exception. tests/cross_validation_test.cpp measures both sides:
-//   the two backends' pairs are identical on 14,000 random poses of the humanoid and the shared
-//   models; an edge crossing 1e-7 m deep near another triangle's edge, up to 100 m from the origin,
-//   was missed in 99 of 500 poses with skinned parts, never with rigid ones, never when 1e-3 m deep.
-// - Either: an edge of zero length (coincident posed vertices) is not cast, so a triangle posed
-//   into a single point is found only from the other limb's edges, i.e. not when that point
-//   touches the inside of a triangle.
+// The exactness argument. Every node box holds the boxes of the triangles below it, computed in
+// double from the positions the exact test uses (in the part's frame: the node's for rigid parts
+// whose node transform is a rotation and uniform scale, possibly mirrored; world space for skinned
+// parts and rigid ones under non-uniform scale or shear) and widened by kMargin·(1 + the corner's
+// distance from the frame's origin), kMargin = 1e-6 — far more than the rounding of mapping one
+// frame into the other (a similarity in double: about 1e-15 relative). Two boxes are discarded
+// only when an axis separates them (the three axes of each box, conservative for parallel axes),
+// so every triangle pair that intersects is reached, and decided by trianglesIntersect(), exact
+// for the double inputs (coplanar and degenerate cases included) on the same world positions the
+// reference backend uses. The backend therefore gives the reference backend's answer on every
+// pose, skinned or rigid, without exception; tests/cross_validation_test.cpp checks it.
 //
 // A limb entirely inside another without any surface crossing is not a collision
 // (docs/COLLISION_POLICY.md rule 7), and is not reported.
 //
-// Rigid parts (node transform a rotation and uniform scale) keep a BVH in their node's frame, built
-// once; rays are moved into that frame. Skinned parts (and rigid ones under non-uniform scale) keep
-// a BVH in world space, refitted (RTC_BUILD_QUALITY_REFIT) when their joints moved.
+// Rigid parts keep their tree in their node's frame, built once; the other part's boxes are mapped
+// into that frame. Skinned parts (and rigid ones under non-uniform scale) keep theirs in world
+// space: the topology built at the first pose, the boxes refitted whenever their joints moved.
 #include <embree3/rtcore.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <map>
+#include <new>
 
 #include "box.h"
 #include "untangle/collision/backends.h"
@@ -105,58 +77,53 @@ bool overlaps(const Obb& a, const Obb& b) {
   return true;
 }
 
-constexpr uint32_t kChunk = 8;  // edges per culling box
-constexpr uint32_t kGroup = 16;  // culling boxes per group box
+constexpr double kMargin = 1e-6;  // relative widening of node boxes (double rounding is 1e-16)
+constexpr unsigned kLeafSize = 4;  // triangles per leaf, at most (Embree may exceed it at its depth limit)
 
-// Whether box `b` of one frame, mapped by `m` (affine) into another, overlaps `target` there —
-// tested on the target frame's axes only (the transformed box's bounds): cheap and conservative.
-bool mappedOverlaps(const Box& b, const Mat4& m, const Box& target) {
-  const Vec3 c = transformPoint(m, 0.5 * (b.lo + b.hi)), h = 0.5 * (b.hi - b.lo);
-  for (int k = 0; k < 3; ++k) {
-    const double r = std::abs(m[0][k]) * h.x + std::abs(m[1][k]) * h.y + std::abs(m[2][k]) * h.z;
-    if (c[k] + r < target.lo[k] || c[k] - r > target.hi[k]) return false;
-  }
-  return true;
-}
+// One tree node. Nodes are in depth-first order: an inner node's first child follows it, its second
+// is at `second`; a leaf holds `count` primitives from `first` in Part::order.
+struct Node {
+  Box box;
+  uint32_t first = 0, count = 0, second = 0;
+};
 
-// One limb part: its BVH and the unique edges of its triangles with the triangles along each.
+// One limb part: its triangles and the tree over them.
 struct Part {
   int limb = -1, instance = -1;
   const std::vector<uint32_t>* indices = nullptr;  // the instance's triangles
   std::vector<uint32_t> triangles;                 // this part's triangles (primitive i = triangles[i])
-  std::span<const Vec3> points;                    // BVH-frame positions the bounds come from
-  bool local = false;                              // BVH in the node's frame
+  std::span<const Vec3> points;                    // tree-frame positions the boxes come from
+  bool local = false;                              // tree in the node's frame
   long long builtVersion = -1;
-  bool stale = true;  // a world-space BVH whose instance moved since it was fitted
+  bool stale = true;  // a world-space tree whose instance moved since it was fitted
   std::vector<uint32_t> joints;  // skinned: the skin joints its vertices depend on
-  RTCScene scene = nullptr;
-  RTCGeometry geometry = nullptr;
-  Box frameBox;
-  std::vector<uint32_t> edgeVertex;    // 2 per edge
-  std::vector<uint32_t> edgeStart;     // edge count + 1 offsets into edgeTriangle
-  std::vector<uint32_t> edgeTriangle;  // the part's triangles along each edge (instance indices)
-  std::vector<Box> chunkBox;           // BVH-frame bounds of each run of kChunk edges
-  std::vector<Box> groupBox;           // and of each run of kGroup chunks
-  long long boundsStamp = -1;          // pose at which worldObb/worldBox below were computed
+  std::vector<Node> nodes;       // empty until built
+  std::vector<uint32_t> order;   // primitives, leaf by leaf
+  Box frameBox;                  // the root's box, unwidened
+  long long boundsStamp = -1;    // pose at which worldObb/worldBox below were computed
   Obb worldObb;
   Box worldBox;
 };
 
-constexpr double kMargin = 1e-6;  // relative widening of bounds and rays (float has 6e-8)
+// What Embree's builder makes, in its own memory, before buildTree() copies it into Part::nodes.
+struct BuildNode {
+  BuildNode* child[2] = {nullptr, nullptr};
+  uint32_t count = 0;  // a leaf's primitives, stored after the node
+  uint32_t* primitives() { return reinterpret_cast<uint32_t*>(this + 1); }
+};
 
-void primitiveBounds(const RTCBoundsFunctionArguments* args) {
-  const Part& part = *static_cast<const Part*>(args->geometryUserPtr);
-  const uint32_t t = part.triangles[args->primID];
-  Box b;
-  for (uint32_t k = 0; k < 3; ++k) b.add(part.points[(*part.indices)[3 * t + k]]);
-  const double pad = kMargin * (1.0 + std::max(glm::length(b.lo), glm::length(b.hi)));
-  RTCBounds* o = args->bounds_o;
-  o->lower_x = std::nextafter(static_cast<float>(b.lo.x - pad), -INFINITY);
-  o->lower_y = std::nextafter(static_cast<float>(b.lo.y - pad), -INFINITY);
-  o->lower_z = std::nextafter(static_cast<float>(b.lo.z - pad), -INFINITY);
-  o->upper_x = std::nextafter(static_cast<float>(b.hi.x + pad), INFINITY);
-  o->upper_y = std::nextafter(static_cast<float>(b.hi.y + pad), INFINITY);
-  o->upper_z = std::nextafter(static_cast<float>(b.hi.z + pad), INFINITY);
+void* createNode(RTCThreadLocalAllocator alloc, unsigned, void*) {
+  return new (rtcThreadLocalAlloc(alloc, sizeof(BuildNode), 16)) BuildNode;
+}
+void setNodeChildren(void* node, void** children, unsigned count, void*) {
+  for (unsigned i = 0; i < count && i < 2; ++i) static_cast<BuildNode*>(node)->child[i] = static_cast<BuildNode*>(children[i]);
+}
+void setNodeBounds(void*, const RTCBounds**, unsigned, void*) {}  // boxes are recomputed in double
+void* createLeaf(RTCThreadLocalAllocator alloc, const RTCBuildPrimitive* prims, size_t count, void*) {
+  auto* leaf = new (rtcThreadLocalAlloc(alloc, sizeof(BuildNode) + count * sizeof(uint32_t), 16)) BuildNode;
+  leaf->count = static_cast<uint32_t>(count);
+  for (size_t i = 0; i < count; ++i) leaf->primitives()[i] = prims[i].primID;
+  return leaf;
 }
 
 void failOnEmbreeError(void*, RTCError code, const char* message) {
@@ -164,10 +131,35 @@ void failOnEmbreeError(void*, RTCError code, const char* message) {
   std::abort();  // an Embree error here is a bug or an exhausted machine, not bad input
 }
 
+// The map from one tree's frame into another's: x ↦ r·x + t, a similarity (rotation and uniform
+// scale `sigma`, possibly mirrored), with |r| for the separating-axis tests.
+struct Frame {
+  Mat3 r, absR;
+  Vec3 t;
+  double sigma = 1.0;
+};
+
+// Whether box `b` (its frame) mapped by `f` may overlap box `a` (the target frame): the three axes
+// of each, widened by a relative 1e-12 against the rounding of the test itself.
+bool overlaps(const Box& a, const Box& b, const Frame& f) {
+  const Vec3 ca = 0.5 * (a.lo + a.hi), ha = 0.5 * (a.hi - a.lo);
+  const Vec3 hb = 0.5 * (b.hi - b.lo);
+  const Vec3 d = f.r * (0.5 * (b.lo + b.hi)) + f.t - ca;
+  const double slack = 1e-12 * (glm::length(ca) + glm::length(d) + ha.x + ha.y + ha.z + f.sigma * (hb.x + hb.y + hb.z));
+  for (int k = 0; k < 3; ++k)
+    if (std::abs(d[k]) > ha[k] + f.absR[0][k] * hb.x + f.absR[1][k] * hb.y + f.absR[2][k] * hb.z + slack) return false;
+  for (int j = 0; j < 3; ++j) {  // b's axes: the columns of r, of length sigma
+    const Vec3& u = f.r[j];
+    const double radiusA = std::abs(u.x) * ha.x + std::abs(u.y) * ha.y + std::abs(u.z) * ha.z;
+    if (std::abs(glm::dot(u, d)) > radiusA + f.sigma * f.sigma * hb[j] + slack * f.sigma) return false;
+  }
+  return true;
+}
+
 class MeshBackend final : public PairBackend {
  public:
   explicit MeshBackend(std::shared_ptr<const CollisionSetup> setup);
-  ~MeshBackend() override;
+  ~MeshBackend() override { rtcReleaseDevice(device_); }
   MeshBackend(const MeshBackend&) = delete;
   MeshBackend& operator=(const MeshBackend&) = delete;
 
@@ -191,16 +183,6 @@ class MeshBackend final : public PairBackend {
   }
 
  private:
-  // The context a ray carries into the occlusion callback; Embree hands back its first member.
-  struct Query {
-    RTCIntersectContext context;
-    MeshBackend* backend;
-    const Part* from;
-    const Part* into;
-    uint32_t edge;
-    bool hit;
-  };
-
   bool pairCollides(int a, int b) override {
     ++stats_.pairQueries;
     for (int pa : setup_->partsOf(a))
@@ -215,9 +197,9 @@ class MeshBackend final : public PairBackend {
     const Obb& ob = worldBounds(b);
     if (!a.worldBox.overlaps(b.worldBox) || !overlaps(oa, ob)) return false;
     ++stats_.boundsOverlaps;
-    return castEdges(a, b) || castEdges(b, a);
+    return treesCollide(a, b);
   }
-  // The part's BVH-frame box in world space.
+  // The part's tree-frame box in world space.
   Obb worldObb(const Part& part) {
     return part.local ? obbOf(part.frameBox, posed_.rigidMatrix(part.instance), posed_.scale(part.instance))
                       : obbOf(part.frameBox, Mat4(1.0), 1.0);
@@ -236,32 +218,15 @@ class MeshBackend final : public PairBackend {
     return part.worldObb;
   }
   void ensureBuilt(Part& part);
-  bool castEdges(const Part& from, const Part& into);
+  void buildTree(Part& part);
+  void refit(Part& part);
+  bool treesCollide(const Part& a, const Part& b);
+  bool leavesCollide(const Part& a, const Node& na, const Part& b, const Node& nb);
   Vec3 worldVertex(const Part& part, uint32_t v) {
     return part.local ? posed_.rigidVertex(part.instance, v) : posed_.positions(part.instance)[v];
   }
-  static void occluded(const RTCOccludedFunctionNArguments* args);
-  static void occludedFilter(const RTCFilterFunctionNArguments* args);
-  // Exact confirmation of a candidate triangle (index into `into.triangles`) for the query's edge.
-  bool confirm(const Query& q, uint32_t primitive);
-  // The instance's world positions as float x, y, z, pad (plus one padding vertex: Embree reads
-  // 16 bytes at the last), brought up to the current pose.
-  const std::vector<float>& floatVertices(int instance) {
-    auto& v = floatVertices_[static_cast<size_t>(instance)];
-    if (floatStamp_[static_cast<size_t>(instance)] == poseStamp_ && !v.empty()) return v;
-    const auto pos = posed_.positions(instance);
-    v.resize(4 * (pos.size() + 1), 0.0f);
-    for (size_t i = 0; i < pos.size(); ++i)
-      for (int k = 0; k < 3; ++k) v[4 * i + static_cast<size_t>(k)] = static_cast<float>(pos[i][k]);
-    floatStamp_[static_cast<size_t>(instance)] = poseStamp_;
-    return v;
-  }
 
-  std::vector<std::vector<float>> floatVertices_;
-  std::vector<Vec3> scratch_;          // vertices mapped into a target frame, valid where the stamp matches
-  std::vector<uint64_t> scratchStamp_;
-  uint64_t castStamp_ = 0;
-  std::vector<long long> floatStamp_;
+  std::vector<std::pair<uint32_t, uint32_t>> stack_;  // the traversal's node pairs still to visit
   long long poseStamp_ = 0;
   PosedMeshes posed_;
   RTCDevice device_ = nullptr;
@@ -273,8 +238,6 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBack
   if (!device_) failOnEmbreeError(nullptr, rtcGetDeviceError(nullptr), "rtcNewDevice failed");
   rtcSetDeviceErrorFunction(device_, failOnEmbreeError, nullptr);
   const auto& meshes = setup_->character().meshes;
-  floatVertices_.resize(meshes.size());
-  floatStamp_.assign(meshes.size(), -1);
   parts_.resize(setup_->parts().size());
   for (size_t p = 0; p < parts_.size(); ++p) {
     const LimbPart& src = setup_->parts()[p];
@@ -284,226 +247,154 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBack
     part.indices = &meshes[static_cast<size_t>(src.instance)].mesh.indices;
     part.triangles = src.triangles;
     const MeshInstance& mesh = meshes[static_cast<size_t>(src.instance)];
-    if (mesh.skinned()) {
-      std::vector<bool> uses(mesh.joints.size(), false);
-      for (uint32_t t : part.triangles)
-        for (uint32_t k = 0; k < 3; ++k) {
-          const uint32_t v = (*part.indices)[3 * t + k];
-          for (uint32_t i = mesh.influenceStart[v]; i < mesh.influenceStart[v + 1]; ++i) uses[mesh.influenceJoint[i]] = true;
-        }
-      for (uint32_t j = 0; j < uses.size(); ++j)
-        if (uses[j]) part.joints.push_back(j);
-    }
-    // Unique edges by vertex pair, each with the part's triangles along it.
-    std::map<std::pair<uint32_t, uint32_t>, std::vector<uint32_t>> edges;
+    if (!mesh.skinned()) continue;
+    std::vector<bool> uses(mesh.joints.size(), false);
     for (uint32_t t : part.triangles)
       for (uint32_t k = 0; k < 3; ++k) {
-        const uint32_t u = (*part.indices)[3 * t + k], v = (*part.indices)[3 * t + (k + 1) % 3];
-        edges[{std::min(u, v), std::max(u, v)}].push_back(t);
+        const uint32_t v = (*part.indices)[3 * t + k];
+        for (uint32_t i = mesh.influenceStart[v]; i < mesh.influenceStart[v + 1]; ++i) uses[mesh.influenceJoint[i]] = true;
       }
-    // Edges in Morton (Z-curve) order of their stored midpoints, so that each run of kChunk edges
-    // is compact and one small box culls it.
-    const auto& stored = mesh.mesh.positions;
-    Box rest;
-    for (const glm::vec3& v : stored) rest.add(Vec3(v));
-    const Vec3 extent = glm::max(rest.hi - rest.lo, Vec3(1e-30));
-    auto spread = [](uint64_t x) {  // 10 bits → every third bit
-      x &= 0x3FF;
-      x = (x | (x << 16)) & 0x30000FF;
-      x = (x | (x << 8)) & 0x300F00F;
-      x = (x | (x << 4)) & 0x30C30C3;
-      return (x | (x << 2)) & 0x9249249;
-    };
-    std::vector<std::pair<uint64_t, std::pair<uint32_t, uint32_t>>> order;
-    for (const auto& [e, tris] : edges) {
-      const Vec3 mid = 0.5 * (Vec3(stored[e.first]) + Vec3(stored[e.second]));
-      const glm::dvec3 cell = glm::clamp((mid - rest.lo) / extent * 1023.0, Vec3(0.0), Vec3(1023.0));
-      const uint64_t key = spread(static_cast<uint64_t>(cell.x)) | spread(static_cast<uint64_t>(cell.y)) << 1 |
-                           spread(static_cast<uint64_t>(cell.z)) << 2;
-      order.push_back({key, e});
-    }
-    std::stable_sort(order.begin(), order.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-    part.edgeStart.push_back(0);
-    for (const auto& [key, e] : order) {
-      const auto& tris = edges[e];
-      part.edgeVertex.insert(part.edgeVertex.end(), {e.first, e.second});
-      part.edgeTriangle.insert(part.edgeTriangle.end(), tris.begin(), tris.end());
-      part.edgeStart.push_back(static_cast<uint32_t>(part.edgeTriangle.size()));
-    }
+    for (uint32_t j = 0; j < uses.size(); ++j)
+      if (uses[j]) part.joints.push_back(j);
   }
-}
-
-MeshBackend::~MeshBackend() {
-  for (Part& part : parts_)
-    if (part.scene) rtcReleaseScene(part.scene);
-  rtcReleaseDevice(device_);
 }
 
 void MeshBackend::ensureBuilt(Part& part) {
   const bool local = posed_.similarity(part.instance);
   if (local) {
     part.points = posed_.rigidLocal(part.instance);
-    if (part.scene && part.local && part.builtVersion == posed_.localVersion(part.instance)) return;
+    if (!part.nodes.empty() && part.local && part.builtVersion == posed_.localVersion(part.instance)) return;
   } else {
-    if (part.scene && !part.local && !part.stale) return;
+    if (!part.nodes.empty() && !part.local && !part.stale) return;
     part.points = posed_.positions(part.instance);
   }
-  const bool refit = part.scene && !local && !part.local;
-  if (!refit) {
-    if (part.scene) rtcReleaseScene(part.scene);
-    part.scene = rtcNewScene(device_);
-    rtcSetSceneFlags(part.scene, local ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_DYNAMIC);
-    if (local) {
-      // Built once: user primitives with widened bounds (see the top of this file).
-      rtcSetSceneBuildQuality(part.scene, RTC_BUILD_QUALITY_HIGH);
-      part.geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
-      rtcSetGeometryUserPrimitiveCount(part.geometry, static_cast<unsigned>(part.triangles.size()));
-      rtcSetGeometryBoundsFunction(part.geometry, primitiveBounds, nullptr);
-      rtcSetGeometryOccludedFunction(part.geometry, occluded);
-    } else {
-      // Refitted every pose: Embree refits triangle meshes, not user geometry, so these are native
-      // triangles over the instance's shared float vertices, confirmed by the occlusion filter.
-      rtcSetSceneBuildQuality(part.scene, RTC_BUILD_QUALITY_LOW);
-      part.geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-      const std::vector<float>& vertices = floatVertices(part.instance);
-      rtcSetSharedGeometryBuffer(part.geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices.data(), 0, 4 * sizeof(float),
-                                 vertices.size() / 4 - 1);
-      auto* tri = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(part.geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                 3 * sizeof(uint32_t), part.triangles.size()));
-      for (size_t i = 0; i < part.triangles.size(); ++i)
-        for (uint32_t k = 0; k < 3; ++k) tri[3 * i + k] = (*part.indices)[3 * part.triangles[i] + k];
-      rtcSetGeometryOccludedFilterFunction(part.geometry, occludedFilter);
-      rtcSetGeometryBuildQuality(part.geometry, RTC_BUILD_QUALITY_REFIT);
-    }
-    rtcSetGeometryUserData(part.geometry, &part);
-    rtcAttachGeometry(part.scene, part.geometry);
-    rtcReleaseGeometry(part.geometry);
-  } else {
-    floatVertices(part.instance);
-    rtcUpdateGeometryBuffer(part.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
-  }
-  rtcCommitGeometry(part.geometry);
-  rtcCommitScene(part.scene);
+  // A new frame (or a rigid part's geometry changed: morph weights): a new topology; else a refit.
+  if (part.nodes.empty() || local || part.local) buildTree(part);
+  refit(part);
   ++stats_.bvhUpdates;
-  // Edge boxes, then their unions; every triangle vertex ends an edge, so the union is the frame box.
-  const uint32_t edges = static_cast<uint32_t>(part.edgeStart.size() - 1);
-  part.chunkBox.assign((edges + kChunk - 1) / kChunk, Box());
-  for (uint32_t e = 0; e < edges; ++e) {
-    const Vec3& a = part.points[part.edgeVertex[2 * e]];
-    const Vec3& b = part.points[part.edgeVertex[2 * e + 1]];
-    Box& box = part.chunkBox[e / kChunk];
-    box.lo = glm::min(box.lo, glm::min(a, b));
-    box.hi = glm::max(box.hi, glm::max(a, b));
-  }
-  part.groupBox.assign((part.chunkBox.size() + kGroup - 1) / kGroup, Box());
-  part.frameBox = Box();
-  for (size_t c = 0; c < part.chunkBox.size(); ++c) {
-    Box& group = part.groupBox[c / kGroup];
-    group.lo = glm::min(group.lo, part.chunkBox[c].lo);
-    group.hi = glm::max(group.hi, part.chunkBox[c].hi);
-  }
-  for (const Box& group : part.groupBox) part.frameBox.lo = glm::min(part.frameBox.lo, group.lo), part.frameBox.hi = glm::max(part.frameBox.hi, group.hi);
   part.local = local;
   part.builtVersion = local ? posed_.localVersion(part.instance) : -1;
   part.stale = false;
   part.boundsStamp = -1;
 }
 
-bool MeshBackend::castEdges(const Part& from, const Part& into) {
-  // Groups, then chunks of the caster's edges are mapped into the target's BVH frame and culled
-  // by its box; each remaining edge is culled the same way, then cast.
-  const Mat4 fromToWorld = from.local ? posed_.rigidMatrix(from.instance) : Mat4(1.0);
-  const Mat4 toInto = (into.local ? glm::inverse(posed_.rigidMatrix(into.instance)) : Mat4(1.0)) * fromToWorld;
-  const Box& intoBox = into.frameBox;
-  const double pad = kMargin * (1.0 + std::max(glm::length(intoBox.lo), glm::length(intoBox.hi)));
-  Box target = intoBox;
-  target.lo -= Vec3(pad);
-  target.hi += Vec3(pad);
-  Query q;
-  rtcInitIntersectContext(&q.context);
-  q.backend = this;
-  q.from = &from;
-  q.into = &into;
-  q.hit = false;
-  // Each vertex is shared by several edges: map it into the target's frame once per cast.
-  if (scratch_.size() < from.points.size()) scratch_.resize(from.points.size()), scratchStamp_.resize(from.points.size(), 0);
-  const uint64_t stamp = ++castStamp_;
-  auto mapped = [&](uint32_t v) -> const Vec3& {
-    if (scratchStamp_[v] != stamp) scratch_[v] = transformPoint(toInto, from.points[v]), scratchStamp_[v] = stamp;
-    return scratch_[v];
-  };
-  const uint32_t edges = static_cast<uint32_t>(from.edgeStart.size() - 1);
-  const uint32_t chunks = static_cast<uint32_t>(from.chunkBox.size());
-  for (uint32_t g = 0; g < from.groupBox.size(); ++g) {
-   if (!mappedOverlaps(from.groupBox[g], toInto, target)) continue;
-   for (uint32_t c = g * kGroup; c < std::min(chunks, (g + 1) * kGroup); ++c) {
-    if (!mappedOverlaps(from.chunkBox[c], toInto, target)) continue;
-    for (uint32_t e = c * kChunk; e < std::min(edges, (c + 1) * kChunk); ++e) {
-      const Vec3& a = mapped(from.edgeVertex[2 * e]);
-      const Vec3& b = mapped(from.edgeVertex[2 * e + 1]);
-      if (std::max(a.x, b.x) < target.lo.x || std::min(a.x, b.x) > target.hi.x || std::max(a.y, b.y) < target.lo.y ||
-          std::min(a.y, b.y) > target.hi.y || std::max(a.z, b.z) < target.lo.z || std::min(a.z, b.z) > target.hi.z)
-        continue;
-      const Vec3 d = b - a;
-      const double len = glm::length(d);
-      if (len == 0.0) continue;
-      const double extend = kMargin * (1.0 + glm::length(a)) / len;  // lengthen both ends
-      const Vec3 o = a - extend * d;
-      RTCRay ray;
-      ray.org_x = static_cast<float>(o.x), ray.org_y = static_cast<float>(o.y), ray.org_z = static_cast<float>(o.z);
-      ray.dir_x = static_cast<float>(d.x), ray.dir_y = static_cast<float>(d.y), ray.dir_z = static_cast<float>(d.z);
-      ray.tnear = 0.0f;
-      ray.tfar = static_cast<float>(1.0 + 2.0 * extend) * (1.0f + 1e-6f);
-      ray.mask = 0xFFFFFFFFu;
-      ray.time = 0.0f;
-      ray.id = 0;
-      ray.flags = 0;
-      q.edge = e;
-      ++stats_.rays;
-      rtcOccluded1(into.scene, &q.context, &ray);
-      if (q.hit) return true;
+// The topology, by Embree's SAH builder over the triangles' boxes in the part's frame.
+void MeshBackend::buildTree(Part& part) {
+  part.nodes.clear();
+  part.order.clear();
+  if (part.triangles.empty()) return;
+  std::vector<RTCBuildPrimitive> prims(part.triangles.size());
+  for (size_t i = 0; i < prims.size(); ++i) {
+    Box b;
+    for (uint32_t k = 0; k < 3; ++k) b.add(part.points[(*part.indices)[3 * part.triangles[i] + k]]);
+    prims[i] = {static_cast<float>(b.lo.x), static_cast<float>(b.lo.y), static_cast<float>(b.lo.z), 0,
+                static_cast<float>(b.hi.x), static_cast<float>(b.hi.y), static_cast<float>(b.hi.z), static_cast<unsigned>(i)};
+  }
+  RTCBVH bvh = rtcNewBVH(device_);
+  RTCBuildArguments args = rtcDefaultBuildArguments();
+  args.buildQuality = RTC_BUILD_QUALITY_MEDIUM;
+  args.maxDepth = 64;
+  args.maxLeafSize = kLeafSize;
+  args.bvh = bvh;
+  args.primitives = prims.data();
+  args.primitiveCount = prims.size();
+  args.primitiveArrayCapacity = prims.size();
+  args.createNode = createNode;
+  args.setNodeChildren = setNodeChildren;
+  args.setNodeBounds = setNodeBounds;
+  args.createLeaf = createLeaf;
+  const BuildNode* root = static_cast<const BuildNode*>(rtcBuildBVH(&args));
+  // Depth first into Part::nodes (an explicit stack: a degenerate tree may be deep).
+  std::vector<std::pair<const BuildNode*, int64_t>> todo = {{root, -1}};  // node, and the parent whose `second` it is
+  while (!todo.empty()) {
+    const auto [node, parent] = todo.back();
+    todo.pop_back();
+    if (parent >= 0) part.nodes[static_cast<size_t>(parent)].second = static_cast<uint32_t>(part.nodes.size());
+    Node out;
+    if (!node->child[0]) {
+      out.first = static_cast<uint32_t>(part.order.size());
+      out.count = node->count;
+      part.order.insert(part.order.end(), const_cast<BuildNode*>(node)->primitives(), const_cast<BuildNode*>(node)->primitives() + node->count);
+      part.nodes.push_back(out);
+      continue;
     }
-   }
+    part.nodes.push_back(out);
+    todo.push_back({node->child[1], static_cast<int64_t>(part.nodes.size()) - 1});
+    todo.push_back({node->child[0], -1});  // the first child follows its parent
+  }
+  rtcReleaseBVH(bvh);
+}
+
+// Every node's box from the part's points, leaves widened by the margin (see the top of the file);
+// children follow their parent, so one backward pass suffices.
+void MeshBackend::refit(Part& part) {
+  part.frameBox = Box();
+  for (size_t n = part.nodes.size(); n-- > 0;) {
+    Node& node = part.nodes[n];
+    if (node.count == 0) {
+      const Box &l = part.nodes[n + 1].box, &r = part.nodes[node.second].box;
+      node.box.lo = glm::min(l.lo, r.lo);
+      node.box.hi = glm::max(l.hi, r.hi);
+      continue;
+    }
+    Box b;
+    for (uint32_t i = node.first; i < node.first + node.count; ++i)
+      for (uint32_t k = 0; k < 3; ++k) b.add(part.points[(*part.indices)[3 * part.triangles[part.order[i]] + k]]);
+    part.frameBox.lo = glm::min(part.frameBox.lo, b.lo);
+    part.frameBox.hi = glm::max(part.frameBox.hi, b.hi);
+    const double pad = kMargin * (1.0 + std::max(glm::length(b.lo), glm::length(b.hi)));
+    node.box.lo = b.lo - Vec3(pad);
+    node.box.hi = b.hi + Vec3(pad);
+  }
+}
+
+// The two trees against each other, in a's frame; the larger box of a pair is split first.
+bool MeshBackend::treesCollide(const Part& a, const Part& b) {
+  if (a.nodes.empty() || b.nodes.empty()) return false;
+  const Mat4 toA = (a.local ? glm::inverse(posed_.rigidMatrix(a.instance)) : Mat4(1.0)) * (b.local ? posed_.rigidMatrix(b.instance) : Mat4(1.0));
+  Frame f;
+  f.r = Mat3(toA);
+  f.t = Vec3(toA[3]);
+  for (int j = 0; j < 3; ++j)
+    for (int k = 0; k < 3; ++k) f.absR[j][k] = std::abs(f.r[j][k]);
+  f.sigma = std::cbrt(std::abs(glm::determinant(f.r)));
+  auto size = [](const Box& box) { const Vec3 h = box.hi - box.lo; return std::max({h.x, h.y, h.z}); };
+  stack_.assign(1, {0u, 0u});
+  while (!stack_.empty()) {
+    const auto [ia, ib] = stack_.back();
+    stack_.pop_back();
+    const Node &na = a.nodes[ia], &nb = b.nodes[ib];
+    if (!overlaps(na.box, nb.box, f)) continue;
+    if (na.count > 0 && nb.count > 0) {
+      if (leavesCollide(a, na, b, nb)) return true;
+      continue;
+    }
+    if (nb.count > 0 || (na.count == 0 && size(na.box) >= f.sigma * size(nb.box))) {
+      stack_.push_back({na.second, ib});
+      stack_.push_back({ia + 1, ib});
+    } else {
+      stack_.push_back({ia, nb.second});
+      stack_.push_back({ia, ib + 1});
+    }
   }
   return false;
 }
 
-bool MeshBackend::confirm(const Query& q, uint32_t primitive) {
-  const Part& from = *q.from;
-  const Part& into = *q.into;
-  const uint32_t tb = into.triangles[primitive];
-  ++stats_.candidates;
-  const Vec3 b0 = worldVertex(into, (*into.indices)[3 * tb]);
-  const Vec3 b1 = worldVertex(into, (*into.indices)[3 * tb + 1]);
-  const Vec3 b2 = worldVertex(into, (*into.indices)[3 * tb + 2]);
-  for (uint32_t i = from.edgeStart[q.edge]; i < from.edgeStart[q.edge + 1]; ++i) {
-    const uint32_t ta = from.edgeTriangle[i];
-    if (from.instance == into.instance && setup_->shareVertex(from.instance, ta, tb)) continue;
-    ++stats_.exactTests;
-    const auto& ia = *from.indices;
-    if (trianglesIntersect(worldVertex(from, ia[3 * ta]), worldVertex(from, ia[3 * ta + 1]), worldVertex(from, ia[3 * ta + 2]), b0, b1, b2))
-      return true;
+bool MeshBackend::leavesCollide(const Part& a, const Node& na, const Part& b, const Node& nb) {
+  const auto& ia = *a.indices;
+  const auto& ib = *b.indices;
+  for (uint32_t j = nb.first; j < nb.first + nb.count; ++j) {
+    const uint32_t tb = b.triangles[b.order[j]];
+    const Vec3 b0 = worldVertex(b, ib[3 * tb]), b1 = worldVertex(b, ib[3 * tb + 1]), b2 = worldVertex(b, ib[3 * tb + 2]);
+    for (uint32_t i = na.first; i < na.first + na.count; ++i) {
+      const uint32_t ta = a.triangles[a.order[i]];
+      if (a.instance == b.instance && setup_->shareVertex(a.instance, ta, tb)) continue;
+      ++stats_.candidates;
+      ++stats_.exactTests;
+      if (trianglesIntersect(worldVertex(a, ia[3 * ta]), worldVertex(a, ia[3 * ta + 1]), worldVertex(a, ia[3 * ta + 2]), b0, b1, b2)) return true;
+    }
   }
   return false;
-}
-
-void MeshBackend::occluded(const RTCOccludedFunctionNArguments* args) {
-  if (!args->valid[0]) return;
-  Query& q = *reinterpret_cast<Query*>(args->context);
-  if (q.backend->confirm(q, args->primID)) {
-    q.hit = true;
-    RTCRayN_tfar(args->ray, args->N, 0) = -INFINITY;  // stop the traversal
-  }
-}
-
-void MeshBackend::occludedFilter(const RTCFilterFunctionNArguments* args) {
-  if (!args->valid[0]) return;
-  Query& q = *reinterpret_cast<Query*>(args->context);
-  if (q.backend->confirm(q, RTCHitN_primID(args->hit, args->N, 0))) {
-    q.hit = true;  // the hit stands: the occlusion query ends
-  } else {
-    args->valid[0] = 0;  // not a real contact: traversal goes on
-  }
 }
 
 }  // namespace
