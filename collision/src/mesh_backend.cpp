@@ -83,7 +83,8 @@ constexpr unsigned kLeafSize = 4;  // triangles per leaf, at most (Embree may ex
 // One tree node. Nodes are in depth-first order: an inner node's first child follows it, its second
 // is at `second`; a leaf holds `count` primitives from `first` in Part::order.
 struct Node {
-  Box box;
+  Vec3 centre, half;  // the box, as the separating-axis test uses it
+  double size = 0.0;  // its largest extent: the larger box of a pair is split first
   uint32_t first = 0, count = 0, second = 0;
 };
 
@@ -139,13 +140,12 @@ struct Frame {
   double sigma = 1.0;
 };
 
-// Whether box `b` (its frame) mapped by `f` may overlap box `a` (the target frame): the three axes
-// of each, widened by a relative 1e-12 against the rounding of the test itself.
-bool overlaps(const Box& a, const Box& b, const Frame& f) {
-  const Vec3 ca = 0.5 * (a.lo + a.hi), ha = 0.5 * (a.hi - a.lo);
-  const Vec3 hb = 0.5 * (b.hi - b.lo);
-  const Vec3 d = f.r * (0.5 * (b.lo + b.hi)) + f.t - ca;
-  const double slack = 1e-12 * (glm::length(ca) + glm::length(d) + ha.x + ha.y + ha.z + f.sigma * (hb.x + hb.y + hb.z));
+// Whether node box `b` (its frame) mapped by `f` may overlap node box `a` (the target frame): the
+// three axes of each, widened by a relative 1e-12 against the rounding of the test itself.
+bool overlaps(const Node& a, const Node& b, const Frame& f) {
+  const Vec3 &ha = a.half, &hb = b.half;
+  const Vec3 d = f.r * b.centre + f.t - a.centre;
+  const double slack = 1e-12 * (glm::length(a.centre) + glm::length(d) + ha.x + ha.y + ha.z + f.sigma * (hb.x + hb.y + hb.z));
   for (int k = 0; k < 3; ++k)
     if (std::abs(d[k]) > ha[k] + f.absR[0][k] * hb.x + f.absR[1][k] * hb.y + f.absR[2][k] * hb.z + slack) return false;
   for (int j = 0; j < 3; ++j) {  // b's axes: the columns of r, of length sigma
@@ -329,22 +329,26 @@ void MeshBackend::buildTree(Part& part) {
 // children follow their parent, so one backward pass suffices.
 void MeshBackend::refit(Part& part) {
   part.frameBox = Box();
+  std::vector<Box> boxes(part.nodes.size());
   for (size_t n = part.nodes.size(); n-- > 0;) {
     Node& node = part.nodes[n];
+    Box& box = boxes[n];
     if (node.count == 0) {
-      const Box &l = part.nodes[n + 1].box, &r = part.nodes[node.second].box;
-      node.box.lo = glm::min(l.lo, r.lo);
-      node.box.hi = glm::max(l.hi, r.hi);
-      continue;
+      const Box &l = boxes[n + 1], &r = boxes[node.second];
+      box.lo = glm::min(l.lo, r.lo);
+      box.hi = glm::max(l.hi, r.hi);
+    } else {
+      for (uint32_t i = node.first; i < node.first + node.count; ++i)
+        for (uint32_t k = 0; k < 3; ++k) box.add(part.points[(*part.indices)[3 * part.triangles[part.order[i]] + k]]);
+      part.frameBox.lo = glm::min(part.frameBox.lo, box.lo);
+      part.frameBox.hi = glm::max(part.frameBox.hi, box.hi);
+      const double pad = kMargin * (1.0 + std::max(glm::length(box.lo), glm::length(box.hi)));
+      box.lo -= Vec3(pad);
+      box.hi += Vec3(pad);
     }
-    Box b;
-    for (uint32_t i = node.first; i < node.first + node.count; ++i)
-      for (uint32_t k = 0; k < 3; ++k) b.add(part.points[(*part.indices)[3 * part.triangles[part.order[i]] + k]]);
-    part.frameBox.lo = glm::min(part.frameBox.lo, b.lo);
-    part.frameBox.hi = glm::max(part.frameBox.hi, b.hi);
-    const double pad = kMargin * (1.0 + std::max(glm::length(b.lo), glm::length(b.hi)));
-    node.box.lo = b.lo - Vec3(pad);
-    node.box.hi = b.hi + Vec3(pad);
+    node.centre = 0.5 * (box.lo + box.hi);
+    node.half = 0.5 * (box.hi - box.lo);
+    node.size = 2.0 * std::max({node.half.x, node.half.y, node.half.z});
   }
 }
 
@@ -358,18 +362,17 @@ bool MeshBackend::treesCollide(const Part& a, const Part& b) {
   for (int j = 0; j < 3; ++j)
     for (int k = 0; k < 3; ++k) f.absR[j][k] = std::abs(f.r[j][k]);
   f.sigma = std::cbrt(std::abs(glm::determinant(f.r)));
-  auto size = [](const Box& box) { const Vec3 h = box.hi - box.lo; return std::max({h.x, h.y, h.z}); };
   stack_.assign(1, {0u, 0u});
   while (!stack_.empty()) {
     const auto [ia, ib] = stack_.back();
     stack_.pop_back();
     const Node &na = a.nodes[ia], &nb = b.nodes[ib];
-    if (!overlaps(na.box, nb.box, f)) continue;
+    if (!overlaps(na, nb, f)) continue;
     if (na.count > 0 && nb.count > 0) {
       if (leavesCollide(a, na, b, nb)) return true;
       continue;
     }
-    if (nb.count > 0 || (na.count == 0 && size(na.box) >= f.sigma * size(nb.box))) {
+    if (nb.count > 0 || (na.count == 0 && na.size >= f.sigma * nb.size)) {
       stack_.push_back({na.second, ib});
       stack_.push_back({ia + 1, ib});
     } else {
@@ -380,18 +383,28 @@ bool MeshBackend::treesCollide(const Part& a, const Part& b) {
   return false;
 }
 
+// Every triangle pair of two leaves, world boxes first (closed: touching counts), then the exact test.
 bool MeshBackend::leavesCollide(const Part& a, const Node& na, const Part& b, const Node& nb) {
-  const auto& ia = *a.indices;
-  const auto& ib = *b.indices;
+  struct Tri {
+    uint32_t t;
+    Vec3 v[3];
+    Box box;
+  };
+  auto load = [&](const Part& p, uint32_t primitive) {
+    Tri tri{p.triangles[p.order[primitive]], {}, {}};
+    for (uint32_t k = 0; k < 3; ++k) tri.box.add(tri.v[k] = worldVertex(p, (*p.indices)[3 * tri.t + k]));
+    return tri;
+  };
+  Tri fromA[kLeafSize * 2];  // Embree keeps leaves within maxLeafSize but at its depth limit
+  const uint32_t countA = std::min<uint32_t>(na.count, kLeafSize * 2);
+  for (uint32_t i = 0; i < countA; ++i) fromA[i] = load(a, na.first + i);
   for (uint32_t j = nb.first; j < nb.first + nb.count; ++j) {
-    const uint32_t tb = b.triangles[b.order[j]];
-    const Vec3 b0 = worldVertex(b, ib[3 * tb]), b1 = worldVertex(b, ib[3 * tb + 1]), b2 = worldVertex(b, ib[3 * tb + 2]);
-    for (uint32_t i = na.first; i < na.first + na.count; ++i) {
-      const uint32_t ta = a.triangles[a.order[i]];
-      if (a.instance == b.instance && setup_->shareVertex(a.instance, ta, tb)) continue;
-      ++stats_.candidates;
+    const Tri tb = load(b, j);
+    for (uint32_t i = 0; i < na.count; ++i) {
+      const Tri ta = i < countA ? fromA[i] : load(a, na.first + i);
+      if (!ta.box.overlaps(tb.box) || (a.instance == b.instance && setup_->shareVertex(a.instance, ta.t, tb.t))) continue;
       ++stats_.exactTests;
-      if (trianglesIntersect(worldVertex(a, ia[3 * ta]), worldVertex(a, ia[3 * ta + 1]), worldVertex(a, ia[3 * ta + 2]), b0, b1, b2)) return true;
+      if (trianglesIntersect(ta.v[0], ta.v[1], ta.v[2], tb.v[0], tb.v[1], tb.v[2])) return true;
     }
   }
   return false;
