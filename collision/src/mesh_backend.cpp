@@ -8,7 +8,7 @@
 // double from the positions the exact test uses (in the part's frame: the node's for rigid parts
 // whose node transform is a rotation and uniform scale, possibly mirrored; world space for skinned
 // parts and rigid ones under non-uniform scale or shear) and widened by kMargin·(1 + the corner's
-// distance from the frame's origin), kMargin = 1e-6 — far more than the rounding of mapping one
+// L1 norm, at least its distance from the frame's origin), kMargin = 1e-6 — far more than the rounding of mapping one
 // frame into the other (a similarity in double: about 1e-15 relative). Two boxes are discarded
 // only when an axis separates them (the three axes of each box, conservative for parallel axes),
 // so every triangle pair that intersects is reached, and decided by trianglesIntersect(), exact
@@ -100,6 +100,7 @@ struct Part {
   std::vector<uint32_t> joints;  // skinned: the skin joints its vertices depend on
   std::vector<Node> nodes;       // empty until built
   std::vector<uint32_t> order;   // primitives, leaf by leaf
+  std::vector<uint32_t> corners; // their vertices (3 per entry of `order`), contiguous for refits
   Box frameBox;                  // the root's box, unwidened
   long long boundsStamp = -1;    // pose at which worldObb/worldBox below were computed
   Obb worldObb;
@@ -227,6 +228,7 @@ class MeshBackend final : public PairBackend {
   }
 
   std::vector<std::pair<uint32_t, uint32_t>> stack_;  // the traversal's node pairs still to visit
+  std::vector<Box> boxes_;                            // refit's scratch: every node's box
   long long poseStamp_ = 0;
   PosedMeshes posed_;
   RTCDevice device_ = nullptr;
@@ -323,26 +325,30 @@ void MeshBackend::buildTree(Part& part) {
     todo.push_back({node->child[0], -1});  // the first child follows its parent
   }
   rtcReleaseBVH(bvh);
+  part.corners.resize(3 * part.order.size());
+  for (size_t i = 0; i < part.order.size(); ++i)
+    for (uint32_t k = 0; k < 3; ++k) part.corners[3 * i + k] = (*part.indices)[3 * part.triangles[part.order[i]] + k];
 }
 
 // Every node's box from the part's points, leaves widened by the margin (see the top of the file);
 // children follow their parent, so one backward pass suffices.
 void MeshBackend::refit(Part& part) {
   part.frameBox = Box();
-  std::vector<Box> boxes(part.nodes.size());
+  if (boxes_.size() < part.nodes.size()) boxes_.resize(part.nodes.size());
+  auto l1 = [](const Vec3& v) { return std::abs(v.x) + std::abs(v.y) + std::abs(v.z); };  // ≥ the distance from the origin
   for (size_t n = part.nodes.size(); n-- > 0;) {
     Node& node = part.nodes[n];
-    Box& box = boxes[n];
+    Box& box = boxes_[n];
     if (node.count == 0) {
-      const Box &l = boxes[n + 1], &r = boxes[node.second];
+      const Box &l = boxes_[n + 1], &r = boxes_[node.second];
       box.lo = glm::min(l.lo, r.lo);
       box.hi = glm::max(l.hi, r.hi);
     } else {
-      for (uint32_t i = node.first; i < node.first + node.count; ++i)
-        for (uint32_t k = 0; k < 3; ++k) box.add(part.points[(*part.indices)[3 * part.triangles[part.order[i]] + k]]);
+      box = Box();
+      for (uint32_t i = 3 * node.first; i < 3 * (node.first + node.count); ++i) box.add(part.points[part.corners[i]]);
       part.frameBox.lo = glm::min(part.frameBox.lo, box.lo);
       part.frameBox.hi = glm::max(part.frameBox.hi, box.hi);
-      const double pad = kMargin * (1.0 + std::max(glm::length(box.lo), glm::length(box.hi)));
+      const double pad = kMargin * (1.0 + std::max(l1(box.lo), l1(box.hi)));
       box.lo -= Vec3(pad);
       box.hi += Vec3(pad);
     }
