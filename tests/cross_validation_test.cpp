@@ -1,8 +1,8 @@
 // The mesh backend finds exactly the reference backend's colliding pairs on 2,000 random poses
 // per model (fixed seeds); the capsule backend's disagreement is printed, not asserted, and so is
 // how often the triangle test's orientation predicates needed their exact stage. Then grazing
-// contact built by hand: exact for rigid parts, bounded by float precision for skinned ones
-// (mesh_backend.cpp, docs/COLLISION_POLICY.md rule 7).
+// contact built by hand: exact for rigid and skinned parts alike (mesh_backend.cpp: the trees'
+// boxes are conservative, the exact test decides; docs/COLLISION_POLICY.md rule 7).
 #include <cstdio>
 
 #include "support.h"
@@ -120,11 +120,9 @@ Character twoTriangles(const std::array<glm::vec3, 3>& stored, bool skinned) {
   return c;
 }
 
-// Rigid parts: the mesh backend is exact (its BVH is in the node's frame and has no float triangle
-// test); it reports exactly what the reference does, and that is the exact answer. Skinned parts:
-// Embree's float test picks the candidates, so the mesh backend may miss such contacts (documented
-// atop mesh_backend.cpp); it must never report one the reference does not, and what it does is
-// printed. Axis-aligned, the offsets are 2^-53 and 2^-52 and touching is exact; turned by a generic
+// Rigid parts (a tree in the node's frame) and skinned parts (a tree in world space): the mesh
+// backend reports exactly what the reference does, and that is the exact answer — no float test
+// chooses its candidates. Axis-aligned, the offsets are 2^-53 and 2^-52 and touching is exact; turned by a generic
 // rotation (the root's), coordinates carry full mantissas, touching is no longer representable,
 // and the offsets are ±1e-12: far above double's rounding, far below float's.
 TEST(CrossValidation, GrazingContactAtTheLimitOfDouble) {
@@ -157,23 +155,16 @@ TEST(CrossValidation, GrazingContactAtTheLimitOfDouble) {
         mesh->collidingPairs(m);
         reference->collidingPairs(r);
         EXPECT_EQ(r.size(), offset <= 0.0 ? 1u : 0u) << "the exact answer";
-        if (!skinned) {
-          EXPECT_EQ(m, r);
-        } else {
-          EXPECT_LE(m.size(), r.size()) << "never a contact the exact test does not confirm";
-          std::printf("%s, skinned%s, lowest point at z = %g: reference %zu, mesh %zu\n", k.name, turned ? ", turned" : "", offset,
-                      r.size(), m.size());
-        }
+        EXPECT_EQ(m, r);
       }
       }
 }
 
-// The bound on what the mesh backend can miss with skinned parts: B's edge just below A's edges
-// (as above), the pair turned and moved up to 100 m from the origin, where float's precision is
-// about 2^-24·170 m ≈ 1e-5 m. Crossings 1e-3 m deep are always found, rigid or skinned; 1e-7 m
-// deep, rigid ones always, skinned ones not always (the count is printed, not asserted: it is
-// Embree's rounding, not a property of this code).
-TEST(CrossValidation, SkinnedMissesAreBoundedByFloatPrecision) {
+// Far from the origin, where float's precision is about 2^-24·170 m ≈ 1e-5 m: B's edge just below
+// A's edges (as above), the pair turned and moved up to 100 m away. Crossings 1e-3 m and 1e-7 m
+// deep are always found, rigid or skinned (a ray-cast narrow phase in float missed 99 of the 500
+// skinned poses 1e-7 m deep).
+TEST(CrossValidation, GrazingContactFarFromTheOriginIsFound) {
   const std::array<glm::vec3, 3> edgeAcross = {glm::vec3(0.5f, -1, 1), glm::vec3(0.5f, 1, 1), glm::vec3(0.5f, 0, 2)};
   for (const bool skinned : {false, true}) {
     const Character c = twoTriangles(edgeAcross, skinned);
@@ -197,9 +188,7 @@ TEST(CrossValidation, SkinnedMissesAreBoundedByFloatPrecision) {
         ASSERT_LE(m.size(), r.size()) << "pose " << i;
         missed += m.empty();
       }
-      if (!skinned || depth > 1e-5) {
-        EXPECT_EQ(missed, 0) << (skinned ? "skinned" : "rigid") << ", " << depth << " m deep";
-      }
+      EXPECT_EQ(missed, 0) << (skinned ? "skinned" : "rigid") << ", " << depth << " m deep";
       std::printf("%s, %g m deep, up to 100 m from the origin: the mesh backend missed %d of 500\n", skinned ? "skinned" : "rigid", depth,
                   missed);
     }
