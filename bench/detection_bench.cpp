@@ -116,7 +116,7 @@ void query(benchmark::State& state, const std::string& modelName, const std::str
   }
   const double queries = static_cast<double>(state.iterations());
   state.counters["overlaps/q"] = static_cast<double>(b->stats().boundsOverlaps) / queries;
-  state.counters["rays/q"] = static_cast<double>(b->stats().rays) / queries;
+  state.counters["nodes/q"] = static_cast<double>(b->stats().nodePairs) / queries;
   state.counters["exact/q"] = static_cast<double>(b->stats().exactTests) / queries;
   state.counters["triangles"] = m.character.triangleCount();
   state.counters["colliding_poses"] = colliding;

@@ -170,7 +170,7 @@ std::string reportJson(const BenchArgs& args, const Character& c, const Collisio
     b["colliding_poses"] = r.colliding;
     const double q = static_cast<double>(std::max<long long>(r.queries, 1));
     b["per_query"] = {{"bounds_overlaps", static_cast<double>(r.stats.boundsOverlaps) / q},
-                      {"rays", static_cast<double>(r.stats.rays) / q},
+                      {"node_pairs", static_cast<double>(r.stats.nodePairs) / q},
                       {"exact_tests", static_cast<double>(r.stats.exactTests) / q}};
     b["memory_mb"] = r.memoryMb;
     j["backends"].push_back(b);

@@ -373,6 +373,7 @@ bool MeshBackend::treesCollide(const Part& a, const Part& b) {
     const auto [ia, ib] = stack_.back();
     stack_.pop_back();
     const Node &na = a.nodes[ia], &nb = b.nodes[ib];
+    ++stats_.nodePairs;
     if (!overlaps(na, nb, f)) continue;
     if (na.count > 0 && nb.count > 0) {
       if (leavesCollide(a, na, b, nb)) return true;

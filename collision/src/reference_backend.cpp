@@ -34,7 +34,7 @@ std::unique_ptr<CollisionBackend> makeReferenceBackend(std::shared_ptr<const Col
 
 std::span<const BackendInfo> backendRegistry() {
   static const BackendInfo backends[] = {
-      {"mesh", "Embree BVH per limb, edge rays, exact triangle confirmation (default)", makeMeshBackend},
+      {"mesh", "a box tree per limb, the two trees walked together down to the exact triangle test (default)", makeMeshBackend},
       {"capsule", "one capsule per limb: fast and approximate", makeCapsuleBackend},
       {"reference", "every triangle pair whose bounds overlap, exact test: slow, the oracle", makeReferenceBackend},
   };

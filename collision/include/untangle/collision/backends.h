@@ -1,12 +1,9 @@
 // The collision backends, all on one CollisionSetup (same limbs, same pair policy,
 // docs/COLLISION_POLICY.md):
-//   mesh       Embree BVH per limb part, ray queries along triangle edges, every candidate
-//              confirmed by the exact triangle test. Exact for rigid parts (BVH in the node's
-//              frame, widened bounds, no float triangle test). For skinned parts, and rigid ones
-//              under a non-uniform scale, Embree's float ray/triangle test picks the candidates:
-//              a contact grazing a triangle's boundary within float precision (about 2^-24 of
-//              the world coordinates, divided by the sine of the crossing angle) or coplanar
-//              contact between two such parts can be missed (details atop mesh_backend.cpp)
+//   mesh       a box tree per limb part (topology by Embree's SAH builder, boxes in double);
+//              the two parts' trees walked against each other down to the exact triangle test,
+//              stopping at the first contact. Exact, rigid or skinned: the boxes are conservative
+//              (details atop mesh_backend.cpp)
 //   reference  every triangle pair whose bounds overlap, exact test: exact without exception
 //              (the oracle in tests)
 //   capsule    one capsule per limb fitted to its vertices (fast, approximate)

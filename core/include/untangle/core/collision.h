@@ -23,7 +23,7 @@ struct CollisionStats {
   long long poses = 0;          ///< setPose calls
   long long pairQueries = 0;    ///< checked limb pairs looked at
   long long boundsOverlaps = 0; ///< of those, pairs whose bounds overlapped
-  long long rays = 0;           ///< edge rays cast (mesh backend)
+  long long nodePairs = 0;      ///< tree node pairs visited (mesh backend)
   long long candidates = 0;     ///< primitive pairs given to the exact test
   long long exactTests = 0;     ///< exact triangle (or capsule) tests run
   long long bvhUpdates = 0;     ///< BVH builds and refits (mesh backend)
