@@ -111,6 +111,14 @@ void registerAll() {
           ->ArgName("threads")
           ->UseRealTime()
           ->Unit(benchmark::kMillisecond);
+  // One long clip: its samples spread over the threads (cli/batch.h, detectInParallel).
+  if (const fs::path robot = models / "RobotExpressive/RobotExpressive.glb"; fs::is_regular_file(robot))
+    benchmark::RegisterBenchmark("batch/check/one-clip", batch, "check " + q(robot) + " --animation Dance --substeps 32")
+        ->Arg(1)
+        ->Arg(2)
+        ->ArgName("threads")
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond);
   static const fs::path out = fs::temp_directory_path() / ("untangle-batch-bench-" + std::to_string(::getpid()));
   fs::create_directories(out);
   std::string baked;

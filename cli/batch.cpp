@@ -202,7 +202,7 @@ std::vector<BatchJob> jobsOf(const BatchInput& in, size_t file, double samplesPe
 void addBatchOptions(CLI::App& cmd, BatchArgs& args, CLI::Option* animation) {
   auto* all = cmd.add_flag("--all", args.all, "every animation of each file (default: --animation A, or the first)");
   if (animation) all->excludes(animation);
-  cmd.add_option("--threads", args.threads, "clips run in parallel on this many threads (0: all cores)")->check(CLI::Range(0, 4096));
+  cmd.add_option("--threads", args.threads, "clips, and the samples of a clip, run in parallel on this many threads (0: all cores)")->check(CLI::Range(0, 4096));
 }
 
 BatchResult errorResult(const std::string& message) {
@@ -333,6 +333,35 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
       run.results.push_back(std::move(results[f][s]));
     }
   return run;
+}
+
+SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, const std::string& backend,
+                                 const std::shared_ptr<const CollisionSetup>& setup, int threads) {
+  const int n = threads > 0 ? threads : std::max(1, tbb::info::default_concurrency());
+  std::vector<std::vector<LimbPair>> perSample(times.size());
+  std::vector<std::string> faults(times.size());
+  // Runs of consecutive samples keep each backend's incremental updates (a limb that did not move
+  // is not refitted); eight runs per thread balance the load.
+  const size_t grain = std::max<size_t>(4, times.size() / (8 * static_cast<size_t>(n)) + 1);
+  const TbbUnlimited unlimited;
+  tbb::enumerable_thread_specific<std::unique_ptr<CollisionBackend>> backends;
+  tbb::task_arena(n).execute([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, times.size(), grain), [&](const tbb::blocked_range<size_t>& r) {
+      auto& mine = backends.local();
+      if (!mine) mine = makeBackend(backend, setup);
+      SampleDetection d = detectSamples(character, clip, times.subspan(r.begin(), r.size()), *mine);
+      for (size_t k = 0; k < d.perSample.size(); ++k) perSample[r.begin() + k] = std::move(d.perSample[k]);
+      if (!d.fault.empty()) faults[r.begin() + d.perSample.size()] = d.fault;
+    });
+  });
+  SampleDetection out;
+  const auto fault = std::find_if(faults.begin(), faults.end(), [](const std::string& f) { return !f.empty(); });
+  if (fault != faults.end()) {
+    out.fault = *fault;
+    perSample.resize(static_cast<size_t>(fault - faults.begin()));
+  }
+  out.perSample = std::move(perSample);
+  return out;
 }
 
 std::vector<std::filesystem::path> inputFiles(std::span<const BatchInput> inputs) {

@@ -50,6 +50,7 @@
 #include "untangle/collision/setup.h"
 #include "untangle/core/clip.h"
 #include "untangle/core/collision.h"
+#include "untangle/core/detect.h"
 #include "untangle/io/gltf.h"
 
 namespace untangle::cli {
@@ -157,6 +158,13 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
 /// Every path the inputs were read from (io::sourceFiles of each loaded asset, the path itself for
 /// a file that did not load): no output of the run may replace one of them.
 std::vector<std::filesystem::path> inputFiles(std::span<const BatchInput> inputs);
+
+/// detectSamples (core/detect.h) over `times`, split into runs of consecutive samples over
+/// `threads` threads (0: all cores), one `backend` (a backendRegistry() name) per thread on
+/// `setup`: the same result, byte for byte, as one backend over every sample in order (a fault
+/// ends perSample at the first faulty sample).
+SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, const std::string& backend,
+                                 const std::shared_ptr<const CollisionSetup>& setup, int threads);
 
 /// The name of a clip in tables and progress lines: its name, `#i` when unnamed, or "rest pose".
 std::string clipLabel(const io::Asset* asset, int animation);

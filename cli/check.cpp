@@ -50,7 +50,7 @@ int run(const CheckArgs& args) {
   std::cout << args.file << ": " << (clip ? "animation " + std::to_string(animation) + (clip->name.empty() ? "" : " '" + clip->name + "'") : std::string("rest pose"))
             << ", " << times->size() << " samples at " << args.fps << " fps x " << args.substeps << ", backend " << backend->name()
             << ", skin " << setup->skin() << " m, " << setup->checkedPairs().size() << " limb pairs checked\n";
-  const SampleDetection detection = detectSamples(c, clip, *times, *backend);
+  const SampleDetection detection = detectInParallel(c, clip, *times, args.collision.backend, setup, args.batch.threads);
   if (!detection.fault.empty()) return fail(args.file + ": " + (clip ? "animations[" + std::to_string(animation) + "]: " : "") + detection.fault);
 
   // A pair reads "A x B" with the names in alphabetical order (as the scenarios' checker prints them).
