@@ -228,6 +228,20 @@ TEST(Batch, RepairAllWritesTheSameOnOneAndTwoThreads) {
   for (size_t i = 0; i < kScenarioNames.size(); ++i) EXPECT_EQ(cell(t, 1 + i, "clip"), kScenarioNames[i]);
 }
 
+// One clip's samples spread over the threads: the same lines and report, byte for byte.
+TEST(Batch, OneClipCheckedOnTwoThreadsIsTheSame) {
+  UNTANGLE_REQUIRE_SHARED();
+  test::TempDir dir;
+  const std::string args = "check " + q(robot()) + " --animation Dance --substeps 4 -o ";
+  const test::RunResult one = test::untangle(args + q(dir / "one.json") + " --threads 1");
+  const test::RunResult two = test::untangle(args + q(dir / "two.json") + " --threads 2");
+  EXPECT_EQ(one.exitCode, 1) << one.err;  // Dance collides
+  EXPECT_EQ(two.exitCode, 1) << two.err;
+  EXPECT_EQ(one.out, two.out);
+  EXPECT_NE(one.out.find("intersection periods:"), std::string::npos);
+  EXPECT_EQ(test::readText(dir / "one.json"), test::readText(dir / "two.json"));
+}
+
 TEST(Batch, SeveralFilesEachGoToTheFolderUnderTheirOwnName) {
   test::TempDir dir;
   fs::create_directories(dir / "out");
