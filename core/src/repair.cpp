@@ -146,6 +146,7 @@ class Repairer {
   Clip rebuilt(const std::vector<RepairWindow>& windows, const LayerTurns& turns) const;
   bool tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak, const RepairWindow* narrower = nullptr);
   void prune(RepairResult& r);
+  bool simplifyLayer(RepairResult& r, size_t layer, double& peak);
 
   const Character& c_;
   const Clip& clip_;
@@ -349,8 +350,9 @@ Clip Repairer::rebuilt(const std::vector<RepairWindow>& windows, const LayerTurn
 }
 
 // Step 5's test of `turns` in place of turns_ (and of `narrower` in place of the layer's window), a
-// change of layer `layer` only: kept (r.clip, r.windows, turns_, `peak` updated) when its window collides no more than now, no joint of a layer over the
-// window ends beyond maxFreeTurn, and the peak acceleration stays within max(now, 1.5× original).
+// change of layer `layer` only: kept (r.clip, r.windows, turns_, `peak` updated) when its window
+// collides no more than now, no joint of a layer over the window ends beyond maxFreeTurn, and the
+// peak acceleration stays within max(now, 1.5× original).
 bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak, const RepairWindow* narrower) {
   const RepairWindow& w = r.windows[layer];  // the window as it is: a narrower one lies inside it
   const auto from = std::lower_bound(r.times.begin(), r.times.end(), w.from - 1e-9);
@@ -381,9 +383,8 @@ bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double&
 
 // Step 5, beyond the paper (the "reduce vertices" and "smooth" of OMPL's PathSimplifier): a layer
 // made early is often needed less once later ones hold. Largest first (turn × window), each layer
-// is dropped where the clip stays as free without it, else each of its joints is dropped or halved,
-// and its plateau narrowed toward the corrected frame; what is dropped leaves its keys as they were. The clip is detected whole once
-// more at the end, so r.after is that of the clip written.
+// is simplified (simplifyLayer); what is dropped leaves its keys as they were. The clip is detected
+// whole once more at the end, so r.after is that of the clip written.
 void Repairer::prune(RepairResult& r) {
   if (!o_.simplify || r.windows.empty() || !r.fault.empty()) return;
   std::vector<size_t> order(r.windows.size());
@@ -392,48 +393,7 @@ void Repairer::prune(RepairResult& r) {
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return cost(a) > cost(b); });
   double peak = peakAfter(r.clip);
   bool changed = false;
-  // A try costs a detection of its window: it is made only when it could lower the mean deviation
-  // (over the clip's rotation channels and its length, motion_quality.h) by 0.01° or more — on a
-  // rig of hundreds of joints a single joint's turn hardly shows in it.
-  const auto channels = std::count_if(r.clip.tracks.begin(), r.clip.tracks.end(), [](const Track& t) { return t.path == TrackPath::Rotation; });
-  const double perDegreeSecond = 1.0 / (std::max(end_ - start_, 1.0 / o_.fps) * static_cast<double>(std::max<std::ptrdiff_t>(channels, 1)));
-  auto worth = [&](size_t i, double gainDeg) { return gainDeg * (r.windows[i].to - r.windows[i].from) * perDegreeSecond >= 0.01; };
-  for (size_t i : order) {
-    auto scaled = [&](int only, double factor) {
-      LayerTurns turns = turns_;
-      auto& layer = turns[i];
-      for (auto& [node, delta] : layer)
-        if (only < 0 || node == only) delta = glm::slerp(Quat(1, 0, 0, 0), delta, factor);
-      if (factor == 0.0) std::erase_if(layer, [&](const auto& t) { return only < 0 || t.first == only; });
-      return turns;
-    };
-    if (!worth(i, r.windows[i].maxAngleDeg)) continue;
-    if (tryTurns(r, i, scaled(-1, 0.0), peak)) {
-      changed = true;
-      continue;
-    }
-    const auto joints = turns_[i];
-    for (const auto& [node, delta] : joints)
-      for (double factor : {0.0, 0.5})
-        if ((factor > 0.0 || joints.size() > 1) && worth(i, (1.0 - factor) * degrees(angleBetween(Quat(1, 0, 0, 0), delta))) &&
-            tryTurns(r, i, scaled(node, factor), peak)) {  // one joint: dropped above
-          changed = true;
-          break;
-        }
-    // The plateau narrowed from each end, halfway toward the corrected frame and then halfway again.
-    for (const bool left : {true, false})
-      for (int step = 0; step < 2; ++step) {
-        RepairWindow w = r.windows[i];
-        double& end = left ? w.plateauFrom : w.plateauTo;
-        const double moved = onFrame(end + 0.5 * (w.frameTime - end), !left);
-        if (std::abs(moved - end) < 0.5 / o_.fps || !worth(i, r.windows[i].maxAngleDeg * std::abs(moved - end) / std::max(w.to - w.from, 1e-9))) break;
-        end = moved;
-        w.from = onFrame(w.plateauFrom - w.ease, false);
-        w.to = onFrame(w.plateauTo + w.ease, true);
-        if (!tryTurns(r, i, turns_, peak, &w)) break;
-        changed = true;
-      }
-  }
+  for (size_t i : order) changed = simplifyLayer(r, i, peak) || changed;
   if (!changed) return;
   // The windows as kept: their joints and largest turns now, the dropped ones gone.
   std::vector<RepairWindow> kept;
@@ -452,6 +412,51 @@ void Repairer::prune(RepairResult& r) {
   SampleDetection whole = detectSamples(c_, &r.clip, r.times, backend_);
   r.after = whole.perSample;
   r.fault = whole.fault;
+}
+
+// Layer i dropped where the clip stays as free without it; else each of its joints dropped or
+// halved, and its plateau narrowed from each end halfway toward the corrected frame, twice. A try
+// costs a detection of the window: it is made only when it could lower the mean deviation (over
+// the clip's rotation channels and its length, motion_quality.h) by 0.01° or more — on a rig of
+// hundreds of joints a single joint's turn hardly shows in it. True when something was kept.
+bool Repairer::simplifyLayer(RepairResult& r, size_t i, double& peak) {
+  const auto channels = std::count_if(r.clip.tracks.begin(), r.clip.tracks.end(), [](const Track& t) { return t.path == TrackPath::Rotation; });
+  const double perDegreeSecond = 1.0 / (std::max(end_ - start_, 1.0 / o_.fps) * static_cast<double>(std::max<std::ptrdiff_t>(channels, 1)));
+  auto worth = [&](double gainDeg) { return gainDeg * (r.windows[i].to - r.windows[i].from) * perDegreeSecond >= 0.01; };
+  auto scaled = [&](int only, double factor) {  // turns_ with layer i's joint `only` (−1: all) scaled
+    LayerTurns turns = turns_;
+    auto& layer = turns[i];
+    for (auto& [node, delta] : layer)
+      if (only < 0 || node == only) delta = glm::slerp(Quat(1, 0, 0, 0), delta, factor);
+    if (factor == 0.0) std::erase_if(layer, [&](const auto& t) { return only < 0 || t.first == only; });
+    return turns;
+  };
+  if (!worth(r.windows[i].maxAngleDeg)) return false;
+  if (tryTurns(r, i, scaled(-1, 0.0), peak)) return true;
+  bool changed = false;
+  const auto joints = turns_[i];
+  for (const auto& [node, delta] : joints)
+    for (double factor : {0.0, 0.5}) {
+      if (factor == 0.0 && joints.size() == 1) continue;  // the whole layer, tried above
+      if (worth((1.0 - factor) * degrees(angleBetween(Quat(1, 0, 0, 0), delta))) && tryTurns(r, i, scaled(node, factor), peak)) {
+        changed = true;
+        break;
+      }
+    }
+  if (turns_[i].empty()) return changed;
+  for (const bool left : {true, false})
+    for (int step = 0; step < 2; ++step) {
+      RepairWindow w = r.windows[i];
+      double& end = left ? w.plateauFrom : w.plateauTo;
+      const double moved = onFrame(end + 0.5 * (w.frameTime - end), !left);
+      if (std::abs(moved - end) < 0.5 / o_.fps || !worth(r.windows[i].maxAngleDeg * std::abs(moved - end) / std::max(w.to - w.from, 1e-9))) break;
+      end = moved;
+      w.from = onFrame(w.plateauFrom - w.ease, false);
+      w.to = onFrame(w.plateauTo + w.ease, true);
+      if (!tryTurns(r, i, turns_, peak, &w)) break;
+      changed = true;
+    }
+  return changed;
 }
 
 }  // namespace
