@@ -335,24 +335,19 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
   return run;
 }
 
-SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, const std::string& backend,
-                                 const std::shared_ptr<const CollisionSetup>& setup, int threads) {
-  const int n = threads > 0 ? threads : std::max(1, tbb::info::default_concurrency());
+namespace {
+
+// detectSamples over `times` in chunks: forChunks(fn) calls fn(first, last, backend) over chunks
+// that cover [0, n) exactly once. Each chunk stops at its first faulty pose; the result ends at the
+// first fault of all, as one backend over every sample in order would.
+SampleDetection detectInChunks(const Character& character, const Clip* clip, std::span<const double> times,
+                               const std::function<void(const std::function<void(size_t, size_t, CollisionBackend&)>&)>& forChunks) {
   std::vector<std::vector<LimbPair>> perSample(times.size());
   std::vector<std::string> faults(times.size());
-  // Runs of consecutive samples keep each backend's incremental updates (a limb that did not move
-  // is not refitted); eight runs per thread balance the load.
-  const size_t grain = std::max<size_t>(4, times.size() / (8 * static_cast<size_t>(n)) + 1);
-  const TbbUnlimited unlimited;
-  tbb::enumerable_thread_specific<std::unique_ptr<CollisionBackend>> backends;
-  tbb::task_arena(n).execute([&] {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, times.size(), grain), [&](const tbb::blocked_range<size_t>& r) {
-      auto& mine = backends.local();
-      if (!mine) mine = makeBackend(backend, setup);
-      SampleDetection d = detectSamples(character, clip, times.subspan(r.begin(), r.size()), *mine);
-      for (size_t k = 0; k < d.perSample.size(); ++k) perSample[r.begin() + k] = std::move(d.perSample[k]);
-      if (!d.fault.empty()) faults[r.begin() + d.perSample.size()] = d.fault;
-    });
+  forChunks([&](size_t first, size_t last, CollisionBackend& backend) {
+    SampleDetection d = detectSamples(character, clip, times.subspan(first, last - first), backend);
+    for (size_t k = 0; k < d.perSample.size(); ++k) perSample[first + k] = std::move(d.perSample[k]);
+    if (!d.fault.empty()) faults[first + d.perSample.size()] = d.fault;
   });
   SampleDetection out;
   const auto fault = std::find_if(faults.begin(), faults.end(), [](const std::string& f) { return !f.empty(); });
@@ -362,6 +357,31 @@ SampleDetection detectInParallel(const Character& character, const Clip* clip, s
   }
   out.perSample = std::move(perSample);
   return out;
+}
+
+}  // namespace
+
+SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, BatchContext& context) {
+  return detectInChunks(character, clip, times, [&](const auto& fn) { context.parallelChunks(times.size(), fn); });
+}
+
+SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, const std::string& backend,
+                                 const std::shared_ptr<const CollisionSetup>& setup, int threads) {
+  const int n = threads > 0 ? threads : std::max(1, tbb::info::default_concurrency());
+  // Runs of consecutive samples keep each backend's incremental updates (a limb that did not move
+  // is not refitted); eight runs per thread balance the load.
+  const size_t grain = std::max<size_t>(4, times.size() / (8 * static_cast<size_t>(n)) + 1);
+  const TbbUnlimited unlimited;
+  tbb::enumerable_thread_specific<std::unique_ptr<CollisionBackend>> backends;
+  return detectInChunks(character, clip, times, [&](const auto& fn) {
+    tbb::task_arena(n).execute([&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, times.size(), grain), [&](const tbb::blocked_range<size_t>& r) {
+        auto& mine = backends.local();
+        if (!mine) mine = makeBackend(backend, setup);
+        fn(r.begin(), r.end(), *mine);
+      });
+    });
+  });
 }
 
 std::vector<std::filesystem::path> inputFiles(std::span<const BatchInput> inputs) {

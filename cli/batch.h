@@ -165,6 +165,8 @@ std::vector<std::filesystem::path> inputFiles(std::span<const BatchInput> inputs
 /// ends perSample at the first faulty sample).
 SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, const std::string& backend,
                                  const std::shared_ptr<const CollisionSetup>& setup, int threads);
+/// The same inside a batch job: over the threads that are idle (context.parallelChunks).
+SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, BatchContext& context);
 
 /// The name of a clip in tables and progress lines: its name, `#i` when unnamed, or "rest pose".
 std::string clipLabel(const io::Asset* asset, int animation);

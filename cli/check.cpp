@@ -113,18 +113,10 @@ int runMany(const CheckArgs& args) {
     const Clip* clip = job.animation >= 0 ? &job.asset->animations[static_cast<size_t>(job.animation)] : nullptr;
     auto times = checkTimes(input.path, clip, args.fps, args.substeps, args.from, args.to);
     if (!times) return errorResult(times.error().message);
-    // The samples are independent: a long clip is split over the threads that are idle. Each
-    // chunk stops at its first faulty pose; the clip's result ends at the first fault of all.
-    std::vector<std::vector<LimbPair>> perSample(times->size());
-    std::vector<std::string> faults(times->size());
-    context.parallelChunks(times->size(), [&](size_t first, size_t last, CollisionBackend& backend) {
-      SampleDetection d = detectSamples(c, clip, std::span(*times).subspan(first, last - first), backend);
-      for (size_t k = 0; k < d.perSample.size(); ++k) perSample[first + k] = std::move(d.perSample[k]);
-      if (!d.fault.empty()) faults[first + d.perSample.size()] = d.fault;
-    });
-    const auto fault = std::find_if(faults.begin(), faults.end(), [](const std::string& f) { return !f.empty(); });
-    if (fault != faults.end())
-      return errorResult(input.path + ": " + (clip ? "animations[" + std::to_string(job.animation) + "]: " : "") + *fault);
+    // The samples are independent: a long clip is split over the threads that are idle.
+    const SampleDetection d = detectInParallel(c, clip, *times, context);
+    if (!d.fault.empty()) return errorResult(input.path + ": " + (clip ? "animations[" + std::to_string(job.animation) + "]: " : "") + d.fault);
+    const auto& perSample = d.perSample;
     BatchResult r;
     r.samples = static_cast<long long>(times->size());
     r.before = 0;
