@@ -50,30 +50,42 @@ TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
   }
 }
 
-// The README's figure, asserted: of the five solutions found with the capsule backend, none is
-// free when the mesh backend re-checks it at 4 substeps (0 of 5: the enclosing capsules of the
-// skinned limbs overlap at the animator's own key poses, so the capsule planner finds no free
-// frame). A change in that count fails here and must be carried to the README.
+// The README's figures, asserted: capsules fitted to each limb's surface (median radius) with the
+// rest-pose rule on their own shapes see 0.57-2.01x the mesh backend's collisions on the shared
+// scenarios (before: 11-44x, enclosing capsules overlapping at every joint), and of the five
+// solutions found with the capsule backend, 4 are free when the mesh backend re-checks them at 4
+// substeps (issue 11's target: at least 4 of 5; before: 0). A change fails here and must be carried
+// to the README.
 TEST(SolveScenarios, CapsuleSolutionsRecheckedWithTheMeshBackend) {
   UNTANGLE_REQUIRE_SHARED();
   test::TempDir dir;
   const auto scenarios = test::sharedDir() / "scenarios";
   const json expected = json::parse(test::readText(scenarios / "expected.json"))["scenarios"];
+  auto collisions = [](const test::RunResult& r) {
+    const size_t at = r.out.rfind(" collisions=");
+    return at == std::string::npos ? -1LL : std::stoll(r.out.substr(at + 12));
+  };
   int free = 0, total = 0;
   for (const auto& [name, e] : expected.items()) {
     SCOPED_TRACE(name);
     const std::string in = (scenarios / (name + ".glb")).string(), out = (dir / (name + ".glb")).string();
+    const std::string at = " --fps " + e["fps"].dump() + " --substeps 4";
+    const long long mesh = collisions(test::untangle("check '" + in + "'" + at)), capsule = collisions(test::untangle("check '" + in + "'" + at + " --backend capsule"));
+    ASSERT_GT(mesh, 0);
+    std::printf("%s: capsule %lld collisions, mesh %lld (%.2fx)\n", name.c_str(), capsule, mesh, static_cast<double>(capsule) / static_cast<double>(mesh));
+    EXPECT_GE(capsule, mesh / 2);
+    EXPECT_LE(static_cast<double>(capsule), 2.02 * static_cast<double>(mesh)) << "README: at most 2.01x";
     const auto solved = test::untangle("solve '" + in + "' -o '" + out + "' --fps " + e["fps"].dump() + " --backend capsule");
     ASSERT_TRUE(solved.exitCode == 0 || solved.exitCode == 1) << solved.out << solved.err;
     ASSERT_TRUE(std::filesystem::is_regular_file(out)) << "solve writes its output even when collisions remain";
-    const auto check = test::untangle("check '" + out + "' --fps " + e["fps"].dump() + " --substeps 4");
+    const auto check = test::untangle("check '" + out + "'" + at);
     ASSERT_TRUE(check.exitCode == 0 || check.exitCode == 1) << check.out << check.err;  // 2 would be an error, not a count
     free += check.exitCode == 0;
     ++total;
   }
   std::printf("capsule-backend solutions free when re-checked with the mesh backend: %d of %d\n", free, total);
   EXPECT_EQ(total, 5) << "README: the five shared scenarios";
-  EXPECT_EQ(free, 0) << "README: \"none of those five solutions is free when re-checked with the mesh backend (0 of 5)\"";
+  EXPECT_GE(free, 4) << "README: 4 of those five solutions are free when re-checked with the mesh backend";
 }
 
 }  // namespace

@@ -1,14 +1,22 @@
-// The capsule backend: one capsule per limb, moving rigidly with the limb's node.
+// The capsule backend: one capsule per limb, moving rigidly with the limb's node — the fast
+// approximation of the mesh backend, for coarse checks and quick plans.
 //
 // The fit, in the limb node's frame at rest (all nodes at rest TRS, skinned triangles skinned by
 // the rest transforms): the axis is the principal direction of the limb's triangle vertices
-// (largest eigenvector of their covariance); the radius is the largest distance of a vertex from
-// that axis line; the ends are pulled in along the axis as far as keeps every vertex inside. The
-// capsule so encloses the rest geometry: it reports contacts the mesh does not have (false
-// positives) far more often than it misses one (skinned limbs deform away from a rigid capsule).
-// The skin offset D shrinks every radius by D.
+// (largest eigenvector of their covariance); the radius is the median distance of a vertex from
+// that axis line — the limb's own thickness, not the largest distance, which a shoulder flange or
+// a hip skirt of skinned vertices drives far out; the ends are the vertices' extremes along the
+// axis, pulled in by the radius (so the caps end where the surface ends). About half the surface
+// lies outside its capsule: contacts are missed where two limbs only graze, and found where they
+// pass into each other. The skin offset D shrinks every radius by D.
+//
+// The rest-pose rule (docs/COLLISION_POLICY.md 5b) on the capsules' own shapes: a checked pair
+// whose capsules already overlap at rest is not tested, as the mesh backend does not test a pair
+// whose surfaces intersect at rest — else two capsules meeting at a joint would collide in every
+// pose.
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "untangle/collision/backends.h"
 #include "untangle/collision/pair_backend.h"
@@ -66,20 +74,22 @@ Vec3 principalAxis(const std::vector<Vec3>& points, const Vec3& mean) {
 }
 
 Capsule fit(const std::vector<Vec3>& points) {
+  if (points.empty()) return {};
   Vec3 mean(0.0);
   for (const Vec3& p : points) mean += p;
   mean /= static_cast<double>(points.size());
   const Vec3 axis = principalAxis(points, mean);
-  double radius = 0.0;
-  for (const Vec3& p : points) radius = std::max(radius, glm::length((p - mean) - glm::dot(p - mean, axis) * axis));
-  double lo = 1e300, hi = -1e300;  // the end centres: every point within `radius` of the segment
+  std::vector<double> distance;
+  double lo = 1e300, hi = -1e300;  // the extremes along the axis
   for (const Vec3& p : points) {
     const double t = glm::dot(p - mean, axis);
-    const double d = glm::length((p - mean) - t * axis);
-    const double reach = std::sqrt(std::max(0.0, radius * radius - d * d));
-    lo = std::min(lo, t + reach);
-    hi = std::max(hi, t - reach);
+    distance.push_back(glm::length((p - mean) - t * axis));
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
   }
+  std::nth_element(distance.begin(), distance.begin() + static_cast<std::ptrdiff_t>(distance.size() / 2), distance.end());
+  const double radius = distance[distance.size() / 2];
+  lo += radius, hi -= radius;
   if (lo > hi) lo = hi = 0.5 * (lo + hi);
   return {mean + lo * axis, mean + hi * axis, radius};
 }
@@ -108,6 +118,11 @@ class CapsuleBackend final : public PairBackend {
       capsules_[static_cast<size_t>(limb)] = fit(points);
     }
     world_.assign(capsules_.size(), {});
+    // The rest-pose rule on the capsules themselves (see the top of the file).
+    setPose(rest, Pose::rest(skeleton));
+    for (const LimbPair& p : setup_->checkedPairs())
+      if (capsulesOverlap(p.a, p.b)) restOverlap_.insert(p);
+    stats_ = {};
   }
 
   std::string_view name() const override { return "capsule"; }
@@ -124,7 +139,11 @@ class CapsuleBackend final : public PairBackend {
  private:
   bool pairCollides(int a, int b) override {
     ++stats_.pairQueries;
+    if (restOverlap_.count({std::min(a, b), std::max(a, b)})) return false;
     ++stats_.exactTests;
+    return capsulesOverlap(a, b);
+  }
+  bool capsulesOverlap(int a, int b) const {
     const Capsule& x = world_[static_cast<size_t>(a)];
     const Capsule& y = world_[static_cast<size_t>(b)];
     const double r = x.radius + y.radius;
@@ -132,6 +151,7 @@ class CapsuleBackend final : public PairBackend {
   }
 
   std::vector<Capsule> capsules_, world_;
+  std::set<LimbPair> restOverlap_;  // checked pairs whose capsules overlap at rest: not tested
 };
 
 }  // namespace
