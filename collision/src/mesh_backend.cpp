@@ -103,6 +103,8 @@ struct Part {
   std::vector<uint32_t> corners; // their vertices (3 per entry of `order`), contiguous for refits
   Box frameBox;                  // the root's box, unwidened
   long long boundsStamp = -1;    // pose at which worldObb/worldBox below were computed
+  long long looseStamp = -1;     // pose at which frameBox came from `vertices`, the tree not refitted
+  std::vector<uint32_t> vertices;  // world-space parts: the vertices of its triangles, each once
   Obb worldObb;
   Box worldBox;
 };
@@ -191,14 +193,32 @@ class MeshBackend final : public PairBackend {
         if (partsCollide(parts_[static_cast<size_t>(pa)], parts_[static_cast<size_t>(pb)])) return true;
     return false;
   }
+  // The parts' boxes first; their trees are refitted only for a pair whose boxes overlap (most
+  // pairs of a pose are apart: a query refits only what it touches).
   bool partsCollide(Part& a, Part& b) {
-    ensureBuilt(a);
-    ensureBuilt(b);
+    prepareBounds(a);
+    prepareBounds(b);
     const Obb& oa = worldBounds(a);
     const Obb& ob = worldBounds(b);
     if (!a.worldBox.overlaps(b.worldBox) || !overlaps(oa, ob)) return false;
     ++stats_.boundsOverlaps;
+    ensureBuilt(a);
+    ensureBuilt(b);
     return treesCollide(a, b);
+  }
+  // part.frameBox up to date for this pose: a world-space part whose tree is stale gets the box of
+  // its vertices (the root box its refit would give), without the refit.
+  void prepareBounds(Part& part) {
+    if (part.nodes.empty() || part.local || posed_.similarity(part.instance) || !part.stale) {
+      ensureBuilt(part);
+      return;
+    }
+    if (part.looseStamp == poseStamp_) return;
+    const auto points = posed_.positions(part.instance);
+    part.frameBox = Box();
+    for (uint32_t v : part.vertices) part.frameBox.add(points[v]);
+    part.looseStamp = poseStamp_;
+    part.boundsStamp = -1;
   }
   // The part's tree-frame box in world space.
   Obb worldObb(const Part& part) {
@@ -249,6 +269,10 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBack
     part.indices = &meshes[static_cast<size_t>(src.instance)].mesh.indices;
     part.triangles = src.triangles;
     const MeshInstance& mesh = meshes[static_cast<size_t>(src.instance)];
+    for (uint32_t t : part.triangles)
+      for (uint32_t k = 0; k < 3; ++k) part.vertices.push_back((*part.indices)[3 * t + k]);
+    std::sort(part.vertices.begin(), part.vertices.end());
+    part.vertices.erase(std::unique(part.vertices.begin(), part.vertices.end()), part.vertices.end());
     if (!mesh.skinned()) continue;
     std::vector<bool> uses(mesh.joints.size(), false);
     for (uint32_t t : part.triangles)
