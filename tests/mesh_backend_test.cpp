@@ -49,13 +49,17 @@ TEST(MeshBackend, TurningOneJointRefitsOnlyThePartsItMoves) {
   mesh->collidingPairs(a);
   const long long before = mesh->stats().bvhUpdates;
   EXPECT_EQ(before, 19);
-  // The right hand turns: only the hand and the forearm (blended at the wrist) depend on it.
+  // The right hand turns: only the hand and the forearm (blended at the wrist) depend on it. A
+  // query refits them only for a pair whose boxes overlap; update() brings every stale tree up to
+  // date: exactly those two.
   p = posed(c, {{"right_upper_arm", {85, 0, 0}}, {"right_forearm", {100, 0, 0}}, {"right_hand", {60, 20, 0}}});
   mesh->setPose(p.world, p.pose);
   reference->setPose(p.world, p.pose);
   mesh->collidingPairs(a);
   reference->collidingPairs(b);
   EXPECT_EQ(a, b);
+  EXPECT_LE(mesh->stats().bvhUpdates - before, 2);
+  mesh->update();
   EXPECT_EQ(mesh->stats().bvhUpdates - before, 2);
 }
 
