@@ -16,7 +16,6 @@
 // pose.
 #include <algorithm>
 #include <cmath>
-#include <set>
 
 #include "untangle/collision/backends.h"
 #include "untangle/collision/pair_backend.h"
@@ -120,8 +119,11 @@ class CapsuleBackend final : public PairBackend {
     world_.assign(capsules_.size(), {});
     // The rest-pose rule on the capsules themselves (see the top of the file).
     setPose(rest, Pose::rest(skeleton));
+    limbIndex_.assign(static_cast<size_t>(skeleton.nodeCount()), 0);
+    for (size_t i = 0; i < setup_->limbs().size(); ++i) limbIndex_[static_cast<size_t>(setup_->limbs()[i])] = i;
+    restOverlap_.assign(setup_->limbs().size() * setup_->limbs().size(), false);  // at most 1,024² (io's limb bound)
     for (const LimbPair& p : setup_->checkedPairs())
-      if (capsulesOverlap(p.a, p.b)) restOverlap_.insert(p);
+      if (capsulesOverlap(p.a, p.b)) restOverlap_[pairIndex(p.a, p.b)] = restOverlap_[pairIndex(p.b, p.a)] = true;
     stats_ = {};
   }
 
@@ -139,7 +141,7 @@ class CapsuleBackend final : public PairBackend {
  private:
   bool pairCollides(int a, int b) override {
     ++stats_.pairQueries;
-    if (restOverlap_.count({std::min(a, b), std::max(a, b)})) return false;
+    if (restOverlap_[pairIndex(a, b)]) return false;
     ++stats_.exactTests;
     return capsulesOverlap(a, b);
   }
@@ -151,7 +153,12 @@ class CapsuleBackend final : public PairBackend {
   }
 
   std::vector<Capsule> capsules_, world_;
-  std::set<LimbPair> restOverlap_;  // checked pairs whose capsules overlap at rest: not tested
+  size_t pairIndex(int a, int b) const {
+    return limbIndex_[static_cast<size_t>(a)] * setup_->limbs().size() + limbIndex_[static_cast<size_t>(b)];
+  }
+
+  std::vector<size_t> limbIndex_;  // node → its position in setup_->limbs()
+  std::vector<bool> restOverlap_;  // by pairIndex: a checked pair whose capsules overlap at rest, not tested
 };
 
 }  // namespace
