@@ -4,6 +4,7 @@
 #include "support.h"
 #include "untangle/collision/backends.h"
 #include "untangle/core/humanoid.h"
+#include "untangle/core/random.h"
 
 namespace untangle {
 namespace {
@@ -61,6 +62,36 @@ TEST(MeshBackend, TurningOneJointRefitsOnlyThePartsItMoves) {
   EXPECT_LE(mesh->stats().bvhUpdates - before, 2);
   mesh->update();
   EXPECT_EQ(mesh->stats().bvhUpdates - before, 2);
+}
+
+// One joint turning at a time, as the planner and repair turn them, with a skin offset: a vertex
+// then also moves with its normal, which the neighbouring limb's triangles shape, so a limb whose
+// own joints did not move can still change (the backend then refits every part of a moved
+// instance). The mesh backend's pairs stay the reference's. (On this model the joints blended at
+// each seam already cover that case; a mesh weighted to one joint per vertex at a seam would not.)
+TEST(MeshBackend, OneJointAtATimeWithASkinOffsetMatchesTheReference) {
+  const Character c = makeSkinnedHumanoid(16);
+  CollisionOptions options;
+  options.skin = 0.02;
+  const auto setup = CollisionSetup::create(c, options);
+  auto mesh = makeMeshBackend(setup), reference = makeReferenceBackend(setup);
+  Random random(7);
+  Pose pose = Pose::rest(c.skeleton);
+  std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
+  std::vector<LimbPair> a, b;
+  int colliding = 0;
+  for (int i = 0; i < 500; ++i) {
+    const int n = 1 + static_cast<int>(random.uniform() * (c.skeleton.nodeCount() - 1));
+    pose.rotations[static_cast<size_t>(n)] = c.limits[static_cast<size_t>(n)].random(random);
+    computeWorld(c.skeleton, pose, world);
+    mesh->setPose(world, pose);
+    reference->setPose(world, pose);
+    mesh->collidingPairs(a);
+    reference->collidingPairs(b);
+    ASSERT_EQ(a, b) << "step " << i << ", joint " << n;
+    colliding += !a.empty();
+  }
+  EXPECT_GT(colliding, 0) << "some steps collide, so the comparison has something to see";
 }
 
 TEST(MeshBackend, OneBackendPerThreadOnASharedSetup) {

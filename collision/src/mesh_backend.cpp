@@ -7,21 +7,24 @@
 // The exactness argument. Every node box holds the boxes of the triangles below it, computed in
 // double from the positions the exact test uses (in the part's frame: the node's for rigid parts
 // whose node transform is a rotation and uniform scale, possibly mirrored; world space for skinned
-// parts and rigid ones under non-uniform scale or shear) and widened by kMargin·(1 + the corner's
-// L1 norm, at least its distance from the frame's origin), kMargin = 1e-6 — far more than the rounding of mapping one
-// frame into the other (a similarity in double: about 1e-15 relative). Two boxes are discarded
-// only when an axis separates them (the three axes of each box, conservative for parallel axes),
-// so every triangle pair that intersects is reached, and decided by trianglesIntersect(), exact
-// for the double inputs (coplanar and degenerate cases included) on the same world positions the
-// reference backend uses. The backend therefore gives the reference backend's answer on every
-// pose, skinned or rigid, without exception; tests/cross_validation_test.cpp checks it.
+// parts and rigid ones under non-uniform scale or shear) and widened (widened(): kMargin = 1e-6 of
+// the farthest corner's L1 norm, plus 1e-6) — far more than the rounding of mapping one frame into
+// the other (a similarity in double: about 1e-16 of the coordinates and the translation, so while
+// translations stay below about 1e9 times a part's size); the parts' own boxes are widened alike.
+// Two boxes are discarded only when an axis separates them (the three axes of each box,
+// conservative for parallel axes), so every triangle pair that intersects is reached, and decided
+// by trianglesIntersect(), exact for the double inputs (coplanar and degenerate cases included) on
+// the same world positions the reference backend uses. The backend therefore gives the reference
+// backend's answer on every pose, skinned or rigid; tests/cross_validation_test.cpp checks it.
 //
 // A limb entirely inside another without any surface crossing is not a collision
 // (docs/COLLISION_POLICY.md rule 7), and is not reported.
 //
 // Rigid parts keep their tree in their node's frame, built once; the other part's boxes are mapped
 // into that frame. Skinned parts (and rigid ones under non-uniform scale) keep theirs in world
-// space: the topology built at the first pose, the boxes refitted whenever their joints moved.
+// space: the topology built at the first pose, the boxes refitted when a joint they depend on
+// moved (with a skin offset: when anything of their instance moved), and only once a pair's part
+// boxes overlap.
 #include <embree3/rtcore.h>
 
 #include <algorithm>
@@ -78,7 +81,17 @@ bool overlaps(const Obb& a, const Obb& b) {
 }
 
 constexpr double kMargin = 1e-6;  // relative widening of node boxes (double rounding is 1e-16)
-constexpr unsigned kLeafSize = 4;  // triangles per leaf, at most (Embree may exceed it at its depth limit)
+
+// `b` widened by kMargin·(1 + the L1 norm of its farthest corner, at least that corner's distance
+// from the origin): the pad every box of the trees, and the parts' own boxes, get.
+Box widened(Box b) {
+  const Vec3 far = glm::max(glm::abs(b.lo), glm::abs(b.hi));
+  const double pad = kMargin * (1.0 + far.x + far.y + far.z);
+  b.lo -= Vec3(pad);
+  b.hi += Vec3(pad);
+  return b;
+}
+constexpr unsigned kLeafSize = 4;  // triangles per leaf, at most (Embree's builder splits larger ones)
 
 // One tree node. Nodes are in depth-first order: an inner node's first child follows it, its second
 // is at `second`; a leaf holds `count` primitives from `first` in Part::order.
@@ -90,7 +103,7 @@ struct Node {
 
 // One limb part: its triangles and the tree over them.
 struct Part {
-  int limb = -1, instance = -1;
+  int instance = -1;
   const std::vector<uint32_t>* indices = nullptr;  // the instance's triangles
   std::vector<uint32_t> triangles;                 // this part's triangles (primitive i = triangles[i])
   std::span<const Vec3> points;                    // tree-frame positions the boxes come from
@@ -171,9 +184,11 @@ class MeshBackend final : public PairBackend {
     posed_.setPose(world, &pose);
     ++poseStamp_;
     // Only parts that depend on something that moved are refitted (a hand turning refits the hand).
+    // With a skin offset a vertex also moves with its normal, which the neighbouring limb's
+    // triangles and joints shape: then every part of a moved instance is stale.
     for (Part& part : parts_) {
       if (part.stale || !posed_.moved(part.instance)) continue;
-      if (part.joints.empty()) {
+      if (part.joints.empty() || setup_->skin() > 0.0) {
         part.stale = true;
         continue;
       }
@@ -215,8 +230,9 @@ class MeshBackend final : public PairBackend {
     }
     if (part.looseStamp == poseStamp_) return;
     const auto points = posed_.positions(part.instance);
-    part.frameBox = Box();
-    for (uint32_t v : part.vertices) part.frameBox.add(points[v]);
+    Box box;
+    for (uint32_t v : part.vertices) box.add(points[v]);
+    part.frameBox = widened(box);
     part.looseStamp = poseStamp_;
     part.boundsStamp = -1;
   }
@@ -264,7 +280,6 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBack
   for (size_t p = 0; p < parts_.size(); ++p) {
     const LimbPart& src = setup_->parts()[p];
     Part& part = parts_[p];
-    part.limb = src.limb;
     part.instance = src.instance;
     part.indices = &meshes[static_cast<size_t>(src.instance)].mesh.indices;
     part.triangles = src.triangles;
@@ -357,9 +372,7 @@ void MeshBackend::buildTree(Part& part) {
 // Every node's box from the part's points, leaves widened by the margin (see the top of the file);
 // children follow their parent, so one backward pass suffices.
 void MeshBackend::refit(Part& part) {
-  part.frameBox = Box();
   if (boxes_.size() < part.nodes.size()) boxes_.resize(part.nodes.size());
-  auto l1 = [](const Vec3& v) { return std::abs(v.x) + std::abs(v.y) + std::abs(v.z); };  // ≥ the distance from the origin
   for (size_t n = part.nodes.size(); n-- > 0;) {
     Node& node = part.nodes[n];
     Box& box = boxes_[n];
@@ -370,16 +383,13 @@ void MeshBackend::refit(Part& part) {
     } else {
       box = Box();
       for (uint32_t i = 3 * node.first; i < 3 * (node.first + node.count); ++i) box.add(part.points[part.corners[i]]);
-      part.frameBox.lo = glm::min(part.frameBox.lo, box.lo);
-      part.frameBox.hi = glm::max(part.frameBox.hi, box.hi);
-      const double pad = kMargin * (1.0 + std::max(l1(box.lo), l1(box.hi)));
-      box.lo -= Vec3(pad);
-      box.hi += Vec3(pad);
+      box = widened(box);
     }
     node.centre = 0.5 * (box.lo + box.hi);
     node.half = 0.5 * (box.hi - box.lo);
     node.size = 2.0 * std::max({node.half.x, node.half.y, node.half.z});
   }
+  part.frameBox = part.nodes.empty() ? Box() : boxes_[0];
 }
 
 // The two trees against each other, in a's frame; the larger box of a pair is split first.
@@ -426,13 +436,14 @@ bool MeshBackend::leavesCollide(const Part& a, const Node& na, const Part& b, co
     for (uint32_t k = 0; k < 3; ++k) tri.box.add(tri.v[k] = worldVertex(p, (*p.indices)[3 * tri.t + k]));
     return tri;
   };
-  Tri fromA[kLeafSize * 2];  // Embree keeps leaves within maxLeafSize but at its depth limit
-  const uint32_t countA = std::min<uint32_t>(na.count, kLeafSize * 2);
+  Tri fromA[kLeafSize];  // a larger leaf (none from Embree's builder) is loaded triangle by triangle
+  const uint32_t countA = std::min<uint32_t>(na.count, kLeafSize);
   for (uint32_t i = 0; i < countA; ++i) fromA[i] = load(a, na.first + i);
   for (uint32_t j = nb.first; j < nb.first + nb.count; ++j) {
     const Tri tb = load(b, j);
     for (uint32_t i = 0; i < na.count; ++i) {
       const Tri ta = i < countA ? fromA[i] : load(a, na.first + i);
+      ++stats_.candidates;
       if (!ta.box.overlaps(tb.box) || (a.instance == b.instance && setup_->shareVertex(a.instance, ta.t, tb.t))) continue;
       ++stats_.exactTests;
       if (trianglesIntersect(ta.v[0], ta.v[1], ta.v[2], tb.v[0], tb.v[1], tb.v[2])) return true;
