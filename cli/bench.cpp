@@ -179,11 +179,13 @@ std::string reportJson(const BenchArgs& args, const Character& c, const Collisio
 }
 
 int run(const BenchArgs& args) {
-  if (!args.output.empty())
-    if (auto s = io::checkOutputPath(args.output, withGivenFiles({args.file}, args.collision)); !s) return fail(s.error());
   auto loaded = loadInput(args.file, args.animation, args.input);
   if (!loaded) return kBadInput;
   auto& [asset, animation] = *loaded;
+  // The figures may replace neither the input nor a file it references (its .bin) nor the policy.
+  const std::vector<std::filesystem::path> inputs = withGivenFiles(io::sourceFiles(asset), args.collision);
+  if (!args.output.empty())
+    if (auto s = io::checkOutputPath(args.output, inputs); !s) return fail(s.error());
   Character& c = asset.character;
   const double triangles = static_cast<double>(c.triangleCount()) * std::pow(4.0, args.subdivide);
   if (triangles > kMaxTriangles)
@@ -209,7 +211,7 @@ int run(const BenchArgs& args) {
   const double peakMb = statusMb("VmHWM:");
   std::printf("peak memory %.1f MB\n", peakMb);
   if (!args.output.empty())
-    if (auto s = io::writeTextFile(args.output, reportJson(args, c, *setup, *poses, rows, peakMb), withGivenFiles({args.file}, args.collision)); !s)
+    if (auto s = io::writeTextFile(args.output, reportJson(args, c, *setup, *poses, rows, peakMb), inputs); !s)
       return fail(s.error());
   const bool disagree = std::any_of(rows.begin(), rows.end(), [&](const Row& r) { return r.agrees >= 0 && r.backend != "capsule" && r.agrees < static_cast<int>(r.answers.size()); });
   return disagree ? kProblem : kOk;

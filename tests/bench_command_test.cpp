@@ -72,5 +72,18 @@ TEST(BenchCommand, BadOptionsAreRefusedBeforeAnyWork) {
   EXPECT_EQ(over.exitCode, 2) << "the report replaced the input";
 }
 
+// Nor a buffer the input references (a .gltf's external .bin).
+TEST(BenchCommand, TheFiguresNeverReplaceAFileTheInputReferences) {
+  UNTANGLE_REQUIRE_SHARED();
+  test::TempDir dir;
+  std::filesystem::copy(test::sharedDir() / "models" / "SimpleSkin", dir / "skin", std::filesystem::copy_options::recursive);
+  const std::filesystem::path bin = dir / "skin" / "skinGeometry.bin";
+  const std::vector<uint8_t> original = test::readBytes(bin);
+  const test::RunResult r = test::untangle("bench " + q(dir / "skin" / "SimpleSkin.gltf") + " --poses 1 --min-time 0 -o " + q(bin));
+  EXPECT_EQ(r.exitCode, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("skinGeometry.bin: is the same file as"), std::string::npos) << r.err;
+  EXPECT_EQ(test::readBytes(bin), original);
+}
+
 }  // namespace
 }  // namespace untangle
