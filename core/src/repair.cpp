@@ -146,7 +146,8 @@ class Repairer {
   Clip rebuilt(const std::vector<RepairWindow>& windows, const LayerTurns& turns) const;
   bool tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak, const RepairWindow* narrower = nullptr);
   void prune(RepairResult& r);
-  bool simplifyLayer(RepairResult& r, size_t layer, double& peak);
+  /// perDegreeSecond: 1 / (the clip's length × its rotation channels), a turn's weight in the mean deviation
+  bool simplifyLayer(RepairResult& r, size_t layer, double perDegreeSecond, double& peak);
 
   const Character& c_;
   const Clip& clip_;
@@ -392,8 +393,10 @@ void Repairer::prune(RepairResult& r) {
   auto cost = [&](size_t i) { return r.windows[i].maxAngleDeg * (r.windows[i].to - r.windows[i].from); };
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return cost(a) > cost(b); });
   double peak = peakAfter(r.clip);
+  const auto channels = std::count_if(r.clip.tracks.begin(), r.clip.tracks.end(), [](const Track& t) { return t.path == TrackPath::Rotation; });
+  const double perDegreeSecond = 1.0 / (std::max(end_ - start_, 1.0 / o_.fps) * static_cast<double>(std::max<std::ptrdiff_t>(channels, 1)));
   bool changed = false;
-  for (size_t i : order) changed = simplifyLayer(r, i, peak) || changed;
+  for (size_t i : order) changed = simplifyLayer(r, i, perDegreeSecond, peak) || changed;
   if (!changed) return;
   // The windows as kept: their joints and largest turns now, the dropped ones gone.
   std::vector<RepairWindow> kept;
@@ -419,9 +422,7 @@ void Repairer::prune(RepairResult& r) {
 // costs a detection of the window: it is made only when it could lower the mean deviation (over
 // the clip's rotation channels and its length, motion_quality.h) by 0.01° or more — on a rig of
 // hundreds of joints a single joint's turn hardly shows in it. True when something was kept.
-bool Repairer::simplifyLayer(RepairResult& r, size_t i, double& peak) {
-  const auto channels = std::count_if(r.clip.tracks.begin(), r.clip.tracks.end(), [](const Track& t) { return t.path == TrackPath::Rotation; });
-  const double perDegreeSecond = 1.0 / (std::max(end_ - start_, 1.0 / o_.fps) * static_cast<double>(std::max<std::ptrdiff_t>(channels, 1)));
+bool Repairer::simplifyLayer(RepairResult& r, size_t i, double perDegreeSecond, double& peak) {
   auto worth = [&](double gainDeg) { return gainDeg * (r.windows[i].to - r.windows[i].from) * perDegreeSecond >= 0.01; };
   auto scaled = [&](int only, double factor) {  // turns_ with layer i's joint `only` (−1: all) scaled
     LayerTurns turns = turns_;
