@@ -83,14 +83,20 @@ class Planner {
 
   PlanResult run(const Clip& clip);
   /// Section 4 at one sample of `clip`: leaves the corrected pose in pose_ when it returns true.
-  bool correctFrame(const Clip& clip, const Clip* turnReference, double t, const LimbPair& pair, Correction& correction, Pose& corrected) {
+  bool correctFrame(const Clip& clip, const FrameCorrector::Context& context, double t, const LimbPair& pair, Correction& correction,
+                    Pose& corrected) {
     clip_ = clip;
-    turnReference_ = turnReference;
+    turnReference_ = context.turnReference;
+    tolerated_.assign(context.tolerated.begin(), context.tolerated.end());
+    std::erase(tolerated_, pair);
+    asLayer_ = context.asLayer;
     times_ = sampleTimes(clip.startTime(), clip.endTime(), o_.fps, o_.substeps);
     const auto at = std::lower_bound(times_.begin(), times_.end(), t - 1e-9);
     if (at == times_.end() || std::abs(*at - t) > 1e-9) times_.insert(at, t);  // t need not lie on the grid
     const int sample = static_cast<int>(std::lower_bound(times_.begin(), times_.end(), t - 1e-9) - times_.begin());
     const bool ok = correctAt(sample, pair, correction);
+    tolerated_.clear();
+    asLayer_ = false;
     corrected = pose_;
     return ok;
   }
@@ -126,6 +132,15 @@ class Planner {
   void apply() {
     computeWorld(s_, pose_, world_);
     backend_.setPose(world_, pose_);
+  }
+  bool isTolerated(const LimbPair& p) const { return std::find(tolerated_.begin(), tolerated_.end(), p) != tolerated_.end(); }
+  // backend_.collides(limb), not counting the contacts in tolerated_.
+  bool collides(int limb) {
+    if (tolerated_.empty()) return backend_.collides(limb);
+    std::vector<int> others;
+    for (const LimbPair& p : tolerated_)
+      if (p.a == limb || p.b == limb) others.push_back(p.a == limb ? p.b : p.a);
+    return backend_.collidesExcept(limb, others);
   }
   // The end point E of the limb at `position` in `member`, for the world transforms `world`.
   Vec3 endPoint(const std::vector<int>& member, size_t position, const std::vector<Mat4>& world) const {
@@ -176,6 +191,9 @@ class Planner {
   Pose pose_;
   Pose interpolated_;  // the plain interpolation at the corrected frame: free joints turn at most maxFreeTurn from it
   const Clip* turnReference_ = nullptr;  // when set, interpolated_ comes from this clip instead of clip_
+  std::vector<LimbPair> tolerated_;      // contacts a corrected pose may keep (FrameCorrector::correct)
+  bool asLayer_ = false;                 // aroundIsFree adds the corrected turns to the motion around the frame (Context)
+  Pose framePose_;                       // the clip's pose at the corrected frame
   std::vector<Mat4> world_;
   std::vector<Mat4> before_, after_;  // world transforms at the frames before and after the corrected one
   int tried_ = 0;
@@ -304,6 +322,7 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
   const Quat current = pose_.rotations[static_cast<size_t>(joint)];
   const Quat rest = s_.node(joint).rest.rotation;
   const JointLimits& limits = c_.limits[static_cast<size_t>(joint)];
+  if (limits.dofCount() == 0) return out;  // fixed: the clip's own rotation stays, even off rest
   const Vec3 from = (e - b) / radius;
   for (const Vec3& point : points) {
     const Quat swing = swingBetween(from, glm::normalize(point - b));
@@ -349,10 +368,10 @@ bool Planner::move(const std::vector<int>& member, int fixed, int start) {
     pose_.rotations = saved;
     pose_.rotations[static_cast<size_t>(joint)] = q;
     apply();
-    if (backend_.collides(limb)) continue;
+    if (collides(limb)) continue;
     bool free = true;
     for (size_t i = static_cast<size_t>(start) + 1; i < member.size() && free; ++i) {
-      if (!backend_.collides(member[i])) continue;
+      if (!collides(member[i])) continue;
       ++depth_;
       free = move(member, start, static_cast<int>(i));
       --depth_;
@@ -370,9 +389,10 @@ bool Planner::move(const std::vector<int>& member, int fixed, int start) {
   return move(member, fixed, start - 1);
 }
 
-// True when, with the current pose inserted as a sub-keyframe, no limb of `member` collides at the
+// True when, with the current pose inserted as a sub-keyframe (asLayer_: with its turns from the
+// frame's pose added to the motion, as a layer adds them), no limb of `member` collides at the
 // samples between the frames before and after the corrected one (wholeSpan_: between the keys
-// before and after it).
+// before and after it), contacts in tolerated_ aside.
 bool Planner::aroundIsFree(const std::vector<int>& member) {
   const int k = o_.substeps;
   int lo = std::max(0, frameSample_ - k), hi = std::min(static_cast<int>(times_.size()) - 1, frameSample_ + k);
@@ -385,7 +405,14 @@ bool Planner::aroundIsFree(const std::vector<int>& member) {
   }
   const Clip keep = clip_;
   Correction scratch;
-  addSubkey(frameTime_, scratch);
+  std::vector<std::pair<int, Quat>> turns;  // asLayer_: per joint changed, corrected · sampled⁻¹
+  if (asLayer_) {
+    for (size_t node = 0; node < pose_.rotations.size(); ++node)
+      if (angleBetween(pose_.rotations[node], framePose_.rotations[node]) >= 1e-9)
+        turns.push_back({static_cast<int>(node), glm::normalize(pose_.rotations[node] * glm::conjugate(framePose_.rotations[node]))});
+  } else {
+    addSubkey(frameTime_, scratch);
+  }
   Pose p;
   bool free = true;
   // Outward from the frame: a collision the new key causes shows nearest it first.
@@ -393,9 +420,10 @@ bool Planner::aroundIsFree(const std::vector<int>& member) {
     for (const int i : {frameSample_ - d, frameSample_ + d}) {
       if (i < lo || i > hi || !free) continue;
       samplePose(clip_, s_, times_[static_cast<size_t>(i)], p);
+      for (const auto& [node, turn] : turns) p.rotations[static_cast<size_t>(node)] = turn * p.rotations[static_cast<size_t>(node)];
       computeWorld(s_, p, world_);
       backend_.setPose(world_, p);
-      for (size_t m = 0; m < member.size() && free; ++m) free = !backend_.collides(member[m]);
+      for (size_t m = 0; m < member.size() && free; ++m) free = !collides(member[m]);
     }
   clip_ = keep;
   apply();
@@ -436,7 +464,8 @@ void Planner::addSubkey(double t, Correction& correction) {
 }
 
 // Section 4.1, last paragraph, and Fig. 2: moves members until the pose at sample `sample` is
-// free (every remaining collision at this frame in one correction; the period's pair first). A
+// free (every remaining collision at this frame in one correction; the period's pair first), but
+// for the contacts in tolerated_. A
 // frame that is itself free (the period collides between frames) moves the pair's member until the
 // motion around the frame is free. The pose found is left in pose_.
 bool Planner::correctAt(int sample, const LimbPair& period, Correction& correction) {
@@ -444,6 +473,7 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
   const double t = times_[static_cast<size_t>(sample)];
   const auto members = tree_.members();
   samplePose(clip_, s_, t, pose_);
+  framePose_ = pose_;
   interpolated_ = pose_;
   if (turnReference_) samplePose(*turnReference_, s_, t, interpolated_);
   frameTime_ = t;
@@ -456,6 +486,7 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
     apply();
     std::vector<LimbPair> colliding;
     backend_.collidingPairs(colliding);
+    std::erase_if(colliding, [&](const LimbPair& p) { return isTolerated(p); });
     const bool betweenFrames = round == 0 && colliding.empty();
     if (colliding.empty() && !betweenFrames) {
       success = true;
@@ -725,11 +756,11 @@ FrameCorrector::FrameCorrector(const Character& character, CollisionBackend& bac
 FrameCorrector::~FrameCorrector() = default;
 
 bool FrameCorrector::correct(const Clip& clip, double t, const LimbPair& pair, Pose& corrected, Correction& correction,
-                             const Clip* turnReference) {
+                             const Context& context) {
   correction.pair = pair;
   correction.time = t;
   correction.frame = static_cast<int>(std::lround((t - clip.startTime()) * impl_->options.fps));
-  return impl_->planner.correctFrame(clip, turnReference, t, pair, correction, corrected);
+  return impl_->planner.correctFrame(clip, context, t, pair, correction, corrected);
 }
 
 }  // namespace untangle

@@ -83,7 +83,7 @@ bool withinTurn(const Character& c, const Clip& original, const Clip& layered, s
       if (t < from - 1e-9 || t > to + 1e-9) continue;
       samplePose(original, c.skeleton, t, a);
       samplePose(layered, c.skeleton, t, b);
-      if (angleBetween(a.rotations[static_cast<size_t>(node)], b.rotations[static_cast<size_t>(node)]) > o.planner.maxFreeTurn + radians(0.01)) return false;
+      if (angleBetween(a.rotations[static_cast<size_t>(node)], b.rotations[static_cast<size_t>(node)]) > o.planner.maxFreeTurn) return false;
     }
   }
   return true;
@@ -112,8 +112,9 @@ namespace {
 // Steps 2–4 of repair.h for one clip.
 class Repairer {
  public:
-  Repairer(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o)
-      : c_(c), clip_(clip), backend_(backend), o_(o), start_(clip.startTime()), end_(clip.endTime()),
+  /// onePairFirst: step 2 frees the period's pair alone first (see repairPeriod)
+  Repairer(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o, bool onePairFirst)
+      : c_(c), clip_(clip), backend_(backend), o_(o), onePairFirst_(onePairFirst), start_(clip.startTime()), end_(clip.endTime()),
         paper_(c, backend, plannerOptions(o, 0)), fine_(c, backend, plannerOptions(o, o.coneRings)),
         originalPeak_(motionFigures(c.skeleton, clip, o.fps, o.substeps).peakAccel) {}
 
@@ -124,6 +125,7 @@ class Repairer {
   // (PlannerOptions::coneRings), which hold the small turns a baked pose often needs.
   static PlannerOptions plannerOptions(const RepairOptions& o, int coneRings) {
     PlannerOptions p = o.planner;
+    p.maxFreeTurn -= radians(0.001);  // inside the bound: withinTurn checks the layered clip against it
     p.fps = o.fps;
     p.substeps = o.substeps;
     p.coneRings = coneRings;
@@ -153,6 +155,7 @@ class Repairer {
   const Clip& clip_;
   CollisionBackend& backend_;
   const RepairOptions& o_;
+  const bool onePairFirst_;
   const double start_, end_;
   FrameCorrector paper_, fine_;
   const double originalPeak_;
@@ -187,12 +190,29 @@ bool Repairer::repairPeriod(const IntersectionPeriod& period, RepairResult& r, C
   // Full strength from the frame at or before the period to the frame at or after it.
   w.plateauFrom = onFrame(w.periodFrom, false);
   w.plateauTo = onFrame(w.periodTo, true);
-  for (FrameCorrector* corrector : {&paper_, &fine_}) {
-    for (int sample : tryFrames(period, static_cast<int>(r.times.size()) - 1)) {
+  struct Search {
+    FrameCorrector* corrector;
+    bool tolerant;  // the other pairs colliding around the frame may stay (FrameCorrector::correct)
+  };
+  const int lastSample = static_cast<int>(r.times.size()) - 1;
+  // onePairFirst_: the period's pair alone first (the other contacts around the frame may stay,
+  // later layers take them): freeing every pair of a baked pose at once takes larger turns
+  // (measured on the Fox's Walk: a mean deviation of 1.4° instead of 2.3°). Then, where that layer
+  // is not kept, the whole pose freed at once, by the paper's candidates and by the fine ones.
+  const std::vector<Search> searches = onePairFirst_ ? std::vector<Search>{{&fine_, true}, {&paper_, false}, {&fine_, false}}
+                                                     : std::vector<Search>{{&paper_, false}, {&fine_, false}};
+  for (const Search search : searches) {
+    for (int sample : tryFrames(period, lastSample)) {
       w.frameTime = r.times[static_cast<size_t>(sample)];
+      std::vector<LimbPair> tolerated;
+      for (int i = std::max(0, sample - o_.substeps); search.tolerant && i <= std::min(lastSample, sample + o_.substeps); ++i)
+        for (const LimbPair& p : r.after[static_cast<size_t>(i)])
+          if (p != w.pair && std::find(tolerated.begin(), tolerated.end(), p) == tolerated.end()) tolerated.push_back(p);
+      if (search.tolerant && tolerated.empty()) continue;  // the fine search again
       correction = Correction{};
       Pose corrected, current;
-      const bool found = corrector->correct(r.clip, w.frameTime, w.pair, corrected, correction, &clip_);
+      const FrameCorrector::Context context{.turnReference = &clip_, .tolerated = tolerated, .asLayer = onePairFirst_};
+      const bool found = search.corrector->correct(r.clip, w.frameTime, w.pair, corrected, correction, context);
       samplePose(r.clip, c_.skeleton, w.frameTime, current);
       const auto deltas = found ? turnsBetween(current, corrected) : std::vector<std::pair<int, Quat>>{};
       if (deltas.empty()) {
@@ -333,6 +353,7 @@ void Repairer::run(RepairResult& r) {
     if (!longest) break;
     Correction correction;
     if (repairPeriod(*longest, r, correction) || !r.fault.empty()) continue;
+    correction.pair = longest->pair;
     correction.periodFrom = r.times[static_cast<size_t>(longest->first)];
     correction.periodTo = r.times[static_cast<size_t>(longest->last)];
     r.failed.push_back(correction);
@@ -470,8 +491,19 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
   r.before = detected.perSample;
   r.after = r.before;
   r.fault = detected.fault;
-  if (r.fault.empty()) Repairer(c, clip, backend, o).run(r);
-  return r;
+  if (!r.fault.empty()) return r;
+  const RepairResult given = r;
+  Repairer(c, clip, backend, o, true).run(r);
+  if (r.collisionFree() || !r.fault.empty()) return r;
+  // Which layers come first changes what the later ones find: where one pair at a time leaves
+  // collisions, the whole-pose order is run too and the better repair kept (fewer collisions,
+  // then the smaller mean deviation), as plan() does with its two searches.
+  RepairResult other = given;
+  Repairer(c, clip, backend, o, false).run(other);
+  if (!other.fault.empty()) return r;
+  const long long a = collisionCount(r.after), b = collisionCount(other.after);
+  auto meanDeviation = [&](const RepairResult& x) { return motionFigures(c.skeleton, x.clip, o.fps, o.substeps, &clip).deviationMeanDeg; };
+  return b < a || (b == a && meanDeviation(other) < meanDeviation(r)) ? other : r;
 }
 
 }  // namespace untangle

@@ -2,6 +2,7 @@
 // A backend implements setPose() and pairCollides(a, b) for one checked pair.
 #pragma once
 
+#include <algorithm>
 #include <memory>
 
 #include "untangle/collision/setup.h"
@@ -20,6 +21,11 @@ class PairBackend : public CollisionBackend {
   bool collides(int limb) override {
     for (int other : setup_->partners(limb))
       if (pairCollides(limb, other)) return true;
+    return false;
+  }
+  bool collidesExcept(int limb, std::span<const int> except) override {
+    for (int other : setup_->partners(limb))
+      if (std::find(except.begin(), except.end(), other) == except.end() && pairCollides(limb, other)) return true;
     return false;
   }
   const CollisionStats& stats() const override { return stats_; }

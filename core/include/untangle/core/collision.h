@@ -65,6 +65,9 @@ class CollisionBackend {
 
   /// True when `limb` collides with any limb it is checked against; stops at the first hit.
   virtual bool collides(int limb) = 0;
+  /// As collides(limb), not counting contacts with the limbs in `except`: a search that may leave
+  /// the contacts a pose already had (repair of a baked clip, one pair at a time) asks this.
+  virtual bool collidesExcept(int limb, std::span<const int> except) = 0;
 
   virtual const CollisionStats& stats() const = 0;
   virtual void resetStats() = 0;

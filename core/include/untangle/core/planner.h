@@ -93,14 +93,27 @@ class FrameCorrector {
  public:
   FrameCorrector(const Character& character, CollisionBackend& backend, const PlannerOptions& options);
   ~FrameCorrector();
+  /// What a caller of correct() bounds, tolerates and does with the pose found.
+  struct Context {
+    /// Free joints turn at most options.maxFreeTurn from this clip at t (default: the clip
+    /// corrected), so a caller that corrects a clip more than once can bound the total turn.
+    const Clip* turnReference = nullptr;
+    /// Pairs (not the one corrected) that may still collide in the corrected pose and around it:
+    /// the search then frees the pair without adding any other contact, for a caller that takes
+    /// the rest on later (a baked pose where four limbs collide at once).
+    std::span<const LimbPair> tolerated;
+    /// The motion around t is checked with the found turns added to it, as a layer over those
+    /// frames adds them (repair.h), instead of through a key at t (the planner's sub-keyframe).
+    bool asLayer = false;
+  };
   /// From `clip` sampled at `t`: the member-moving search for the collisions at t (`pair`'s
   /// first), with the motion around t (one frame each side, at options.substeps) kept free for the
   /// moved member when a position allows it. True with the free pose in `corrected`; `correction`
-  /// says what was tried. `t` need not be a frame time. Free joints turn at most
-  /// options.maxFreeTurn from `turnReference` at t (default: `clip` itself), so a caller that
-  /// corrects a clip more than once can bound the total turn from the original.
-  bool correct(const Clip& clip, double t, const LimbPair& pair, Pose& corrected, Correction& correction,
-               const Clip* turnReference = nullptr);
+  /// says what was tried. `t` need not be a frame time.
+  bool correct(const Clip& clip, double t, const LimbPair& pair, Pose& corrected, Correction& correction, const Context& context);
+  bool correct(const Clip& clip, double t, const LimbPair& pair, Pose& corrected, Correction& correction) {
+    return correct(clip, t, pair, corrected, correction, Context{});
+  }
 
  private:
   struct Impl;
