@@ -41,11 +41,21 @@ void crossValidate(const Character& c, const char* label, uint64_t seed, double 
       falseNegative += !inK && inR;
       ++pairs;
     }
-    // collides(limb) agrees with the pair list.
+    // collides(limb) agrees with the pair list, and so does collidesExcept(limb, others) on each
+    // backend: false with every limb it collides with excepted, true with one of them not.
     if (i % 50 == 0)
       for (int limb : setup->limbs()) {
         const bool any = std::any_of(r.begin(), r.end(), [&](const LimbPair& p) { return p.a == limb || p.b == limb; });
         ASSERT_EQ(mesh->collides(limb), any) << label << ": pose " << i << " limb " << limb;
+        for (auto [backend, found] : {std::pair{mesh.get(), &m}, {reference.get(), &r}, {capsule.get(), &k}}) {
+          std::vector<int> others;
+          for (const LimbPair& p : *found)
+            if (p.a == limb || p.b == limb) others.push_back(p.a == limb ? p.b : p.a);
+          ASSERT_FALSE(backend->collidesExcept(limb, others)) << label << " " << backend->name() << ": pose " << i << " limb " << limb;
+          if (others.empty()) continue;
+          others.pop_back();
+          ASSERT_TRUE(backend->collidesExcept(limb, others)) << label << " " << backend->name() << ": pose " << i << " limb " << limb;
+        }
       }
   }
   std::printf("%s: %d poses, %lld colliding; mesh = reference on all; capsule vs reference over %lld pair tests: "

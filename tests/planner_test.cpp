@@ -62,6 +62,48 @@ TEST(Planner, AJointWithoutTrianglesIsADegreeOfFreedomOfTheLimbBelow) {
   EXPECT_GT(changed, 0);
 }
 
+// A baked pose where several pairs collide at once (the Fox's Run, legs gathered under the belly):
+// with the other pairs tolerated, the search frees the one asked for and adds no other contact.
+TEST(Planner, ATolerantCorrectionFreesThePairAndAddsNoOtherContact) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "models/Fox/Fox.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  const Character& c = asset->character;
+  const Clip& run = asset->animations[2];
+  ASSERT_EQ(run.name, "Run");
+  const LearnedPolicy policy = learnPolicy(CollisionSetup::create(c, {}), asset->animations);
+  CollisionOptions options;
+  for (const PolicyPair& p : policy.disabled)
+    if (p.reason == PolicyReason::Always || p.reason == PolicyReason::AlwaysInClips) options.ignore.push_back(p.pair);
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, options));
+  const std::vector<double> frames = sampleTimes(run.startTime(), run.endTime(), 30.0, 1);
+  const auto detected = detectSamples(c, &run, frames, *mesh).perSample;
+  const auto most = std::max_element(detected.begin(), detected.end(), [](const auto& a, const auto& b) { return a.size() < b.size(); });
+  ASSERT_GE(most->size(), 3u) << "a frame where several pairs collide";
+  const double t = frames[static_cast<size_t>(most - detected.begin())];
+  PlannerOptions o;
+  o.maxFreeTurn = radians(20.0);
+  o.coneRings = 4;
+  FrameCorrector corrector(c, *mesh, o);
+  int freed = 0;
+  for (const LimbPair& pair : *most) {
+    std::vector<LimbPair> others = *most;
+    std::erase(others, pair);
+    Pose corrected;
+    Correction correction;
+    if (!corrector.correct(run, t, pair, corrected, correction, {.tolerated = others, .asLayer = true})) continue;
+    ++freed;
+    std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
+    computeWorld(c.skeleton, corrected, world);
+    mesh->setPose(world, corrected);
+    std::vector<LimbPair> now;
+    mesh->collidingPairs(now);
+    EXPECT_EQ(std::find(now.begin(), now.end(), pair), now.end()) << "the pair asked for still collides at t=" << t;
+    for (const LimbPair& p : now) EXPECT_NE(std::find(others.begin(), others.end(), p), others.end()) << "a new contact " << p.a << "-" << p.b;
+  }
+  std::printf("Fox Run at %.3f s: %zu pairs collide, %d freed one at a time within 20 degrees\n", t, most->size(), freed);
+  EXPECT_GE(freed, 1);
+}
 
 // Section 4.2 with B at the origin, E = (1, 0, 0) moving from E0 = (1, -0.5, 0) to E1 = (1, 0.5, 0):
 // the planes are y = const for y in {0 (through E), -0.5, -1/3, ..., 0.5} (7 spread from E0 to

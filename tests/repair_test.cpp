@@ -36,8 +36,9 @@ void expectKeysOutsideWindowsKept(const Clip& before, const RepairResult& r) {
 
 // `freeAfter`: the clips (by index) that end free within issue 13's targets (mean deviation <= 2°,
 // max <= 20°); `freeOverMean`: free and within 20°, but above the 2° mean; every other colliding
-// clip must improve.
-void repairModel(const char* file, const std::vector<int>& freeAfter, const std::vector<int>& freeOverMean = {}) {
+// clip must improve, to at most `atMost` collisions where it lists the clip.
+void repairModel(const char* file, const std::vector<int>& freeAfter, const std::vector<int>& freeOverMean = {},
+                 const std::map<int, long long>& atMost = {}) {
   auto asset = io::load(test::sharedDir() / "models" / file);
   ASSERT_TRUE(asset.ok()) << asset.error().message;
   const Character& c = asset->character;
@@ -68,10 +69,13 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
       if (!listed(freeOverMean)) {
         EXPECT_LE(f1.deviationMeanDeg, 2.0);
       }
-      EXPECT_LE(f1.deviationMaxDeg, 20.0 + 0.5);  // 20° at the corrected frame, float-rounded keys
     } else {
       EXPECT_LT(after, before);
+      if (const auto bound = atMost.find(static_cast<int>(k)); bound != atMost.end()) {
+        EXPECT_LE(after, bound->second);
+      }
     }
+    EXPECT_LE(f1.deviationMaxDeg, 20.0);  // the searches stay 0.001° inside, for the float-stored keys
     EXPECT_LE(f1.peakAccel, 1.5 * f0.peakAccel) << "the repair added jitter";
     expectKeysOutsideWindowsKept(clip, r);
     if (k == 0) {  // deterministic
@@ -84,9 +88,9 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
 
 TEST(Repair, CesiumManWalk) { UNTANGLE_REQUIRE_SHARED(); repairModel("CesiumMan/CesiumMan.glb", {0}); }
 TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {0, 3, 5, 6, 7, 8, 9, 10, 11}); }
-// Walk: free, mean deviation 2.3°. Run: 617 -> 241 (the low-poly legs deep in the body when
-// gathered: no free pose within 20° at many frames).
-TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0}, {1}); }
+// Walk: free, mean deviation 1.4°. Run: 617 -> 18 (measured; the low-poly hind legs deep in the
+// belly when gathered: no free pose within 20° at a few frames), mean deviation 2.4°.
+TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0, 1}, {}, {{2, 30}}); }
 
 // Step 5 (the simplification): on the clips with the most layers, it keeps the clip free, leaves
 // no more windows and no larger mean deviation than the layers as first made, and has something

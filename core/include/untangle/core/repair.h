@@ -6,8 +6,11 @@
 //   1. detect at every sample (frames × substeps) and group into intersection periods;
 //   2. at the centre frame of the longest period (then its quarter points, its ends, and its
 //      samples between frames), find a free pose with the paper's member-moving search (section
-//      4, FrameCorrector in planner.h): the paper's candidate planes first, then rings of small
-//      turns around each limb's end point (coneRings);
+//      4, FrameCorrector in planner.h): first for the period's pair alone (the other pairs that
+//      collide around the frame may stay, no new one may appear), then, where that layer is not
+//      kept, for the whole pose, among the paper's candidate planes, then among rings of small
+//      turns around each limb's end point (coneRings); where the repair so made leaves
+//      collisions, it is made again with the whole-pose search alone and the better one kept;
 //   3. per joint it changed, the offset rotation Δ = corrected · current⁻¹ (in the parent's
 //      frame) is applied to the clip as  q'(t) = slerp(1, Δ, w(t)) · q(t), with w = 1 from the
 //      frame at or before the period to the frame at or after it, easing to 0 over `ease`
