@@ -88,8 +88,8 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
 
 TEST(Repair, CesiumManWalk) { UNTANGLE_REQUIRE_SHARED(); repairModel("CesiumMan/CesiumMan.glb", {0}); }
 TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {0, 3, 5, 6, 7, 8, 9, 10, 11}); }
-// Walk: free, mean deviation 1.4°. Run: 617 -> 18 (measured; the low-poly hind legs deep in the
-// belly when gathered: no free pose within 20° at a few frames), mean deviation 2.4°.
+// Walk: free, mean deviation 1.2°. Run: 617 -> 18 (measured; the low-poly hind legs deep in the
+// belly when gathered: no free pose within 20° at a few frames), mean deviation 1.97°.
 TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0, 1}, {}, {{2, 30}}); }
 
 // Step 5 (the simplification): on the clips with the most layers, it keeps the clip free, leaves

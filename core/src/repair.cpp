@@ -439,7 +439,7 @@ void Repairer::prune(RepairResult& r) {
 }
 
 // Layer i dropped where the clip stays as free without it; else each of its joints dropped or
-// halved, and its plateau narrowed from each end halfway toward the corrected frame, twice. A try
+// scaled to ½ or ¾, and its plateau narrowed from each end toward the corrected frame. A try
 // costs a detection of the window: it is made only when it could lower the mean deviation (over
 // the clip's rotation channels and its length, motion_quality.h) by 0.01° or more — on a rig of
 // hundreds of joints a single joint's turn hardly shows in it. True when something was kept.
@@ -458,7 +458,7 @@ bool Repairer::simplifyLayer(RepairResult& r, size_t i, double perDegreeSecond, 
   bool changed = false;
   const auto joints = turns_[i];
   for (const auto& [node, delta] : joints)
-    for (double factor : {0.0, 0.5}) {
+    for (double factor : {0.0, 0.5, 0.75}) {
       if (factor == 0.0 && joints.size() == 1) continue;  // the whole layer, tried above
       if (worth((1.0 - factor) * degrees(angleBetween(Quat(1, 0, 0, 0), delta))) && tryTurns(r, i, scaled(node, factor), peak)) {
         changed = true;
@@ -466,13 +466,16 @@ bool Repairer::simplifyLayer(RepairResult& r, size_t i, double perDegreeSecond, 
       }
     }
   if (turns_[i].empty()) return changed;
+  // Each end of the plateau moves inward a frame at a time while the clip stays as free, past the
+  // corrected frame if later layers hold it (measured against halving the way to the corrected
+  // frame, twice: the Fox's Run 2.43° → 2.0° mean).
   for (const bool left : {true, false})
-    for (int step = 0; step < 2; ++step) {
+    for (;;) {
       RepairWindow w = r.windows[i];
       double& end = left ? w.plateauFrom : w.plateauTo;
-      const double moved = onFrame(end + 0.5 * (w.frameTime - end), !left);
-      if (std::abs(moved - end) < 0.5 / o_.fps || !worth(r.windows[i].maxAngleDeg * std::abs(moved - end) / std::max(w.to - w.from, 1e-9))) break;
-      end = moved;
+      const double moved = end + (left ? 1.0 : -1.0) / o_.fps;
+      if (w.plateauTo - w.plateauFrom < 0.5 / o_.fps || !worth(w.maxAngleDeg / o_.fps / std::max(w.to - w.from, 1e-9))) break;
+      end = onFrame(moved, !left);
       w.from = onFrame(w.plateauFrom - w.ease, false);
       w.to = onFrame(w.plateauTo + w.ease, true);
       if (!tryTurns(r, i, turns_, peak, &w)) break;
