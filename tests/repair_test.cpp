@@ -23,7 +23,11 @@ void expectKeysOutsideWindowsKept(const Clip& before, const RepairResult& r) {
     const Track& original = before.tracks[static_cast<size_t>(index)];
     for (size_t k = 0; k < after.times.size(); ++k) {
       const double t = after.times[k];
-      if (std::any_of(r.windows.begin(), r.windows.end(), [&](const RepairWindow& w) { return t > w.from - 1e-6 && t < w.to + 1e-6; }))
+      // On a looping clip a window may reach past an end and continue at the other.
+      auto inside = [&](const RepairWindow& w, double at) { return at > w.from - 1e-6 && at < w.to + 1e-6; };
+      if (std::any_of(r.windows.begin(), r.windows.end(), [&](const RepairWindow& w) {
+            return inside(w, t) || (w.loop > 0.0 && (inside(w, t + w.loop) || inside(w, t - w.loop)));
+          }))
         continue;
       const auto at = std::find(original.times.begin(), original.times.end(), t);
       ASSERT_NE(at, original.times.end()) << "a key added outside the windows at t=" << t;
@@ -32,6 +36,24 @@ void expectKeysOutsideWindowsKept(const Clip& before, const RepairResult& r) {
         ASSERT_EQ(after.values[k * static_cast<size_t>(after.components) + c], original.values[j * static_cast<size_t>(original.components) + c]);
     }
   }
+}
+
+// The largest angle (radians) between a rotation track's first and last pose.
+double seam(const Character& c, const Clip& clip) {
+  Pose first, last;
+  samplePose(clip, c.skeleton, clip.startTime(), first);
+  samplePose(clip, c.skeleton, clip.endTime(), last);
+  double worst = 0.0;
+  for (const Track& t : clip.tracks)
+    if (t.path == TrackPath::Rotation)
+      worst = std::max(worst, angleBetween(first.rotations[static_cast<size_t>(t.node)], last.rotations[static_cast<size_t>(t.node)]));
+  return worst;
+}
+
+// A clip that loops (every rotation the same at its ends: a walk cycle) still loops when repaired.
+void expectLoopKept(const Character& c, const Clip& before, const Clip& after) {
+  if (seam(c, before) > 1e-5) return;
+  EXPECT_LE(seam(c, after), 1e-5) << "the repair broke the loop (degrees: " << degrees(seam(c, after)) << ")";
 }
 
 // `freeAfter`: the clips (by index) that end free within issue 13's targets (mean deviation <= 2°,
@@ -78,6 +100,7 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
     EXPECT_LE(f1.deviationMaxDeg, 20.0);  // the searches stay 0.001° inside, for the float-stored keys
     EXPECT_LE(f1.peakAccel, 1.5 * f0.peakAccel) << "the repair added jitter";
     expectKeysOutsideWindowsKept(clip, r);
+    expectLoopKept(c, clip, r.clip);
     if (k == 0) {  // deterministic
       const RepairResult again = repair(c, clip, *mesh, RepairOptions{});
       ASSERT_EQ(again.clip.tracks.size(), r.clip.tracks.size());
@@ -88,9 +111,9 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
 
 TEST(Repair, CesiumManWalk) { UNTANGLE_REQUIRE_SHARED(); repairModel("CesiumMan/CesiumMan.glb", {0}); }
 TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {0, 3, 5, 6, 7, 8, 9, 10, 11}); }
-// Walk: free, mean deviation 1.2°. Run: 617 -> 18 (measured; the low-poly hind legs deep in the
-// belly when gathered: no free pose within 20° at a few frames), mean deviation 1.97°.
-TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0, 1}, {}, {{2, 30}}); }
+// Walk: free, mean deviation 1.1°. Run: 617 -> 29 (measured; the low-poly hind legs deep in the
+// belly when gathered: no free pose within 20° at a few frames), mean deviation 2.0°.
+TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0, 1}, {}, {{2, 40}}); }
 
 // Step 5 (the simplification): on the clips with the most layers, it keeps the clip free, leaves
 // no more windows and no larger mean deviation than the layers as first made, and has something

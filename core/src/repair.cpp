@@ -14,11 +14,31 @@ namespace {
 // (one smooth bump: a layer whose strength varied from frame to frame would kink where it
 // changes, and a kink is an acceleration spike). Near the clip's ends the window is cut, not the
 // ease: the bump keeps its shape, and the clip's first or last key turns with it.
+// On a looping clip the bump repeats every w.loop seconds: a key at t turns as one at t ± loop.
 double layerWeight(double t, const RepairWindow& w) {
   auto smooth = [](double u) { return u <= 0.0 ? 0.0 : u >= 1.0 ? 1.0 : u * u * (3.0 - 2.0 * u); };
-  if (t < w.plateauFrom) return smooth((t - (w.plateauFrom - w.ease)) / w.ease);
-  if (t > w.plateauTo) return smooth(((w.plateauTo + w.ease) - t) / w.ease);
-  return 1.0;
+  auto bump = [&](double at) {
+    if (at < w.plateauFrom) return smooth((at - (w.plateauFrom - w.ease)) / w.ease);
+    if (at > w.plateauTo) return smooth(((w.plateauTo + w.ease) - at) / w.ease);
+    return 1.0;
+  };
+  return w.loop > 0.0 ? std::max({bump(t), bump(t + w.loop), bump(t - w.loop)}) : bump(t);
+}
+
+// The parts of the clip's key range [start, end] the window covers: [from, to] itself, and on a
+// looping clip what reaches past an end, at the other.
+std::vector<std::pair<double, double>> spans(const RepairWindow& w, double start, double end) {
+  std::vector<std::pair<double, double>> out = {{std::max(w.from, start), std::min(w.to, end)}};
+  if (w.loop > 0.0 && w.from < start - 1e-9) out.insert(out.begin(), {w.from + w.loop, end});
+  if (w.loop > 0.0 && w.to > end + 1e-9) out.insert(out.begin(), {start, w.to - w.loop});
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+bool inWindow(double t, const RepairWindow& w, double start, double end) {
+  for (const auto& [from, to] : spans(w, start, end))
+    if (t >= from - 1e-9 && t <= to + 1e-9) return true;
+  return false;
 }
 
 // The rotation track of `node`, created (holding the rest rotation at the clip's ends) when the
@@ -42,18 +62,20 @@ Track& rotationTrack(Clip& clip, const Skeleton& s, int node, double start, doub
 // Step 3 of repair.h on one track: keys on every frame of [from, to] (added by splitTrack where
 // missing, so the curve outside the window plays as before — a CUBICSPLINE rotation to second
 // order), then every key inside the window turned by slerp(1, Δ, w).
-void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double start, double fps) {
+void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double start, double end, double fps) {
   std::vector<double> frames;
-  const double firstFrame = start + std::ceil((w.from - start) * fps - 1e-9) / fps;
-  for (double t = firstFrame; t <= w.to + 1e-9; t = start + (std::round((t - start) * fps) + 1.0) / fps)
-    frames.push_back(static_cast<float>(std::min(t, w.to)));  // as the file stores times
-  if (frames.empty() || frames.back() < static_cast<float>(w.to)) frames.push_back(static_cast<float>(w.to));  // the clip's end, off the grid
+  for (const auto& [from, to] : spans(w, start, end)) {
+    const double firstFrame = start + std::ceil((from - start) * fps - 1e-9) / fps;
+    for (double t = firstFrame; t <= to + 1e-9; t = start + (std::round((t - start) * fps) + 1.0) / fps)
+      frames.push_back(static_cast<float>(std::min(t, to)));  // as the file stores times
+    if (frames.empty() || frames.back() < static_cast<float>(to)) frames.push_back(static_cast<float>(to));  // the clip's end, off the grid
+  }
   for (double t : frames) {
     if (!containsTime(track.times, t)) splitTrack(track, t);
   }
   for (size_t k = 0; k < track.times.size(); ++k) {
     const double t = track.times[k];
-    if (t < w.from - 1e-9 || t > w.to + 1e-9) continue;
+    if (!inWindow(t, w, start, end)) continue;
     const double weight = layerWeight(t, w);
     if (weight <= 0.0) continue;
     const Quat turn = glm::slerp(Quat(1, 0, 0, 0), delta, weight);
@@ -72,15 +94,16 @@ void applyLayer(Track& track, const Quat& delta, const RepairWindow& w, double s
 // True when none of `joints` without limits is, at any of its keys in [from, to], further than
 // maxFreeTurn from `original`: the corrected frame's bound holds there by construction, but
 // layers overlap elsewhere and their turns add up.
-bool withinTurn(const Character& c, const Clip& original, const Clip& layered, std::span<const int> joints, double from, double to,
+bool withinTurn(const Character& c, const Clip& original, const Clip& layered, std::span<const int> joints, const RepairWindow& w,
                 const RepairOptions& o) {
+  const double start = original.startTime(), end = original.endTime();
   Pose a, b;
   for (int node : joints) {
     if (!c.limits[static_cast<size_t>(node)].isFree()) continue;
     const int index = layered.findTrack(node, TrackPath::Rotation);
     if (index < 0) continue;
     for (double t : layered.tracks[static_cast<size_t>(index)].times) {
-      if (t < from - 1e-9 || t > to + 1e-9) continue;
+      if (!inWindow(t, w, start, end)) continue;
       samplePose(original, c.skeleton, t, a);
       samplePose(layered, c.skeleton, t, b);
       if (angleBetween(a.rotations[static_cast<size_t>(node)], b.rotations[static_cast<size_t>(node)]) > o.planner.maxFreeTurn) return false;
@@ -101,6 +124,22 @@ std::vector<std::pair<int, Quat>> turnsBetween(const Pose& a, const Pose& b) {
   return turns;
 }
 
+// The clip's length when every rotation track plays the same rotation at the first and last key
+// (a cycle: walk, run, idle), else 0.
+double loopLength(const Clip& clip) {
+  const double start = clip.startTime(), end = clip.endTime();
+  bool any = false;
+  for (const Track& track : clip.tracks) {
+    if (track.path != TrackPath::Rotation) continue;
+    double a[4], b[4];
+    sampleTrack(track, start, a);
+    sampleTrack(track, end, b);
+    if (angleBetween(quatFromXyzw(a[0], a[1], a[2], a[3]), quatFromXyzw(b[0], b[1], b[2], b[3])) > 1e-5) return 0.0;
+    any = true;
+  }
+  return any && end > start ? end - start : 0.0;
+}
+
 }  // namespace
 
 bool RepairResult::collisionFree() const {
@@ -116,7 +155,7 @@ class Repairer {
   Repairer(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o, bool onePairFirst)
       : c_(c), clip_(clip), backend_(backend), o_(o), onePairFirst_(onePairFirst), start_(clip.startTime()), end_(clip.endTime()),
         paper_(c, backend, plannerOptions(o, 0)), fine_(c, backend, plannerOptions(o, o.coneRings)),
-        originalPeak_(motionFigures(c.skeleton, clip, o.fps, o.substeps).peakAccel) {}
+        originalPeak_(motionFigures(c.skeleton, clip, o.fps, o.substeps).peakAccel), loop_(loopLength(clip)) {}
 
   void run(RepairResult& r);
 
@@ -131,9 +170,48 @@ class Repairer {
     p.coneRings = coneRings;
     return p;
   }
-  double onFrame(double t, bool up) const {
+  double onFrame(double t, bool up, bool clamped = true) const {
     const double f = (t - start_) * o_.fps;
-    return std::clamp(start_ + (up ? std::ceil(f - 1e-9) : std::floor(f + 1e-9)) / o_.fps, start_, end_);
+    const double frame = start_ + (up ? std::ceil(f - 1e-9) : std::floor(f + 1e-9)) / o_.fps;
+    return clamped ? std::clamp(frame, start_, end_) : frame;
+  }
+  // w.from and w.to from its plateau and ease: on frames, in the clip, or on a looping clip
+  // reaching past its ends (when the window is shorter than the loop).
+  void setEdges(RepairWindow& w) const {
+    w.loop = loop_ > 0.0 && w.plateauTo - w.plateauFrom + 2.0 * w.ease + 2.0 / o_.fps < loop_ ? loop_ : 0.0;
+    w.from = onFrame(w.plateauFrom - w.ease, false, w.loop == 0.0);
+    w.to = onFrame(w.plateauTo + w.ease, true, w.loop == 0.0);
+  }
+  // Intersection periods of r.after; on a looping clip, a period that reaches its end and one of
+  // the same pair from its start are one, across the seam (its last sample plays sample 0 again):
+  // `last` then counts on past the final sample (timeAt).
+  std::vector<IntersectionPeriod> periodsOf(const RepairResult& r) const {
+    std::vector<IntersectionPeriod> periods = intersectionPeriods(r.after);
+    if (loop_ == 0.0) return periods;
+    const int final = static_cast<int>(r.times.size()) - 1;
+    for (IntersectionPeriod& p : periods) {
+      if (p.last != final) continue;
+      for (IntersectionPeriod& q : periods)
+        if (&q != &p && q.pair == p.pair && q.first == 0 && q.last < p.first) {
+          p.last = final + q.last;
+          q.first = -1;
+        }
+    }
+    std::erase_if(periods, [](const IntersectionPeriod& p) { return p.first < 0; });
+    return periods;
+  }
+  // The time of sample `u` of periodsOf: past the final sample, one loop on.
+  double timeAt(const RepairResult& r, int u) const {
+    const int final = static_cast<int>(r.times.size()) - 1;
+    return u <= final ? r.times[static_cast<size_t>(u)] : r.times[static_cast<size_t>(u - final)] + loop_;
+  }
+  // The indices of the samples (r.times) inside w, in order.
+  std::vector<size_t> samplesIn(const RepairWindow& w, std::span<const double> times) const {
+    std::vector<size_t> out;
+    for (const auto& [from, to] : spans(w, start_, end_))
+      for (auto at = std::lower_bound(times.begin(), times.end(), from - 1e-9); at != times.end() && *at <= to + 1e-9; ++at)
+        out.push_back(static_cast<size_t>(at - times.begin()));
+    return out;
   }
   std::vector<int> tryFrames(const IntersectionPeriod& period, int lastSample) const;
   bool repairPeriod(const IntersectionPeriod& period, RepairResult& r, Correction& correction);
@@ -159,6 +237,7 @@ class Repairer {
   const double start_, end_;
   FrameCorrector paper_, fine_;
   const double originalPeak_;
+  const double loop_;  // the clip's length when it loops (loopLength), else 0
   LayerTurns turns_;  // per kept layer (r.windows), its turns at the strength kept
 };
 
@@ -170,13 +249,14 @@ class Repairer {
 std::vector<int> Repairer::tryFrames(const IntersectionPeriod& period, int lastSample) const {
   const int k = o_.substeps;
   auto frameNear = [&](int sample) { return std::min(lastSample, (sample + k / 2) / k * k); };
+  auto real = [&](int sample) { return sample <= lastSample ? sample : sample - lastSample; };  // across a loop's seam
   const int first = period.first, last = period.last;
   std::vector<int> tries;
   auto add = [&](int sample) {
     if (std::find(tries.begin(), tries.end(), sample) == tries.end()) tries.push_back(sample);
   };
-  for (int sample : {(first + last) / 2, first + (last - first) / 4, last - (last - first) / 4, first, last}) add(frameNear(sample));
-  for (int sample : {(first + last) / 2, first, last}) add(sample);
+  for (int sample : {(first + last) / 2, first + (last - first) / 4, last - (last - first) / 4, first, last}) add(frameNear(real(sample)));
+  for (int sample : {(first + last) / 2, first, last}) add(real(sample));
   return tries;
 }
 
@@ -185,11 +265,11 @@ std::vector<int> Repairer::tryFrames(const IntersectionPeriod& period, int lastS
 bool Repairer::repairPeriod(const IntersectionPeriod& period, RepairResult& r, Correction& correction) {
   RepairWindow w;
   w.pair = period.pair;
-  w.periodFrom = r.times[static_cast<size_t>(period.first)];
-  w.periodTo = r.times[static_cast<size_t>(period.last)];
+  w.periodFrom = timeAt(r, period.first);
+  w.periodTo = timeAt(r, period.last);
   // Full strength from the frame at or before the period to the frame at or after it.
   w.plateauFrom = onFrame(w.periodFrom, false);
-  w.plateauTo = onFrame(w.periodTo, true);
+  w.plateauTo = onFrame(w.periodTo, true, loop_ == 0.0);
   struct Search {
     FrameCorrector* corrector;
     bool tolerant;  // the other pairs colliding around the frame may stay (FrameCorrector::correct)
@@ -239,7 +319,7 @@ bool Repairer::layered(const Clip& clip, const RepairWindow& w, const std::vecto
 Clip Repairer::withLayer(const Clip& clip, const RepairWindow& w, const std::vector<std::pair<int, Quat>>& deltas, double strength) const {
   Clip out = clip;
   for (const auto& [node, delta] : deltas)
-    applyLayer(rotationTrack(out, c_.skeleton, node, start_, end_), glm::slerp(Quat(1, 0, 0, 0), delta, strength), w, start_, o_.fps);
+    applyLayer(rotationTrack(out, c_.skeleton, node, start_, end_), glm::slerp(Quat(1, 0, 0, 0), delta, strength), w, start_, end_, o_.fps);
   return out;
 }
 
@@ -287,20 +367,22 @@ bool Repairer::layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& de
   double ease = std::min(o_.maxEase, std::max(o_.minEase, byPeak));
   for (;; ease = std::min(o_.maxEase, 2.0 * ease)) {
     w.ease = ease;
-    w.from = onFrame(w.plateauFrom - ease, false);
-    w.to = onFrame(w.plateauTo + ease, true);
-    const auto from = std::lower_bound(r.times.begin(), r.times.end(), w.from - 1e-9);
-    const auto to = std::upper_bound(from, r.times.end(), w.to + 1e-9);
-    const size_t offset = static_cast<size_t>(from - r.times.begin());
-    const long long was = collisionCount(std::span<const std::vector<LimbPair>>(r.after.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from)));
+    setEdges(w);
+    const std::vector<size_t> inside = samplesIn(w, r.times);
+    std::vector<double> samples;
+    std::vector<std::vector<LimbPair>> before;
+    long long was = 0;
+    for (size_t i : inside) {
+      samples.push_back(r.times[i]);
+      before.push_back(r.before[i]);
+      was += static_cast<long long>(r.after[i].size());
+    }
     // An ease too short even for the gentlest strength tried: the next, before any detection.
     if (ease < o_.maxEase && peakAfter(withLayer(r.clip, w, deltas, 0.25)) > 1.5 * originalPeak_) continue;
     // Full strength, then a binary search over 1/2, then 1/4 or 3/4.
     Clip best;
     SampleDetection again;
     double strength = 1.0;
-    const std::span<const double> samples(from, to);
-    const std::span<const std::vector<LimbPair>> before(r.before.begin() + static_cast<std::ptrdiff_t>(offset), samples.size());
     auto build = [&](double s, long long limit, Clip& out, SampleDetection& d) { return layered(r.clip, w, deltas, s, samples, before, limit, out, d); };
     if (!build(1.0, was - 1, best, again)) {
       r.fault = again.fault;
@@ -318,7 +400,7 @@ bool Repairer::layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& de
       }
       s += asGood ? -step : step;  // tried 1/2, then 1/4 or 3/4
     }
-    if (!withinTurn(c_, clip_, best, w.joints, w.from, w.to, o_)) {
+    if (!withinTurn(c_, clip_, best, w.joints, w, o_)) {
       reason = "with the layers before it, the layer turns a joint more than the largest turn allowed";
       return false;
     }
@@ -331,7 +413,7 @@ bool Repairer::layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& de
       return false;
     }
     w.maxAngleDeg = strength * degrees(turn);
-    for (size_t j = 0; j < again.perSample.size(); ++j) r.after[offset + j] = std::move(again.perSample[j]);
+    for (size_t j = 0; j < inside.size(); ++j) r.after[inside[j]] = std::move(again.perSample[j]);
     r.clip = std::move(best);
     r.windows.push_back(w);
     turns_.emplace_back();
@@ -344,7 +426,7 @@ void Repairer::run(RepairResult& r) {
   std::vector<std::pair<LimbPair, int>> givenUp;  // (pair, first sample) of periods no layer was kept for
   for (int round = 0; round < o_.maxCorrections && r.fault.empty(); ++round) {
     // The longest period not given up (ties: the earliest), as the planner chooses (section 4.1).
-    const auto periods = intersectionPeriods(r.after);
+    const auto periods = periodsOf(r);
     const IntersectionPeriod* longest = nullptr;
     for (const auto& p : periods) {
       if (std::find(givenUp.begin(), givenUp.end(), std::pair{p.pair, p.first}) != givenUp.end()) continue;
@@ -354,8 +436,8 @@ void Repairer::run(RepairResult& r) {
     Correction correction;
     if (repairPeriod(*longest, r, correction) || !r.fault.empty()) continue;
     correction.pair = longest->pair;
-    correction.periodFrom = r.times[static_cast<size_t>(longest->first)];
-    correction.periodTo = r.times[static_cast<size_t>(longest->last)];
+    correction.periodFrom = timeAt(r, longest->first);
+    correction.periodTo = timeAt(r, longest->last);
     r.failed.push_back(correction);
     givenUp.push_back({longest->pair, longest->first});
   }
@@ -367,7 +449,7 @@ void Repairer::run(RepairResult& r) {
 Clip Repairer::rebuilt(const std::vector<RepairWindow>& windows, const LayerTurns& turns) const {
   Clip out = clip_;
   for (size_t i = 0; i < windows.size(); ++i)
-    for (const auto& [node, delta] : turns[i]) applyLayer(rotationTrack(out, c_.skeleton, node, start_, end_), delta, windows[i], start_, o_.fps);
+    for (const auto& [node, delta] : turns[i]) applyLayer(rotationTrack(out, c_.skeleton, node, start_, end_), delta, windows[i], start_, end_, o_.fps);
   return out;
 }
 
@@ -377,25 +459,33 @@ Clip Repairer::rebuilt(const std::vector<RepairWindow>& windows, const LayerTurn
 // peak acceleration stays within max(now, 1.5× original).
 bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak, const RepairWindow* narrower) {
   const RepairWindow& w = r.windows[layer];  // the window as it is: a narrower one lies inside it
-  const auto from = std::lower_bound(r.times.begin(), r.times.end(), w.from - 1e-9);
-  const auto to = std::upper_bound(from, r.times.end(), w.to + 1e-9);
-  const size_t offset = static_cast<size_t>(from - r.times.begin());
-  const long long now = collisionCount(std::span<const std::vector<LimbPair>>(r.after.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from)));
+  const std::vector<size_t> inside = samplesIn(w, r.times);
+  std::vector<double> samples;
+  std::vector<std::vector<LimbPair>> before;
+  long long now = 0;
+  for (size_t i : inside) {
+    samples.push_back(r.times[i]);
+    before.push_back(r.before[i]);
+    now += static_cast<long long>(r.after[i].size());
+  }
   std::vector<RepairWindow> windows = r.windows;
   if (narrower) windows[layer] = *narrower;
   Clip clip = rebuilt(windows, turns);
   SampleDetection d;
-  const std::span<const std::vector<LimbPair>> before(r.before.begin() + static_cast<std::ptrdiff_t>(offset), static_cast<size_t>(to - from));
-  if (!detectWindow(clip, std::span<const double>(from, to), before, now, d)) return false;
+  if (!detectWindow(clip, samples, before, now, d)) return false;
   std::vector<int> joints;
   for (size_t j = 0; j < r.windows.size(); ++j) {
-    if (r.windows[j].from > w.to || r.windows[j].to < w.from) continue;
+    const auto theirs = spans(r.windows[j], start_, end_), mine = spans(w, start_, end_);
+    const bool overlap = std::any_of(theirs.begin(), theirs.end(), [&](const auto& a) {
+      return std::any_of(mine.begin(), mine.end(), [&](const auto& b) { return a.first <= b.second && b.first <= a.second; });
+    });
+    if (!overlap) continue;
     for (const auto& turn : turns[j]) joints.push_back(turn.first);
   }
-  if (!withinTurn(c_, clip_, clip, joints, w.from, w.to, o_)) return false;
+  if (!withinTurn(c_, clip_, clip, joints, w, o_)) return false;
   const double after = peakAfter(clip);
   if (after > std::max(peak, 1.5 * originalPeak_)) return false;
-  for (size_t j = 0; j < d.perSample.size(); ++j) r.after[offset + j] = std::move(d.perSample[j]);
+  for (size_t j = 0; j < inside.size(); ++j) r.after[inside[j]] = std::move(d.perSample[j]);
   r.clip = std::move(clip);
   r.windows = std::move(windows);
   turns_ = std::move(turns);
@@ -475,9 +565,10 @@ bool Repairer::simplifyLayer(RepairResult& r, size_t i, double perDegreeSecond, 
       double& end = left ? w.plateauFrom : w.plateauTo;
       const double moved = end + (left ? 1.0 : -1.0) / o_.fps;
       if (w.plateauTo - w.plateauFrom < 0.5 / o_.fps || !worth(w.maxAngleDeg / o_.fps / std::max(w.to - w.from, 1e-9))) break;
-      end = onFrame(moved, !left);
-      w.from = onFrame(w.plateauFrom - w.ease, false);
-      w.to = onFrame(w.plateauTo + w.ease, true);
+      const double was = end;
+      end = onFrame(moved, !left, loop_ == 0.0);  // a plateau across a loop's seam reaches past the end
+      if (end == was) break;
+      setEdges(w);
       if (!tryTurns(r, i, turns_, peak, &w)) break;
       changed = true;
     }

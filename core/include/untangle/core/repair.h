@@ -65,7 +65,11 @@ struct RepairWindow {
   double periodFrom = 0.0, periodTo = 0.0;
   double plateauFrom = 0.0, plateauTo = 0.0;  ///< full strength: the frames at or around the period
   double ease = 0.0;               ///< seconds of easing on each side of the plateau
-  double from = 0.0, to = 0.0;     ///< the eased window on frames (clamped to the clip's key range)
+  /// The eased window on frames: clamped to the clip's key range, but for a looping clip (every
+  /// rotation the same at its first and last key), where it may reach past an end and continues
+  /// at the other (`loop`), so that the loop stays seamless.
+  double from = 0.0, to = 0.0;
+  double loop = 0.0;               ///< the clip's length when it loops, else 0
   double frameTime = 0.0;          ///< where the free pose was found
   std::vector<int> joints;         ///< nodes whose rotation the layer changes
   double maxAngleDeg = 0.0;        ///< the largest |Δ| of the layer
