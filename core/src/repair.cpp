@@ -459,18 +459,25 @@ Clip Repairer::rebuilt(const std::vector<RepairWindow>& windows, const LayerTurn
 // peak acceleration stays within max(now, 1.5× original).
 bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak, const RepairWindow* narrower) {
   const RepairWindow& w = r.windows[layer];  // the window as it is: a narrower one lies inside it
-  const std::vector<size_t> inside = samplesIn(w, r.times);
+  std::vector<RepairWindow> windows = r.windows;
+  if (narrower) windows[layer] = *narrower;
+  Clip clip = rebuilt(windows, turns);
+  // Only the samples whose pose the change moved are detected again (a plateau narrowed by a frame
+  // moves the few around its end).
+  std::vector<size_t> inside;
   std::vector<double> samples;
   std::vector<std::vector<LimbPair>> before;
   long long now = 0;
-  for (size_t i : inside) {
+  Pose was, is;
+  for (size_t i : samplesIn(w, r.times)) {
+    samplePose(r.clip, c_.skeleton, r.times[i], was);
+    samplePose(clip, c_.skeleton, r.times[i], is);
+    if (was.rotations == is.rotations) continue;
+    inside.push_back(i);
     samples.push_back(r.times[i]);
     before.push_back(r.before[i]);
     now += static_cast<long long>(r.after[i].size());
   }
-  std::vector<RepairWindow> windows = r.windows;
-  if (narrower) windows[layer] = *narrower;
-  Clip clip = rebuilt(windows, turns);
   SampleDetection d;
   if (!detectWindow(clip, samples, before, now, d)) return false;
   std::vector<int> joints;

@@ -22,7 +22,11 @@
 //      (else the next frame or search of step 2 is tried); repeat on what still collides
 //      (layers compose), up to maxCorrections;
 //   5. beyond the paper, as the planner's simplification: largest first, each layer is dropped, or
-//      each of its joints dropped or scaled down, where the clip stays as free without it.
+//      each of its joints dropped or scaled down, and its plateau narrowed a frame at a time, where
+//      the clip stays as free.
+// A clip that loops (every rotation the same at its first and last key: a walk cycle) is repaired
+// as a cycle, so that it still loops: a period across the seam is one period, and a window that
+// reaches past one end continues at the other (RepairWindow::loop).
 #pragma once
 
 #include <string>
