@@ -111,8 +111,8 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
 
 TEST(Repair, CesiumManWalk) { UNTANGLE_REQUIRE_SHARED(); repairModel("CesiumMan/CesiumMan.glb", {0}); }
 TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {0, 3, 5, 6, 7, 8, 9, 10, 11}); }
-// Walk: free, mean deviation 1.1°. Run: 617 -> 29 (measured; the low-poly hind legs deep in the
-// belly when gathered: no free pose within 20° at a few frames), mean deviation 2.0°.
+// Walk: free, mean deviation 1.1°. Run: 617 -> 30 (measured; the low-poly hind legs deep in the
+// belly when gathered: no free pose within 20° at a few frames), mean deviation 1.9°.
 TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0, 1}, {}, {{2, 40}}); }
 
 // Step 5 (the simplification): on the clips with the most layers, it keeps the clip free, leaves
@@ -246,6 +246,33 @@ TEST(Repair, SmoothClipsKeepTheirPeakAcceleration) {
       for (const RepairWindow& w : r.windows) EXPECT_DOUBLE_EQ(w.ease, options.maxEase);
     }
     expectKeysOutsideWindowsKept(clip, r);
+  }
+}
+
+// A loop stays a loop at frame rates whose eases are long against the cycle (at 8 fps a window of
+// the Fox's 0.71 s walk would reach around to itself; before, its ends then parted by 21°).
+TEST(Repair, ALoopStaysALoopAtLowFrameRates) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "models/Fox/Fox.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  const Character& c = asset->character;
+  const Clip& walk = asset->animations[1];
+  ASSERT_EQ(walk.name, "Walk");
+  ASSERT_LE(seam(c, walk), 1e-5) << "the Fox's walk is a loop";
+  const LearnedPolicy policy = learnPolicy(CollisionSetup::create(c, {}), asset->animations);
+  CollisionOptions options;
+  for (const PolicyPair& p : policy.disabled)
+    if (p.reason == PolicyReason::Always || p.reason == PolicyReason::AlwaysInClips) options.ignore.push_back(p.pair);
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, options));
+  for (const double fps : {7.0, 8.0, 9.0}) {
+    SCOPED_TRACE(fps);
+    RepairOptions o;
+    o.fps = fps;
+    const RepairResult r = repair(c, walk, *mesh, o);
+    ASSERT_EQ(r.fault, "");
+    EXPECT_LT(collisionCount(r.after), collisionCount(r.before));
+    expectLoopKept(c, walk, r.clip);
+    expectKeysOutsideWindowsKept(walk, r);
   }
 }
 

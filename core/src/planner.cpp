@@ -403,14 +403,15 @@ bool Planner::aroundIsFree(const std::vector<int>& member) {
     lo = static_cast<int>(std::lower_bound(times_.begin(), times_.end(), before) - times_.begin());
     hi = static_cast<int>(std::upper_bound(times_.begin(), times_.end(), after) - times_.begin()) - 1;
   }
-  const Clip keep = clip_;
-  Correction scratch;
+  std::optional<Clip> keep;  // the clip before the trial sub-keyframe
   std::vector<std::pair<int, Quat>> turns;  // asLayer_: per joint changed, corrected · sampled⁻¹
   if (asLayer_) {
     for (size_t node = 0; node < pose_.rotations.size(); ++node)
       if (angleBetween(pose_.rotations[node], framePose_.rotations[node]) >= 1e-9)
         turns.push_back({static_cast<int>(node), glm::normalize(pose_.rotations[node] * glm::conjugate(framePose_.rotations[node]))});
   } else {
+    keep = clip_;
+    Correction scratch;
     addSubkey(frameTime_, scratch);
   }
   Pose p;
@@ -425,7 +426,7 @@ bool Planner::aroundIsFree(const std::vector<int>& member) {
       backend_.setPose(world_, p);
       for (size_t m = 0; m < member.size() && free; ++m) free = !collides(member[m]);
     }
-  clip_ = keep;
+  if (keep) clip_ = std::move(*keep);
   apply();
   return free;
 }

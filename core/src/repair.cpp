@@ -26,11 +26,15 @@ double layerWeight(double t, const RepairWindow& w) {
 }
 
 // The parts of the clip's key range [start, end] the window covers: [from, to] itself, and on a
-// looping clip what reaches past an end, at the other.
+// looping clip shifted by a loop either way (a window reaching past an end continues at the other;
+// it is shorter than the loop, so two parts at most), in order.
 std::vector<std::pair<double, double>> spans(const RepairWindow& w, double start, double end) {
-  std::vector<std::pair<double, double>> out = {{std::max(w.from, start), std::min(w.to, end)}};
-  if (w.loop > 0.0 && w.from < start - 1e-9) out.insert(out.begin(), {w.from + w.loop, end});
-  if (w.loop > 0.0 && w.to > end + 1e-9) out.insert(out.begin(), {start, w.to - w.loop});
+  std::vector<std::pair<double, double>> out;
+  for (const double shift : {w.loop, 0.0, -w.loop}) {
+    if (shift != 0.0 && w.loop == 0.0) continue;
+    const double from = std::max(w.from - shift, start), to = std::min(w.to - shift, end);
+    if (from <= to + 1e-9) out.push_back({from, to});
+  }
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -170,17 +174,32 @@ class Repairer {
     p.coneRings = coneRings;
     return p;
   }
-  double onFrame(double t, bool up, bool clamped = true) const {
-    const double f = (t - start_) * o_.fps;
-    const double frame = start_ + (up ? std::ceil(f - 1e-9) : std::floor(f + 1e-9)) / o_.fps;
-    return clamped ? std::clamp(frame, start_, end_) : frame;
+  // The frame at or before (up: after) t, in the clip's key range; on a looping clip a time past
+  // an end is one on the frames of the other end, a loop away (the loop need not be whole frames).
+  double onFrame(double t, bool up) const {
+    auto frame = [&](double x) {
+      const double f = (x - start_) * o_.fps;
+      return std::clamp(start_ + (up ? std::ceil(f - 1e-9) : std::floor(f + 1e-9)) / o_.fps, start_, end_);
+    };
+    if (loop_ > 0.0 && t > end_ + 1e-9) return frame(t - loop_) + loop_;
+    if (loop_ > 0.0 && t < start_ - 1e-9) return frame(t + loop_) - loop_;
+    return frame(t);
   }
-  // w.from and w.to from its plateau and ease: on frames, in the clip, or on a looping clip
-  // reaching past its ends (when the window is shorter than the loop).
+  // w.from and w.to from its plateau and ease, on frames. On a looping clip the window stays
+  // shorter than the loop (the ease shortened to fit), so that it never meets itself; a plateau
+  // that leaves no room covers the whole clip.
   void setEdges(RepairWindow& w) const {
-    w.loop = loop_ > 0.0 && w.plateauTo - w.plateauFrom + 2.0 * w.ease + 2.0 / o_.fps < loop_ ? loop_ : 0.0;
-    w.from = onFrame(w.plateauFrom - w.ease, false, w.loop == 0.0);
-    w.to = onFrame(w.plateauTo + w.ease, true, w.loop == 0.0);
+    w.loop = loop_;
+    if (loop_ > 0.0) {
+      const double room = 0.5 * (loop_ - (w.plateauTo - w.plateauFrom) - 2.0 / o_.fps);
+      if (room < 1.0 / o_.fps) {
+        w.plateauFrom = start_, w.plateauTo = end_, w.loop = 0.0;
+      } else {
+        w.ease = std::min(w.ease, room);
+      }
+    }
+    w.from = onFrame(w.plateauFrom - w.ease, false);
+    w.to = onFrame(w.plateauTo + w.ease, true);
   }
   // Intersection periods of r.after; on a looping clip, a period that reaches its end and one of
   // the same pair from its start are one, across the seam (its last sample plays sample 0 again):
@@ -269,7 +288,7 @@ bool Repairer::repairPeriod(const IntersectionPeriod& period, RepairResult& r, C
   w.periodTo = timeAt(r, period.last);
   // Full strength from the frame at or before the period to the frame at or after it.
   w.plateauFrom = onFrame(w.periodFrom, false);
-  w.plateauTo = onFrame(w.periodTo, true, loop_ == 0.0);
+  w.plateauTo = onFrame(w.periodTo, true);
   struct Search {
     FrameCorrector* corrector;
     bool tolerant;  // the other pairs colliding around the frame may stay (FrameCorrector::correct)
@@ -458,18 +477,24 @@ Clip Repairer::rebuilt(const std::vector<RepairWindow>& windows, const LayerTurn
 // collides no more than now, no joint of a layer over the window ends beyond maxFreeTurn, and the
 // peak acceleration stays within max(now, 1.5× original).
 bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double& peak, const RepairWindow* narrower) {
-  const RepairWindow& w = r.windows[layer];  // the window as it is: a narrower one lies inside it
+  const RepairWindow& w = r.windows[layer];  // the window as it is (a narrower one should lie inside it: both are checked)
   std::vector<RepairWindow> windows = r.windows;
   if (narrower) windows[layer] = *narrower;
   Clip clip = rebuilt(windows, turns);
   // Only the samples whose pose the change moved are detected again (a plateau narrowed by a frame
   // moves the few around its end).
-  std::vector<size_t> inside;
+  std::vector<size_t> inside, changed = samplesIn(w, r.times);
+  if (narrower) {
+    const std::vector<size_t> also = samplesIn(*narrower, r.times);
+    changed.insert(changed.end(), also.begin(), also.end());
+    std::sort(changed.begin(), changed.end());
+    changed.erase(std::unique(changed.begin(), changed.end()), changed.end());
+  }
   std::vector<double> samples;
   std::vector<std::vector<LimbPair>> before;
   long long now = 0;
   Pose was, is;
-  for (size_t i : samplesIn(w, r.times)) {
+  for (size_t i : changed) {
     samplePose(r.clip, c_.skeleton, r.times[i], was);
     samplePose(clip, c_.skeleton, r.times[i], is);
     if (was.rotations == is.rotations) continue;
@@ -489,7 +514,7 @@ bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double&
     if (!overlap) continue;
     for (const auto& turn : turns[j]) joints.push_back(turn.first);
   }
-  if (!withinTurn(c_, clip_, clip, joints, w, o_)) return false;
+  if (!withinTurn(c_, clip_, clip, joints, w, o_) || (narrower && !withinTurn(c_, clip_, clip, joints, *narrower, o_))) return false;
   const double after = peakAfter(clip);
   if (after > std::max(peak, 1.5 * originalPeak_)) return false;
   for (size_t j = 0; j < inside.size(); ++j) r.after[inside[j]] = std::move(d.perSample[j]);
@@ -572,11 +597,9 @@ bool Repairer::simplifyLayer(RepairResult& r, size_t i, double perDegreeSecond, 
       double& end = left ? w.plateauFrom : w.plateauTo;
       const double moved = end + (left ? 1.0 : -1.0) / o_.fps;
       if (w.plateauTo - w.plateauFrom < 0.5 / o_.fps || !worth(w.maxAngleDeg / o_.fps / std::max(w.to - w.from, 1e-9))) break;
-      const double was = end;
-      end = onFrame(moved, !left, loop_ == 0.0);  // a plateau across a loop's seam reaches past the end
-      if (end == was) break;
-      setEdges(w);
-      if (!tryTurns(r, i, turns_, peak, &w)) break;
+      end = onFrame(moved, !left);  // a plateau across a loop's seam reaches past the end
+      setEdges(w);  // (a plateau that leaves a loop no room for its ease stays the whole clip)
+      if ((w.plateauFrom == r.windows[i].plateauFrom && w.plateauTo == r.windows[i].plateauTo) || !tryTurns(r, i, turns_, peak, &w)) break;
       changed = true;
     }
   return changed;

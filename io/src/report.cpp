@@ -126,7 +126,8 @@ std::string repairReport(const Character& c, const Clip& original, const RepairR
     json joints = json::array();
     for (int j : w.joints) joints.push_back(c.skeleton.node(j).name);
     windows.push_back({{"limbs", pairJson(names, w.pair)}, {"period", {w.periodFrom, w.periodTo}}, {"window", {w.from, w.to}},
-                       {"corrected_at", w.frameTime}, {"joints", joints}, {"max_turn_deg", w.maxAngleDeg}});
+                       {"corrected_at", w.frameTime}, {"joints", joints}, {"max_turn_deg", w.maxAngleDeg},
+                       {"loop", w.loop > 0.0 ? json(w.loop) : json()}});
   }
   json failed = json::array();
   for (const Correction& k : r.failed) failed.push_back(correctionJson(c, k));
