@@ -3,6 +3,7 @@
 // without triangles as degrees of freedom on a real character (RobotExpressive's head hangs from
 // its body through Hips, Abdomen, Torso and Neck, none with triangles; only the Neck carries the
 // head alone, the others the arms too).
+#include "learned_policy.h"
 #include "support.h"
 #include "untangle/collision/backends.h"
 #include "untangle/collision/policy.h"
@@ -31,10 +32,7 @@ TEST(Planner, AJointWithoutTrianglesIsADegreeOfFreedomOfTheLimbBelow) {
   Character c = asset->character;
   const Clip& dance = asset->animations[0];
   ASSERT_EQ(dance.name, "Dance");
-  const LearnedPolicy policy = learnPolicy(CollisionSetup::create(c, {}), asset->animations);
-  CollisionOptions options;
-  for (const PolicyPair& p : policy.disabled)
-    if (p.reason == PolicyReason::Always || p.reason == PolicyReason::AlwaysInClips) options.ignore.push_back(p.pair);
+  const CollisionOptions options = test::learnedPolicyOptions(c, asset->animations);
   const std::vector<std::string> limbs = c.limbNames();
   for (size_t node = 0; node < limbs.size(); ++node)
     if (!limbs[node].empty()) c.limits[node] = JointLimits::fixed();
@@ -71,10 +69,7 @@ TEST(Planner, ATolerantCorrectionFreesThePairAndAddsNoOtherContact) {
   const Character& c = asset->character;
   const Clip& run = asset->animations[2];
   ASSERT_EQ(run.name, "Run");
-  const LearnedPolicy policy = learnPolicy(CollisionSetup::create(c, {}), asset->animations);
-  CollisionOptions options;
-  for (const PolicyPair& p : policy.disabled)
-    if (p.reason == PolicyReason::Always || p.reason == PolicyReason::AlwaysInClips) options.ignore.push_back(p.pair);
+  const CollisionOptions options = test::learnedPolicyOptions(c, asset->animations);
   auto mesh = makeMeshBackend(CollisionSetup::create(c, options));
   const std::vector<double> frames = sampleTimes(run.startTime(), run.endTime(), 30.0, 1);
   const auto detected = detectSamples(c, &run, frames, *mesh).perSample;

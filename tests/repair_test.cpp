@@ -4,6 +4,7 @@
 // outside the windows stay bit for bit, and the result is deterministic.
 #include <map>
 
+#include "learned_policy.h"
 #include "support.h"
 #include "untangle/collision/backends.h"
 #include "untangle/collision/policy.h"
@@ -15,6 +16,15 @@
 namespace untangle {
 namespace {
 
+// Whether t lies in one of r's windows (on a looping clip a window may reach past an end and
+// continue at the other).
+bool inAnyWindow(const RepairResult& r, double t) {
+  auto inside = [&](const RepairWindow& w, double at) { return at > w.from - 1e-6 && at < w.to + 1e-6; };
+  return std::any_of(r.windows.begin(), r.windows.end(), [&](const RepairWindow& w) {
+    return inside(w, t) || (w.loop > 0.0 && (inside(w, t + w.loop) || inside(w, t - w.loop)));
+  });
+}
+
 // Keys of `after` outside every window are those of `before`, bit for bit, and none was added there.
 void expectKeysOutsideWindowsKept(const Clip& before, const RepairResult& r) {
   for (const Track& after : r.clip.tracks) {
@@ -23,12 +33,7 @@ void expectKeysOutsideWindowsKept(const Clip& before, const RepairResult& r) {
     const Track& original = before.tracks[static_cast<size_t>(index)];
     for (size_t k = 0; k < after.times.size(); ++k) {
       const double t = after.times[k];
-      // On a looping clip a window may reach past an end and continue at the other.
-      auto inside = [&](const RepairWindow& w, double at) { return at > w.from - 1e-6 && at < w.to + 1e-6; };
-      if (std::any_of(r.windows.begin(), r.windows.end(), [&](const RepairWindow& w) {
-            return inside(w, t) || (w.loop > 0.0 && (inside(w, t + w.loop) || inside(w, t - w.loop)));
-          }))
-        continue;
+      if (inAnyWindow(r, t)) continue;
       const auto at = std::find(original.times.begin(), original.times.end(), t);
       ASSERT_NE(at, original.times.end()) << "a key added outside the windows at t=" << t;
       const size_t j = static_cast<size_t>(at - original.times.begin());
@@ -64,10 +69,7 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
   auto asset = io::load(test::sharedDir() / "models" / file);
   ASSERT_TRUE(asset.ok()) << asset.error().message;
   const Character& c = asset->character;
-  const LearnedPolicy policy = learnPolicy(CollisionSetup::create(c, {}), asset->animations);
-  CollisionOptions options;
-  for (const PolicyPair& p : policy.disabled)
-    if (p.reason == PolicyReason::Always || p.reason == PolicyReason::AlwaysInClips) options.ignore.push_back(p.pair);
+  const CollisionOptions options = test::learnedPolicyOptions(c, asset->animations);
   const auto setup = CollisionSetup::create(c, options);
   auto mesh = makeMeshBackend(setup), reference = makeReferenceBackend(setup);
   for (size_t k = 0; k < asset->animations.size(); ++k) {
@@ -126,10 +128,7 @@ TEST(Repair, TheSimplificationChangesLessAndStaysFree) {
     auto asset = io::load(test::sharedDir() / "models" / file);
     ASSERT_TRUE(asset.ok()) << asset.error().message;
     const Character& c = asset->character;
-    CollisionOptions options;
-    for (const PolicyPair& p : learnPolicy(CollisionSetup::create(c, {}), asset->animations).disabled)
-      if (p.reason == PolicyReason::Always || p.reason == PolicyReason::AlwaysInClips) options.ignore.push_back(p.pair);
-    auto mesh = makeMeshBackend(CollisionSetup::create(c, options));
+    auto mesh = makeMeshBackend(CollisionSetup::create(c, test::learnedPolicyOptions(c, asset->animations)));
     const Clip& clip = *std::find_if(asset->animations.begin(), asset->animations.end(), [&](const Clip& k) { return k.name == animation; });
     RepairOptions plain;
     plain.simplify = false;
@@ -188,10 +187,7 @@ TEST(Repair, ACubicClipPlaysAsBeforeOutsideTheWindows) {
   ASSERT_EQ(punch.name, "Punch");
   for (Track& track : punch.tracks)
     if (track.path == TrackPath::Rotation) makeCatmullRom(track);
-  const LearnedPolicy policy = learnPolicy(CollisionSetup::create(c, {}), asset->animations);
-  CollisionOptions options;
-  for (const PolicyPair& p : policy.disabled)
-    if (p.reason == PolicyReason::Always || p.reason == PolicyReason::AlwaysInClips) options.ignore.push_back(p.pair);
+  const CollisionOptions options = test::learnedPolicyOptions(c, asset->animations);
   auto mesh = makeMeshBackend(CollisionSetup::create(c, options));
   RepairOptions o;
   o.fps = 50;  // windows whose edges fall between the clip's own keys
@@ -200,7 +196,7 @@ TEST(Repair, ACubicClipPlaysAsBeforeOutsideTheWindows) {
   Pose before, after;
   double worst = 0.0;
   for (double t = punch.startTime(); t <= punch.endTime(); t += 0.002) {
-    if (std::any_of(r.windows.begin(), r.windows.end(), [&](const RepairWindow& w) { return t > w.from - 1e-6 && t < w.to + 1e-6; })) continue;
+    if (inAnyWindow(r, t)) continue;
     samplePose(punch, c.skeleton, t, before);
     samplePose(r.clip, c.skeleton, t, after);
     for (size_t n = 0; n < before.rotations.size(); ++n) worst = std::max(worst, degrees(angleBetween(before.rotations[n], after.rotations[n])));
@@ -259,10 +255,7 @@ TEST(Repair, ALoopStaysALoopAtLowFrameRates) {
   const Clip& walk = asset->animations[1];
   ASSERT_EQ(walk.name, "Walk");
   ASSERT_LE(seam(c, walk), 1e-5) << "the Fox's walk is a loop";
-  const LearnedPolicy policy = learnPolicy(CollisionSetup::create(c, {}), asset->animations);
-  CollisionOptions options;
-  for (const PolicyPair& p : policy.disabled)
-    if (p.reason == PolicyReason::Always || p.reason == PolicyReason::AlwaysInClips) options.ignore.push_back(p.pair);
+  const CollisionOptions options = test::learnedPolicyOptions(c, asset->animations);
   auto mesh = makeMeshBackend(CollisionSetup::create(c, options));
   for (const double fps : {7.0, 8.0, 9.0}) {
     SCOPED_TRACE(fps);
