@@ -224,6 +224,23 @@ class Repairer {
     const int final = static_cast<int>(r.times.size()) - 1;
     return u <= final ? r.times[static_cast<size_t>(u)] : r.times[static_cast<size_t>(u - final)] + loop_;
   }
+  // Samples of r by index, with what detection needs of them.
+  struct Selection {
+    std::vector<size_t> indices;
+    std::vector<double> times;
+    std::vector<std::vector<LimbPair>> before;  // as given
+    long long collisions = 0;                   // now (r.after)
+  };
+  static Selection select(const RepairResult& r, std::vector<size_t> indices) {
+    Selection s;
+    for (size_t i : indices) {
+      s.times.push_back(r.times[i]);
+      s.before.push_back(r.before[i]);
+      s.collisions += static_cast<long long>(r.after[i].size());
+    }
+    s.indices = std::move(indices);
+    return s;
+  }
   // The indices of the samples (r.times) inside w, in order.
   std::vector<size_t> samplesIn(const RepairWindow& w, std::span<const double> times) const {
     std::vector<size_t> out;
@@ -387,15 +404,11 @@ bool Repairer::layer(RepairWindow w, const std::vector<std::pair<int, Quat>>& de
   for (;; ease = std::min(o_.maxEase, 2.0 * ease)) {
     w.ease = ease;
     setEdges(w);
-    const std::vector<size_t> inside = samplesIn(w, r.times);
-    std::vector<double> samples;
-    std::vector<std::vector<LimbPair>> before;
-    long long was = 0;
-    for (size_t i : inside) {
-      samples.push_back(r.times[i]);
-      before.push_back(r.before[i]);
-      was += static_cast<long long>(r.after[i].size());
-    }
+    const Selection window = select(r, samplesIn(w, r.times));
+    const std::vector<size_t>& inside = window.indices;
+    const std::vector<double>& samples = window.times;
+    const auto& before = window.before;
+    const long long was = window.collisions;
     // An ease too short even for the gentlest strength tried: the next, before any detection.
     if (ease < o_.maxEase && peakAfter(withLayer(r.clip, w, deltas, 0.25)) > 1.5 * originalPeak_) continue;
     // Full strength, then a binary search over 1/2, then 1/4 or 3/4.
@@ -483,28 +496,22 @@ bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double&
   Clip clip = rebuilt(windows, turns);
   // Only the samples whose pose the change moved are detected again (a plateau narrowed by a frame
   // moves the few around its end).
-  std::vector<size_t> inside, changed = samplesIn(w, r.times);
+  std::vector<size_t> around = samplesIn(w, r.times), moved;
   if (narrower) {
     const std::vector<size_t> also = samplesIn(*narrower, r.times);
-    changed.insert(changed.end(), also.begin(), also.end());
-    std::sort(changed.begin(), changed.end());
-    changed.erase(std::unique(changed.begin(), changed.end()), changed.end());
+    around.insert(around.end(), also.begin(), also.end());
+    std::sort(around.begin(), around.end());
+    around.erase(std::unique(around.begin(), around.end()), around.end());
   }
-  std::vector<double> samples;
-  std::vector<std::vector<LimbPair>> before;
-  long long now = 0;
   Pose was, is;
-  for (size_t i : changed) {
+  for (size_t i : around) {
     samplePose(r.clip, c_.skeleton, r.times[i], was);
     samplePose(clip, c_.skeleton, r.times[i], is);
-    if (was.rotations == is.rotations) continue;
-    inside.push_back(i);
-    samples.push_back(r.times[i]);
-    before.push_back(r.before[i]);
-    now += static_cast<long long>(r.after[i].size());
+    if (was.rotations != is.rotations) moved.push_back(i);
   }
+  const Selection changed = select(r, moved);
   SampleDetection d;
-  if (!detectWindow(clip, samples, before, now, d)) return false;
+  if (!detectWindow(clip, changed.times, changed.before, changed.collisions, d)) return false;
   std::vector<int> joints;
   for (size_t j = 0; j < r.windows.size(); ++j) {
     const auto theirs = spans(r.windows[j], start_, end_), mine = spans(w, start_, end_);
@@ -517,7 +524,7 @@ bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double&
   if (!withinTurn(c_, clip_, clip, joints, w, o_) || (narrower && !withinTurn(c_, clip_, clip, joints, *narrower, o_))) return false;
   const double after = peakAfter(clip);
   if (after > std::max(peak, 1.5 * originalPeak_)) return false;
-  for (size_t j = 0; j < inside.size(); ++j) r.after[inside[j]] = std::move(d.perSample[j]);
+  for (size_t j = 0; j < moved.size(); ++j) r.after[moved[j]] = std::move(d.perSample[j]);
   r.clip = std::move(clip);
   r.windows = std::move(windows);
   turns_ = std::move(turns);
