@@ -406,9 +406,7 @@ bool Planner::aroundIsFree(const std::vector<int>& member) {
   std::optional<Clip> keep;  // the clip before the trial sub-keyframe
   std::vector<std::pair<int, Quat>> turns;  // asLayer_: per joint changed, corrected · sampled⁻¹
   if (asLayer_) {
-    for (size_t node = 0; node < pose_.rotations.size(); ++node)
-      if (angleBetween(pose_.rotations[node], framePose_.rotations[node]) >= 1e-9)
-        turns.push_back({static_cast<int>(node), glm::normalize(pose_.rotations[node] * glm::conjugate(framePose_.rotations[node]))});
+    turns = turnsBetween(framePose_, pose_);
   } else {
     keep = clip_;
     Correction scratch;

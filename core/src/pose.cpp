@@ -56,4 +56,15 @@ void updateWorldFrom(const Skeleton& skeleton, const Pose& pose, int node, std::
   }
 }
 
+std::vector<std::pair<int, Quat>> turnsBetween(const Pose& a, const Pose& b) {
+  std::vector<std::pair<int, Quat>> turns;
+  for (size_t node = 0; node < a.rotations.size(); ++node) {
+    if (angleBetween(a.rotations[node], b.rotations[node]) < 1e-9) continue;
+    Quat delta = glm::normalize(b.rotations[node] * glm::conjugate(a.rotations[node]));
+    if (delta.w < 0) delta = -delta;
+    turns.push_back({static_cast<int>(node), delta});
+  }
+  return turns;
+}
+
 }  // namespace untangle

@@ -116,18 +116,6 @@ bool withinTurn(const Character& c, const Clip& original, const Clip& layered, s
   return true;
 }
 
-// Per joint that differs, the turn Δ = b · a⁻¹ (in the parent's frame, the shorter way).
-std::vector<std::pair<int, Quat>> turnsBetween(const Pose& a, const Pose& b) {
-  std::vector<std::pair<int, Quat>> turns;
-  for (size_t node = 0; node < a.rotations.size(); ++node) {
-    if (angleBetween(a.rotations[node], b.rotations[node]) < 1e-9) continue;
-    Quat delta = glm::normalize(b.rotations[node] * glm::conjugate(a.rotations[node]));
-    if (delta.w < 0) delta = -delta;
-    turns.push_back({static_cast<int>(node), delta});
-  }
-  return turns;
-}
-
 // The clip's length when every rotation track plays the same rotation at the first and last key
 // (a cycle: walk, run, idle), else 0.
 double loopLength(const Clip& clip) {

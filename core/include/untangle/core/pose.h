@@ -2,6 +2,7 @@
 #pragma once
 
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "untangle/core/math.h"
@@ -34,5 +35,9 @@ void computeWorld(const Skeleton& skeleton, const Pose& pose, std::span<Mat4> wo
 /// already be current). Cost is proportional to the number of nodes after `node`.
 void updateWorldFrom(const Skeleton& skeleton, const Pose& pose, int node, std::span<Mat4> world,
                      const Mat4& rootWorld = Mat4(1.0));
+
+/// Per node whose rotation differs between `a` and `b`, the turn Δ = b · a⁻¹ (in the parent's
+/// frame, the shorter way: w ≥ 0) that takes a's rotation to b's.
+std::vector<std::pair<int, Quat>> turnsBetween(const Pose& a, const Pose& b);
 
 }  // namespace untangle
