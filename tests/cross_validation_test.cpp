@@ -57,6 +57,15 @@ void crossValidate(const Character& c, const char* label, uint64_t seed, double 
           ASSERT_TRUE(backend->collidesExcept(limb, others)) << label << " " << backend->name() << ": pose " << i << " limb " << limb;
         }
       }
+    // overlap(a, b): mesh and reference count the same intersecting triangle pairs; on every
+    // backend it is positive exactly when the pair collides.
+    if (i % 50 == 0)
+      for (const LimbPair& p : setup->checkedPairs()) {
+        const double counted = reference->overlap(p.a, p.b);
+        ASSERT_EQ(mesh->overlap(p.a, p.b), counted) << label << ": pose " << i << " pair " << p.a << "-" << p.b;
+        ASSERT_EQ(counted > 0.0, std::binary_search(r.begin(), r.end(), p)) << label << ": pose " << i;
+        ASSERT_EQ(capsule->overlap(p.a, p.b) > 0.0, std::binary_search(k.begin(), k.end(), p)) << label << ": pose " << i;
+      }
   }
   std::printf("%s: %d poses, %lld colliding; mesh = reference on all; capsule vs reference over %lld pair tests: "
               "%.2f%% false positives, %.2f%% false negatives\n",

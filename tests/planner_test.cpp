@@ -100,6 +100,55 @@ TEST(Planner, ATolerantCorrectionFreesThePairAndAddsNoOtherContact) {
   EXPECT_GE(freed, 1);
 }
 
+// PlannerOptions::partialSteps on the Fox's Run, every frame and every colliding pair of two
+// members, the whole pose to be freed within 20°: some pairs that neither member frees alone are
+// freed by both together, and then the pose is free and no joint turned more than 20°.
+TEST(Planner, PartialStepsFreeWithBothMembersWhatNeitherFreesAlone) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "models/Fox/Fox.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  const Character& c = asset->character;
+  const Clip& run = asset->animations[2];
+  ASSERT_EQ(run.name, "Run");
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, test::learnedPolicyOptions(c, asset->animations)));
+  const std::vector<double> frames = sampleTimes(run.startTime(), run.endTime(), 30.0, 1);
+  const auto detected = detectSamples(c, &run, frames, *mesh).perSample;
+  PlannerOptions alone;
+  alone.maxFreeTurn = radians(20.0);
+  alone.coneRings = 4;
+  alone.maxCandidates = 2000;
+  PlannerOptions together = alone;
+  together.partialSteps = true;
+  FrameCorrector one(c, *mesh, alone), both(c, *mesh, together);
+  int tried = 0, freedAlone = 0, onlyTogether = 0;
+  for (size_t f = 0; f < frames.size(); ++f)
+    for (const LimbPair& pair : detected[f]) {
+      if (c.skeleton.isAncestorOrSelf(pair.a, pair.b) || c.skeleton.isAncestorOrSelf(pair.b, pair.a)) continue;
+      ++tried;
+      Pose corrected;
+      Correction correction;
+      if (one.correct(run, frames[f], pair, corrected, correction, {})) {
+        ++freedAlone;
+        continue;
+      }
+      if (!both.correct(run, frames[f], pair, corrected, correction, {})) continue;
+      ++onlyTogether;
+      std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
+      computeWorld(c.skeleton, corrected, world);
+      mesh->setPose(world, corrected);
+      std::vector<LimbPair> now;
+      mesh->collidingPairs(now);
+      EXPECT_TRUE(now.empty()) << "t=" << frames[f] << ": " << now.size() << " pairs still collide";
+      Pose original;
+      samplePose(run, c.skeleton, frames[f], original);
+      for (const auto& [node, turn] : turnsBetween(original, corrected))
+        EXPECT_LE(degrees(angleBetween(turn, Quat(1, 0, 0, 0))), 20.0) << c.skeleton.node(node).name << " at t=" << frames[f];
+    }
+  std::printf("Fox Run, pairs of two members at its frames: %d, freed by one member %d, only by both together %d\n", tried, freedAlone,
+              onlyTogether);
+  EXPECT_GE(onlyTogether, 1);
+}
+
 // Section 4.2 with B at the origin, E = (1, 0, 0) moving from E0 = (1, -0.5, 0) to E1 = (1, 0.5, 0):
 // the planes are y = const for y in {0 (through E), -0.5, -1/3, ..., 0.5} (7 spread from E0 to
 // E1), 24 points on each circle of the unit sphere, so 8 × 24 points, each at |p| = 1 on one of

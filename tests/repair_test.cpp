@@ -113,9 +113,10 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
 
 TEST(Repair, CesiumManWalk) { UNTANGLE_REQUIRE_SHARED(); repairModel("CesiumMan/CesiumMan.glb", {0}); }
 TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {0, 3, 5, 6, 7, 8, 9, 10, 11}); }
-// Walk: free, mean deviation 1.1°. Run: 617 -> 30 (measured; the low-poly hind legs deep in the
-// belly when gathered: no free pose within 20° at a few frames), mean deviation 1.9°.
-TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0, 1}, {}, {{2, 40}}); }
+// Walk: free, mean deviation 1.1°. Run: 617 -> 19 (measured; the low-poly left hind leg deep in
+// the flank when gathered: the hip, the leg and the spine each turn 20° there and it still
+// collides), mean deviation 2.2°.
+TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0, 1}, {}, {{2, 25}}); }
 
 // Step 5 (the simplification): on the clips with the most layers, it keeps the clip free, leaves
 // no more windows and no larger mean deviation than the layers as first made, and has something

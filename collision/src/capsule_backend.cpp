@@ -145,6 +145,13 @@ class CapsuleBackend final : public PairBackend {
     ++stats_.exactTests;
     return capsulesOverlap(a, b);
   }
+  double pairOverlap(int a, int b) override {
+    if (!pairCollides(a, b)) return 0.0;
+    const Capsule& x = world_[static_cast<size_t>(a)];
+    const Capsule& y = world_[static_cast<size_t>(b)];
+    // The penetration depth; touching counts as colliding, so it is never below a positive floor.
+    return std::max(x.radius + y.radius - std::sqrt(segmentDistance2(x.p0, x.p1, y.p0, y.p1)), 1e-12);
+  }
   bool capsulesOverlap(int a, int b) const {
     const Capsule& x = world_[static_cast<size_t>(a)];
     const Capsule& y = world_[static_cast<size_t>(b)];

@@ -33,26 +33,31 @@ void collect(const CollisionSetup& setup, PosedMeshes& posed, int limb, std::vec
 }  // namespace
 
 bool limbsIntersectExactly(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, CollisionStats* stats) {
+  return intersectingTrianglePairs(setup, posed, a, b, stats, 1) > 0;
+}
+
+size_t intersectingTrianglePairs(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, CollisionStats* stats, size_t stopAt) {
   std::vector<Tri> ta, tb;
   Box ba, bb;
   collect(setup, posed, a, ta, ba);
   collect(setup, posed, b, tb, bb);
-  if (!ba.overlaps(bb)) return false;
+  if (!ba.overlaps(bb)) return 0;
   if (stats) ++stats->boundsOverlaps;
   std::erase_if(ta, [&](const Tri& t) { return !t.box.overlaps(bb); });
   std::erase_if(tb, [&](const Tri& t) { return !t.box.overlaps(ba); });
   std::sort(tb.begin(), tb.end(), [](const Tri& l, const Tri& r) { return l.box.lo.x < r.box.lo.x; });
   // For each triangle of a, the triangles of b that start (along x) before it ends.
+  size_t count = 0;
   for (const Tri& x : ta) {
     for (size_t j = 0; j < tb.size() && tb[j].box.lo.x <= x.box.hi.x; ++j) {
       const Tri& y = tb[j];
       if (!x.box.overlaps(y.box)) continue;
       if (x.instance == y.instance && setup.shareVertex(x.instance, x.index, y.index)) continue;
       if (stats) ++stats->candidates, ++stats->exactTests;
-      if (trianglesIntersect(*x.v[0], *x.v[1], *x.v[2], *y.v[0], *y.v[1], *y.v[2])) return true;
+      if (trianglesIntersect(*x.v[0], *x.v[1], *x.v[2], *y.v[0], *y.v[1], *y.v[2]) && ++count >= stopAt) return count;
     }
   }
-  return false;
+  return count;
 }
 
 }  // namespace untangle

@@ -10,5 +10,8 @@ namespace untangle {
 /// triangle pairs whose closed bounds overlap are tested, with the exact triangle test: bounds
 /// filter against the other limb's box, then a sweep along x. Exact, without exception.
 bool limbsIntersectExactly(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, CollisionStats* stats);
+/// The same test counting the intersecting triangle pairs, up to `stopAt` (the measure of
+/// CollisionBackend::overlap).
+size_t intersectingTrianglePairs(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, CollisionStats* stats, size_t stopAt);
 
 }  // namespace untangle

@@ -30,6 +30,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstdlib>
 #include <new>
 
@@ -201,25 +202,31 @@ class MeshBackend final : public PairBackend {
   }
 
  private:
-  bool pairCollides(int a, int b) override {
+  bool pairCollides(int a, int b) override { return intersectingPairs(a, b, 1) > 0; }
+  double pairOverlap(int a, int b) override { return static_cast<double>(intersectingPairs(a, b, SIZE_MAX)); }
+  // The intersecting triangle pairs of limbs a and b, counted up to stopAt.
+  size_t intersectingPairs(int a, int b, size_t stopAt) {
     ++stats_.pairQueries;
+    size_t count = 0;
     for (int pa : setup_->partsOf(a))
-      for (int pb : setup_->partsOf(b))
-        if (partsCollide(parts_[static_cast<size_t>(pa)], parts_[static_cast<size_t>(pb)])) return true;
-    return false;
+      for (int pb : setup_->partsOf(b)) {
+        count += partsCollide(parts_[static_cast<size_t>(pa)], parts_[static_cast<size_t>(pb)], stopAt - count);
+        if (count >= stopAt) return count;
+      }
+    return count;
   }
   // The parts' boxes first; their trees are refitted only for a pair whose boxes overlap (most
   // pairs of a pose are apart: a query refits only what it touches).
-  bool partsCollide(Part& a, Part& b) {
+  size_t partsCollide(Part& a, Part& b, size_t stopAt) {
     prepareBounds(a);
     prepareBounds(b);
     const Obb& oa = worldBounds(a);
     const Obb& ob = worldBounds(b);
-    if (!a.worldBox.overlaps(b.worldBox) || !overlaps(oa, ob)) return false;
+    if (!a.worldBox.overlaps(b.worldBox) || !overlaps(oa, ob)) return 0;
     ++stats_.boundsOverlaps;
     ensureBuilt(a);
     ensureBuilt(b);
-    return treesCollide(a, b);
+    return treesCollide(a, b, stopAt);
   }
   // part.frameBox up to date for this pose: a world-space part whose tree is stale gets the box of
   // its vertices (the root box its refit would give), without the refit.
@@ -257,8 +264,8 @@ class MeshBackend final : public PairBackend {
   void ensureBuilt(Part& part);
   void buildTree(Part& part);
   void refit(Part& part);
-  bool treesCollide(const Part& a, const Part& b);
-  bool leavesCollide(const Part& a, const Node& na, const Part& b, const Node& nb);
+  size_t treesCollide(const Part& a, const Part& b, size_t stopAt);
+  size_t leavesCollide(const Part& a, const Node& na, const Part& b, const Node& nb, size_t stopAt);
   Vec3 worldVertex(const Part& part, uint32_t v) {
     return part.local ? posed_.rigidVertex(part.instance, v) : posed_.positions(part.instance)[v];
   }
@@ -392,9 +399,10 @@ void MeshBackend::refit(Part& part) {
   part.frameBox = part.nodes.empty() ? Box() : boxes_[0];
 }
 
-// The two trees against each other, in a's frame; the larger box of a pair is split first.
-bool MeshBackend::treesCollide(const Part& a, const Part& b) {
-  if (a.nodes.empty() || b.nodes.empty()) return false;
+// The two trees against each other, in a's frame; the larger box of a pair is split first. The
+// intersecting triangle pairs, counted up to stopAt.
+size_t MeshBackend::treesCollide(const Part& a, const Part& b, size_t stopAt) {
+  if (a.nodes.empty() || b.nodes.empty()) return 0;
   const Mat4 toA = (a.local ? glm::inverse(posed_.rigidMatrix(a.instance)) : Mat4(1.0)) * (b.local ? posed_.rigidMatrix(b.instance) : Mat4(1.0));
   Frame f;
   f.r = Mat3(toA);
@@ -403,6 +411,7 @@ bool MeshBackend::treesCollide(const Part& a, const Part& b) {
     for (int k = 0; k < 3; ++k) f.absR[j][k] = std::abs(f.r[j][k]);
   f.sigma = std::cbrt(std::abs(glm::determinant(f.r)));
   stack_.assign(1, {0u, 0u});
+  size_t count = 0;
   while (!stack_.empty()) {
     const auto [ia, ib] = stack_.back();
     stack_.pop_back();
@@ -410,7 +419,8 @@ bool MeshBackend::treesCollide(const Part& a, const Part& b) {
     ++stats_.nodePairs;
     if (!overlaps(na, nb, f)) continue;
     if (na.count > 0 && nb.count > 0) {
-      if (leavesCollide(a, na, b, nb)) return true;
+      count += leavesCollide(a, na, b, nb, stopAt - count);
+      if (count >= stopAt) return count;
       continue;
     }
     if (nb.count > 0 || (na.count == 0 && na.size >= f.sigma * nb.size)) {
@@ -421,11 +431,11 @@ bool MeshBackend::treesCollide(const Part& a, const Part& b) {
       stack_.push_back({ia, ib + 1});
     }
   }
-  return false;
+  return count;
 }
 
 // Every triangle pair of two leaves, world boxes first (closed: touching counts), then the exact test.
-bool MeshBackend::leavesCollide(const Part& a, const Node& na, const Part& b, const Node& nb) {
+size_t MeshBackend::leavesCollide(const Part& a, const Node& na, const Part& b, const Node& nb, size_t stopAt) {
   struct Tri {
     uint32_t t;
     Vec3 v[3];
@@ -436,6 +446,7 @@ bool MeshBackend::leavesCollide(const Part& a, const Node& na, const Part& b, co
     for (uint32_t k = 0; k < 3; ++k) tri.box.add(tri.v[k] = worldVertex(p, (*p.indices)[3 * tri.t + k]));
     return tri;
   };
+  size_t count = 0;
   Tri fromA[kLeafSize];  // a larger leaf (none from Embree's builder) is loaded triangle by triangle
   const uint32_t countA = std::min<uint32_t>(na.count, kLeafSize);
   for (uint32_t i = 0; i < countA; ++i) fromA[i] = load(a, na.first + i);
@@ -446,10 +457,10 @@ bool MeshBackend::leavesCollide(const Part& a, const Node& na, const Part& b, co
       ++stats_.candidates;
       if (!ta.box.overlaps(tb.box) || (a.instance == b.instance && setup_->shareVertex(a.instance, ta.t, tb.t))) continue;
       ++stats_.exactTests;
-      if (trianglesIntersect(ta.v[0], ta.v[1], ta.v[2], tb.v[0], tb.v[1], tb.v[2])) return true;
+      if (trianglesIntersect(ta.v[0], ta.v[1], ta.v[2], tb.v[0], tb.v[1], tb.v[2]) && ++count >= stopAt) return count;
     }
   }
-  return false;
+  return count;
 }
 
 }  // namespace

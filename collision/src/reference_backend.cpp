@@ -1,5 +1,7 @@
 // The reference backend: exact (docs/COLLISION_POLICY.md rule 7) and simple, the oracle the other
 // backends are tested against.
+#include <cstdint>
+
 #include "exact_pair.h"
 #include "untangle/collision/backends.h"
 #include "untangle/collision/pair_backend.h"
@@ -21,6 +23,10 @@ class ReferenceBackend final : public PairBackend {
   bool pairCollides(int a, int b) override {
     ++stats_.pairQueries;
     return limbsIntersectExactly(*setup_, posed_, a, b, &stats_);
+  }
+  double pairOverlap(int a, int b) override {
+    ++stats_.pairQueries;
+    return static_cast<double>(intersectingTrianglePairs(*setup_, posed_, a, b, &stats_, SIZE_MAX));
   }
 
   PosedMeshes posed_;

@@ -168,7 +168,9 @@ class Planner {
     return n - 1;  // position of the last shared limb (−1: none)
   }
   Choice choose(const LimbPair& pair, const std::vector<LimbPair>& now, int otherThan = -1);
+  std::vector<std::pair<int, Quat>> positionsOf(const std::vector<int>& member, int start);
   bool move(const std::vector<int>& member, int fixed, int start);
+  bool reduceOverlap(const LimbPair& pair, const std::vector<LimbPair>& colliding);
   bool aroundIsFree(const std::vector<int>& member);
   std::vector<Quat> candidates(const std::vector<int>& member, int position, int joint);
   void addSubkey(double t, Correction& correction);
@@ -345,12 +347,11 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
 // member is kept only if the motion through the new sub-keyframe is also free for this member at
 // the substeps around the frame (else the next correction would have no frame left to use); the
 // first free position is remembered as the fallback when no position passes that test.
-bool Planner::move(const std::vector<int>& member, int fixed, int start) {
+// The positions of the limb at `start` in `member`: rotations of its own joint, then (beyond the
+// paper) of the joints without triangles between it and the limb above it in the member (a neck
+// between a torso and a head), nearest first: each turns the limb about another point.
+std::vector<std::pair<int, Quat>> Planner::positionsOf(const std::vector<int>& member, int start) {
   const int limb = member[static_cast<size_t>(start)];
-  const std::vector<Quat> saved = pose_.rotations;
-  // The limb's own joint, then (beyond the paper) the joints without triangles between it and the
-  // limb above it in the member (a neck between a torso and a head), nearest first: each turns
-  // the limb about another point.
   std::vector<std::pair<int, Quat>> positions;
   const int above = start > 0 ? member[static_cast<size_t>(start) - 1] : -1;
   for (int joint = limb; joint >= 0 && joint != above; joint = s_.parent(joint)) {
@@ -363,6 +364,13 @@ bool Planner::move(const std::vector<int>& member, int fixed, int start) {
     for (const Quat& q : turns) positions.push_back({joint, q});
     if (above < 0) break;  // a member's root limb turns about its own joint only
   }
+  return positions;
+}
+
+bool Planner::move(const std::vector<int>& member, int fixed, int start) {
+  const int limb = member[static_cast<size_t>(start)];
+  const std::vector<Quat> saved = pose_.rotations;
+  const std::vector<std::pair<int, Quat>> positions = positionsOf(member, start);
   for (const auto& [joint, q] : positions) {
     if (++tried_ > budget_) break;
     pose_.rotations = saved;
@@ -512,6 +520,7 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
       moved = move(members[static_cast<size_t>(other.member)], other.fixed, other.start);
       if (moved) record(other);
     }
+    if (!moved && !fallback_ && !betweenFrames && !wholeSpan_ && o_.partialSteps && reduceOverlap(pair, colliding)) continue;
     if (!moved) {
       // The whole-span pass takes no pose free at the frame only: the paper's search follows it.
       if (!fallback_ || betweenFrames || wholeSpan_) break;
@@ -520,6 +529,49 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
   }
   correction.candidatesTried = tried_;
   return success;
+}
+
+// PlannerOptions::partialSteps: of the positions move() would try first for either member of the
+// pair (each limb from the starting one up to the fixed ones, one joint turned), the one that
+// most reduces the pair's overlap and brings no limb it moves into a contact that `colliding` and
+// tolerated_ do not already hold. Left in pose_; false (pose_ unchanged) when none reduces it.
+bool Planner::reduceOverlap(const LimbPair& pair, const std::vector<LimbPair>& colliding) {
+  const auto members = tree_.members();
+  std::vector<Choice> choices = {choose(pair, colliding)};
+  if (!oneMember(pair)) choices.push_back(choose(pair, colliding, choices.front().member));
+  auto contactsAllowed = [&](int limb) {  // the limbs `limb` already touches at this frame
+    std::vector<int> others;
+    for (const std::vector<LimbPair>* list : {&colliding, static_cast<const std::vector<LimbPair>*>(&tolerated_)})
+      for (const LimbPair& p : *list)
+        if (p.a == limb || p.b == limb) others.push_back(p.a == limb ? p.b : p.a);
+    return others;
+  };
+  const std::vector<Quat> saved = pose_.rotations;
+  apply();
+  budget_ = tried_ + o_.maxCandidates;
+  double best = backend_.overlap(pair.a, pair.b);
+  std::optional<std::vector<Quat>> bestPose;
+  for (const Choice& choice : choices) {
+    const auto& member = members[static_cast<size_t>(choice.member)];
+    for (int start = choice.start; start > choice.fixed; --start)
+      for (const auto& [joint, q] : positionsOf(member, start)) {
+        if (++tried_ > budget_) continue;
+        pose_.rotations = saved;
+        pose_.rotations[static_cast<size_t>(joint)] = q;
+        apply();
+        const double overlap = backend_.overlap(pair.a, pair.b);
+        if (overlap >= best) continue;
+        bool clean = true;
+        for (size_t i = static_cast<size_t>(start); i < member.size() && clean; ++i)
+          clean = !backend_.collidesExcept(member[i], contactsAllowed(member[i]));
+        if (!clean) continue;
+        best = overlap;
+        bestPose = pose_.rotations;
+      }
+  }
+  pose_.rotations = bestPose ? *bestPose : saved;
+  apply();
+  return bestPose.has_value();
 }
 
 // Keeps the edit just made to clip_ at sub-key time t on `joints` when the motion around it

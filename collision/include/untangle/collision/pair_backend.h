@@ -28,12 +28,15 @@ class PairBackend : public CollisionBackend {
       if (std::find(except.begin(), except.end(), other) == except.end() && pairCollides(limb, other)) return true;
     return false;
   }
+  double overlap(int a, int b) override { return pairOverlap(a, b); }
   const CollisionStats& stats() const override { return stats_; }
   void resetStats() override { stats_ = {}; }
 
  protected:
   /// Whether checked pair (a, b) collides at the current pose.
   virtual bool pairCollides(int a, int b) = 0;
+  /// overlap(a, b) for a checked pair; a backend without a measure of depth gives 1 when colliding.
+  virtual double pairOverlap(int a, int b) { return pairCollides(a, b) ? 1.0 : 0.0; }
 
   std::shared_ptr<const CollisionSetup> setup_;
   CollisionStats stats_;

@@ -68,6 +68,11 @@ class CollisionBackend {
   /// As collides(limb), not counting contacts with the limbs in `except`: a search that may leave
   /// the contacts a pose already had (repair of a baked clip, one pair at a time) asks this.
   virtual bool collidesExcept(int limb, std::span<const int> except) = 0;
+  /// How much limbs `a` and `b` (a checked pair) overlap at the current pose: 0 when they do not
+  /// collide, larger the deeper they interpenetrate (mesh and reference: the intersecting triangle
+  /// pairs; capsule: the capsules' penetration depth). Comparable only between poses of one pair
+  /// on one backend: the planner's partial step (PlannerOptions::partialSteps) asks it.
+  virtual double overlap(int a, int b) = 0;
 
   virtual const CollisionStats& stats() const = 0;
   virtual void resetStats() = 0;

@@ -35,6 +35,11 @@ struct PlannerOptions {
   /// plain interpolation at the corrected frame: the default that keeps solved poses believable
   /// when no --limits file is given. Limited joints obey their limits instead.
   double maxFreeTurn = radians(90.0);
+  /// Beyond the paper: when no position of either member frees a pair, the one joint turn that most
+  /// reduces the pair's overlap (CollisionBackend::overlap) without a new contact is taken and the
+  /// search goes on from it, so that both members together clear what neither clears alone within
+  /// maxFreeTurn. Repair uses it: its turns are bounded.
+  bool partialSteps = false;
   /// After the paper's loop, remove the sub-keyframes the motion does not need and move the rest
   /// toward their neighbours and the plain interpolation as far as it stays free (planner.cpp,
   /// Planner::simplify).
