@@ -35,6 +35,7 @@ add_subdirectory(collision)
 add_subdirectory(io)
 add_subdirectory(render)
 add_subdirectory(cli)
+add_subdirectory(blender)
 
 if(UNTANGLE_BUILD_TESTS)
   enable_testing()

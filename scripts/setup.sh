@@ -11,6 +11,7 @@ packages=(
   nlohmann-json3-dev libstb-dev libcli11-dev
   libtbb-dev
   python3-numpy  # tests: ../shared/tools/motion_quality.py cross-checks core/motion_quality.h
+  blender        # tests: the Blender add-on (blender/), headless; its glTF exporter needs python3-numpy
 )
 # Benchmark peers: installed when asked (UNTANGLE_WITH_PEERS=1), used only by bench/.
 if [[ "${UNTANGLE_WITH_PEERS:-0}" == 1 ]]; then

@@ -42,3 +42,19 @@ untangle_test(policy_test untangle_io nlohmann_json::nlohmann_json)
 untangle_test(repair_test untangle_collision untangle_io)
 untangle_test(planner_test untangle_collision untangle_io)
 untangle_test(bench_command_test nlohmann_json::nlohmann_json)
+
+# The Blender add-on in Debian's Blender, headless (tests/blender/test_addon.py); skipped with a
+# message where Blender is not installed (scripts/setup.sh installs it).
+find_program(UNTANGLE_BLENDER blender)
+if(UNTANGLE_BLENDER)
+  add_test(NAME blender_addon
+           COMMAND ${UNTANGLE_BLENDER} -b --factory-startup --python-exit-code 1
+                   --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/test_addon.py --
+                   --addon ${UNTANGLE_ADDON_ZIP} --untangle $<TARGET_FILE:untangle> --shared ${PROJECT_SOURCE_DIR}/../shared)
+  # Blender's user folders inside the build: the test installs the add-on there, not in ~/.config.
+  set_tests_properties(blender_addon PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:" ENVIRONMENT
+    "BLENDER_USER_SCRIPTS=${CMAKE_CURRENT_BINARY_DIR}/blender-user/scripts;BLENDER_USER_CONFIG=${CMAKE_CURRENT_BINARY_DIR}/blender-user/config")
+else()
+  add_test(NAME blender_addon COMMAND ${CMAKE_COMMAND} -E echo "skipped: Blender is not installed (apt-get install blender python3-numpy)")
+  set_tests_properties(blender_addon PROPERTIES SKIP_REGULAR_EXPRESSION "skipped:")
+endif()
