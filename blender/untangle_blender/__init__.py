@@ -13,6 +13,7 @@ bl_info = {
 
 import math
 import os
+import textwrap
 
 import bpy
 
@@ -163,6 +164,9 @@ class UntangleOperator:
     def _report(self, context, level, message):
         context.scene.untangle.status = message
         self.report({level}, f"untangle {self.verb}: {message}")
+        for window in context.window_manager.windows:  # the panel and the timeline show the result now
+            for area in window.screen.areas:
+                area.tag_redraw()
 
     def execute(self, context):
         try:
@@ -248,8 +252,11 @@ class UNTANGLE_PT_panel(bpy.types.Panel):
         layout = self.layout
         s = context.scene.untangle
         armature, problem = active_armature(context)
-        layout.label(text=f"{armature.name}: {armature.animation_data.action.name}" if armature else problem,
-                     icon="ARMATURE_DATA" if armature else "INFO")
+        if armature:
+            layout.label(text=armature.name, icon="ARMATURE_DATA")
+            layout.label(text=armature.animation_data.action.name, icon="ACTION")
+        else:
+            layout.label(text=problem, icon="INFO")
         col = layout.column(align=True)
         col.label(text=f"{context.scene.render.fps} fps (the scene's)")
         col.prop(s, "substeps")
@@ -263,11 +270,16 @@ class UNTANGLE_PT_panel(bpy.types.Panel):
         row.operator("untangle.solve", icon="KEYTYPE_BREAKDOWN_VEC")
         row.operator("untangle.repair", icon="MODIFIER")
         if s.status:
-            layout.label(text=s.status)
-        for item in s.collisions[:12]:
-            layout.label(text=f"frame {item.frame}: {item.pairs}", icon="ERROR")
-        if len(s.collisions) > 12:
-            layout.label(text=f"… and {len(s.collisions) - 12} more frames")
+            col = layout.column(align=True)
+            for line in textwrap.wrap(s.status, 30):
+                col.label(text=line)
+        col = layout.column(align=True)
+        for item in s.collisions[:8]:
+            col.label(text=f"frame {item.frame}", icon="ERROR")
+            for pair in item.pairs.split(", "):
+                col.label(text="    " + pair)
+        if len(s.collisions) > 8:
+            col.label(text=f"… and {len(s.collisions) - 8} more frames")
 
 
 classes = (UntanglePreferences, UntangleCollision, UntangleSettings, UNTANGLE_OT_check, UNTANGLE_OT_solve,
