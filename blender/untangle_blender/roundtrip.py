@@ -7,7 +7,9 @@
 #     (rest of the bone in its parent's frame), or  Y-up · bone.matrix_local  for a root bone;
 #   - keys are written as keyed (no sampling) when every channel of a bone is keyed at the same
 #     frames with one interpolation; otherwise the exporter samples every frame;
-#   - nodes without keys are written as posed at the current frame (export_current_frame).
+#   - nodes without keys are written as posed at the current frame (export_current_frame);
+#   - Euler keys are read as XYZ whatever the bone's order, axis-angle keys' angles as degrees:
+#     bones keyed so are refused (unexportable_rotations).
 # tests/blender/test_addon.py checks these: an exported action read back equals the action.
 import bpy
 import mathutils
@@ -58,12 +60,29 @@ def character_objects(scene, armature):
     return objects
 
 
+def unexportable_rotations(armature):
+    """Bones whose rotation keys Blender 3.4's exporter writes wrongly when it writes them as
+    keyed: Euler orders other than XYZ (read as XYZ) and axis-angle (its angle read as degrees)."""
+    action = armature.animation_data.action
+    keyed = {fc.data_path for fc in action.fcurves}
+    bad = []
+    for pose_bone in armature.pose.bones:
+        path, _ = _channels(pose_bone)
+        if pose_bone.rotation_mode not in ("QUATERNION", "XYZ") and path in keyed:
+            bad.append(f"{pose_bone.name} ({pose_bone.rotation_mode})")
+    return bad
+
+
 def export(context, armature, path):
     """Writes the armature, its meshes and its active action to `path` (.glb) with Blender's
     exporter, keys as keyed; the selection is restored afterwards."""
     problem = numpy_problem()
     if problem:
         raise RoundTripError(problem)
+    bad = unexportable_rotations(armature)
+    if bad:
+        raise RoundTripError(f"Blender 3.4's glTF exporter writes the keys of {', '.join(bad[:3])}"
+                             f"{' and more' if len(bad) > 3 else ''} wrongly: key these bones as Quaternion or XYZ Euler")
     view_layer = context.view_layer
     selected = [o for o in view_layer.objects if o.select_get()]
     active = view_layer.objects.active
@@ -131,26 +150,18 @@ def _channels(pose_bone):
 
 def _values(pose_bone, basis, current):
     """`basis` in the bone's rotation mode, continuous with `current` (the channels' values there):
-    the quaternion of the same sign, the Euler angles nearest."""
+    the quaternion of the same sign, the XYZ Euler angles nearest."""
     mode = pose_bone.rotation_mode
     if mode == "QUATERNION":
         q = basis.copy()
         if q.dot(mathutils.Quaternion(current)) < 0.0:
             q.negate()
         return list(q)
-    if mode == "AXIS_ANGLE":
-        axis, angle = basis.to_axis_angle()
-        return [angle, axis.x, axis.y, axis.z]
-    return list(basis.to_euler(mode, mathutils.Euler(current, mode)))
+    return list(basis.to_euler(mode, mathutils.Euler(current, mode)))  # XYZ (unexportable_rotations)
 
 
-def _rest_values(pose_bone):
-    mode = pose_bone.rotation_mode
-    if mode == "QUATERNION":
-        return list(pose_bone.rotation_quaternion)
-    if mode == "AXIS_ANGLE":
-        return list(pose_bone.rotation_axis_angle)
-    return list(pose_bone.rotation_euler)
+def _pose_values(pose_bone):
+    return list(pose_bone.rotation_quaternion if pose_bone.rotation_mode == "QUATERNION" else pose_bone.rotation_euler)
 
 
 def _set_key(fcurve, frame, value, key_type, interpolation):
@@ -184,24 +195,31 @@ def apply_keys(scene, armature, sent, received, key_type):
     fps = scene.render.fps
     before = gltf_read.rotation_keys(sent)
     after = gltf_read.rotation_keys(received)
-    added = changed = 0
-    bones = []
+    # Every edit first, checked, so that nothing is written when one cannot be.
+    edited = []
     for name, (interpolation, times, values) in sorted(after.items()):
-        pose_bone = armature.pose.bones.get(name)
         old = before.get(name, ("LINEAR", [], []))
         edits = []
         for t, xyzw in zip(times, values):
             same = [v for s, v in zip(old[1], old[2]) if abs(s - t) < TIME_TOLERANCE]
-            if same and max(abs(a - b) for a, b in zip(same[0], xyzw)) <= VALUE_TOLERANCE:
-                continue
-            edits.append((t, xyzw))
+            if not same or max(abs(a - b) for a, b in zip(same[0], xyzw)) > VALUE_TOLERANCE:
+                edits.append((t, xyzw))
         if not edits:
             continue
+        pose_bone = armature.pose.bones.get(name)
         if pose_bone is None:
             raise RoundTripError(f"untangle changed the rotation of '{name}', which is not a bone of {armature.name}")
+        if pose_bone.rotation_mode not in ("QUATERNION", "XYZ"):
+            raise RoundTripError(f"untangle turned {name}, whose rotation mode {pose_bone.rotation_mode} Blender 3.4's "
+                                 "glTF exporter writes wrongly: set it to Quaternion or XYZ Euler")
+        edited.append((pose_bone, interpolation, edits))
+    added = changed = 0
+    bones = []
+    for pose_bone, interpolation, edits in edited:
+        name = pose_bone.name
         path, count = _channels(pose_bone)
         fcurves = [action.fcurves.find(path, index=i) for i in range(count)]
-        rest = _rest_values(pose_bone)
+        rest = _pose_values(pose_bone)
         for i in range(count):
             if fcurves[i] is None:  # the bone held its pose all along: keep it so outside the new keys
                 fcurves[i] = action.fcurves.new(path, index=i, action_group=name)

@@ -4,7 +4,8 @@
 # On every scenario of ../shared/scenarios, imported with Blender's own importer: an export of the
 # action read back equals the action (the round trip's conventions); Check finds and marks the
 # collisions; Solve adds BREAKDOWN keys and leaves every original key as it was; `untangle check`
-# on an export of the result finds no collision at 4 substeps; undo restores the action. Then
+# on an export of the result finds no collision at 4 substeps, and its rotations are those untangle
+# wrote; undo restores the action. The same with the bones in an Euler rotation mode. Then
 # Repair on a baked clip (CesiumMan's walk, a key on every frame) frees it the same way.
 import argparse
 import json
@@ -14,6 +15,7 @@ import sys
 import tempfile
 
 import bpy
+import mathutils
 
 args = argparse.ArgumentParser()
 args.add_argument("--addon", required=True)
@@ -97,9 +99,56 @@ def untangle_check(armature, fps):
     return collisions_of(path, fps)
 
 
-def solve_scenario(glb, fps):
-    label = os.path.basename(glb)
+def untangle_solve(armature, fps):
+    """What `untangle solve` itself writes for an export of the action (the add-on's options at
+    their defaults): the rotation keys of its output (gltf_read.rotation_keys)."""
+    folder = tempfile.mkdtemp()
+    sent, received = os.path.join(folder, "sent.glb"), os.path.join(folder, "solved.glb")
+    roundtrip.export(bpy.context, armature, sent)
+    subprocess.call([args.untangle, "solve", sent, "--animation", "0", "--fps", repr(float(fps)), "--substeps", "4",
+                     "--backend", "mesh", "--skin", "0.0", "-o", received], stdout=subprocess.DEVNULL)
+    return gltf_read.rotation_keys(received)
+
+
+def expect_rotations_as_untangle_wrote(armature, wrote, label):
+    """Each rotation key untangle wrote is, in an export of the action, a key at the same time
+    with the same rotation: the keys read back mean in Blender what they meant in the file."""
+    path = os.path.join(tempfile.mkdtemp(), "after.glb")
+    roundtrip.export(bpy.context, armature, path)
+    exported = gltf_read.rotation_keys(path)
+    for name, (_, times, values) in wrote.items():
+        got = dict(zip(*exported.get(name, ("", [], []))[1:]))
+        for t, q in zip(times, values):
+            near = [v for u, v in got.items() if abs(u - t) < roundtrip.TIME_TOLERANCE]
+            error = min(max(abs(a - b) for a, b in zip(near[0], q)), max(abs(a + b) for a, b in zip(near[0], q))) if near else 1.0
+            expect(error < 1e-5, f"{label}: {name} at t={t}: untangle wrote {q}, the action exports {near[:1]}")
+
+
+def as_euler(armature, mode):
+    """The action's quaternion rotations as Euler curves in `mode`, key for key."""
+    action = armature.animation_data.action
+    for pose_bone in armature.pose.bones:
+        path = f'pose.bones["{pose_bone.name}"].rotation_quaternion'
+        curves = [action.fcurves.find(path, index=i) for i in range(4)]
+        if None in curves:
+            continue
+        frames = [p.co.x for p in curves[0].keyframe_points]
+        pose_bone.rotation_mode = mode
+        euler = [action.fcurves.new(f'pose.bones["{pose_bone.name}"].rotation_euler', index=i, action_group=pose_bone.name) for i in range(3)]
+        previous = mathutils.Euler((0.0, 0.0, 0.0), mode)
+        for frame in frames:
+            previous = mathutils.Quaternion([c.evaluate(frame) for c in curves]).to_euler(mode, previous)
+            for i in range(3):
+                euler[i].keyframe_points.insert(frame, previous[i]).interpolation = "LINEAR"
+        for c in curves:
+            action.fcurves.remove(c)
+
+
+def solve_scenario(glb, fps, mode="QUATERNION"):
+    label = os.path.basename(glb) + ("" if mode == "QUATERNION" else f" ({mode} Euler)")
     armature = load(glb, fps)
+    if mode != "QUATERNION":
+        as_euler(armature, mode)
     expect_export_is_the_action(armature, label)
     # The character survives the round trip: its export collides where the scenario does.
     _, given = collisions_of(glb, fps)
@@ -112,6 +161,7 @@ def solve_scenario(glb, fps):
     expect(len(scene.untangle.collisions) > 0 and any(m.name.startswith("untangle: ") for m in scene.timeline_markers),
            f"{label}: Check found no colliding frame (plain interpolation collides in every scenario)")
     original = keys(armature.animation_data.action)
+    wrote = untangle_solve(armature, fps)
     bpy.ops.ed.undo_push(message="before Solve")
     result = bpy.ops.untangle.solve()
     bpy.ops.ed.undo_push(message="Solve")  # what the operator's UNDO flag does in the UI (not for scripts)
@@ -125,6 +175,9 @@ def solve_scenario(glb, fps):
     added = [(channel, p) for channel, points in after.items() for p in points if p[2] == "BREAKDOWN"]
     expect(len(added) > 0, f"{label}: Solve added no breakdown key")
     expect(all(abs(p[0] - round(p[0])) < 1e-3 for _, p in added), f"{label}: a breakdown key off the frames")
+    if mode != "QUATERNION":
+        expect(all(".rotation_euler" in channel[0] for channel, _ in added), f"{label}: keys added outside the Euler curves")
+    expect_rotations_as_untangle_wrote(armature, wrote, label)
     code, report = untangle_check(armature, fps)
     expect(code == 0 and report["collisions"] == 0, f"{label}: untangle check of the export finds {report['collisions']} collisions")
     name = armature.name
@@ -143,6 +196,10 @@ expect(len(names) >= 5, f"only {len(names)} scenarios in {scenarios}")
 for name in names:
     with open(os.path.join(scenarios, name[:-4] + ".json")) as f:
         solve_scenario(os.path.join(scenarios, name), json.load(f)["fps"])
+# Bones in the XYZ Euler rotation mode get Euler keys (the same rotations).
+with open(os.path.join(scenarios, names[0][:-4] + ".json")) as f:
+    first_fps = json.load(f)["fps"]
+solve_scenario(os.path.join(scenarios, names[0]), first_fps, "XYZ")
 
 # Repair of a baked action, with the learned policy, as a user of baked files would run it.
 armature = load(os.path.join(args.shared, "models", "CesiumMan", "CesiumMan.glb"), 24)  # keyed at 24 fps
@@ -166,6 +223,11 @@ def error_of(operator):
 
 
 # Errors reach the user as Blender reports naming the fault, never as a traceback.
+armature = load(os.path.join(scenarios, names[0]), first_fps)  # keys in an order the exporter misreads
+as_euler(armature, "YZX")
+message = error_of(bpy.ops.untangle.solve)
+expect("(YZX)" in message and "Quaternion or XYZ Euler" in message, f"a YZX Euler bone: {message}")
+armature = load(os.path.join(args.shared, "models", "CesiumMan", "CesiumMan.glb"), 24)
 settings = bpy.context.scene.untangle
 preferences = bpy.context.preferences.addons["untangle_blender"].preferences
 preferences.executable = "/nonexistent/untangle"
