@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <optional>
 
@@ -86,17 +87,15 @@ class Planner {
   bool correctFrame(const Clip& clip, const FrameCorrector::Context& context, double t, const LimbPair& pair, Correction& correction,
                     Pose& corrected) {
     clip_ = clip;
-    turnReference_ = context.turnReference;
-    tolerated_.assign(context.tolerated.begin(), context.tolerated.end());
-    std::erase(tolerated_, pair);
-    asLayer_ = context.asLayer;
     times_ = sampleTimes(clip.startTime(), clip.endTime(), o_.fps, o_.substeps);
     const auto at = std::lower_bound(times_.begin(), times_.end(), t - 1e-9);
     if (at == times_.end() || std::abs(*at - t) > 1e-9) times_.insert(at, t);  // t need not lie on the grid
-    const int sample = static_cast<int>(std::lower_bound(times_.begin(), times_.end(), t - 1e-9) - times_.begin());
-    const bool ok = correctAt(sample, pair, correction);
-    tolerated_.clear();
-    asLayer_ = false;
+    Search search = searchAt(static_cast<int>(std::lower_bound(times_.begin(), times_.end(), t - 1e-9) - times_.begin()),
+                             context.turnReference);
+    search.tolerated.assign(context.tolerated.begin(), context.tolerated.end());
+    std::erase(search.tolerated, pair);
+    search.asLayer = context.asLayer;
+    const bool ok = correctAt(search, pair, correction);
     corrected = pose_;
     return ok;
   }
@@ -104,6 +103,22 @@ class Planner {
  private:
   struct Choice {
     int member = -1, start = -1, fixed = -1;  // member index; positions in the member
+  };
+  // One correction's context (section 4.1: one frame, one period's pair): where the search runs,
+  // against what, and what it has tried. searchAt() sets up the frame; the caller, the rest.
+  struct Search {
+    int sample = 0;                   // the corrected frame, as an index into times_
+    double time = 0.0;
+    Pose framePose;                   // the clip's pose there
+    Pose reference;                   // free joints turn at most maxFreeTurn from it (the clip's, or the turn reference's)
+    std::vector<Mat4> before, after;  // world transforms at the frames before and after it (4.2's E0, E1)
+    std::vector<LimbPair> tolerated;  // contacts the corrected pose may keep (FrameCorrector::Context)
+    bool asLayer = false;             // aroundIsFree adds the corrected turns to the motion around the frame
+    bool wholeSpan = false;           // aroundIsFree checks from the key before the frame to the key after it
+    int tried = 0;                    // candidate positions tried
+    int budget = 0;                   // where the current member's search stops
+    int depth = 0;                    // Fig. 2's inner Move: limbs moved below the starting one
+    std::optional<std::vector<Quat>> fallback;  // the first pose free at the frame but not around it
   };
 
   // A key at t changes the motion only between the keys around it on the tracks it was added to
@@ -133,12 +148,14 @@ class Planner {
     computeWorld(s_, pose_, world_);
     backend_.setPose(world_, pose_);
   }
-  bool isTolerated(const LimbPair& p) const { return std::find(tolerated_.begin(), tolerated_.end(), p) != tolerated_.end(); }
-  // backend_.collides(limb), not counting the contacts in tolerated_.
-  bool collides(int limb) {
-    if (tolerated_.empty()) return backend_.collides(limb);
+  static bool isTolerated(const Search& search, const LimbPair& p) {
+    return std::find(search.tolerated.begin(), search.tolerated.end(), p) != search.tolerated.end();
+  }
+  // backend_.collides(limb), not counting the contacts in search.tolerated.
+  bool collides(const Search& search, int limb) {
+    if (search.tolerated.empty()) return backend_.collides(limb);
     std::vector<int> others;
-    for (const LimbPair& p : tolerated_)
+    for (const LimbPair& p : search.tolerated)
       if (p.a == limb || p.b == limb) others.push_back(p.a == limb ? p.b : p.a);
     return backend_.collidesExcept(limb, others);
   }
@@ -167,16 +184,17 @@ class Planner {
     while (static_cast<size_t>(n) < std::min(a.size(), b.size()) && a[static_cast<size_t>(n)] == b[static_cast<size_t>(n)]) ++n;
     return n - 1;  // position of the last shared limb (−1: none)
   }
-  Choice choose(const LimbPair& pair, const std::vector<LimbPair>& now, int otherThan = -1);
-  std::vector<std::pair<int, Quat>> positionsOf(const std::vector<int>& member, int start);
-  bool move(const std::vector<int>& member, int fixed, int start);
-  bool reduceOverlap(const LimbPair& pair, const std::vector<LimbPair>& colliding);
-  bool aroundIsFree(const std::vector<int>& member);
-  std::vector<Quat> candidates(const std::vector<int>& member, int position, int joint);
+  Search searchAt(int sample, const Clip* turnReference);
+  Choice choose(const Search& search, const LimbPair& pair, const std::vector<LimbPair>& now, int otherThan = -1);
+  std::vector<std::pair<int, Quat>> positionsOf(const Search& search, const std::vector<int>& member, int start);
+  bool move(Search& search, const std::vector<int>& member, int fixed, int start);
+  bool reduceOverlap(Search& search, const LimbPair& pair, const std::vector<LimbPair>& colliding);
+  bool aroundIsFree(const Search& search, const std::vector<int>& member);
+  std::vector<Quat> candidates(const Search& search, const std::vector<int>& member, int position, int joint);
   void addSubkey(double t, Correction& correction);
   void simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
   bool keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now);
-  bool correctAt(int sample, const LimbPair& pair, Correction& correction);
+  bool correctAt(Search& search, const LimbPair& pair, Correction& correction);
   const IntersectionPeriod* selectPeriod(const std::vector<IntersectionPeriod>& periods) const;
   int chooseFrame(const IntersectionPeriod& period, const std::vector<int>& excluded) const;
   void subkeyAt(int sample, Correction& correction);
@@ -190,27 +208,14 @@ class Planner {
   std::vector<int> subtreeLimbs_;  // per node, the limbs at or below it
   std::vector<double> times_;
   Clip clip_;
-  Pose pose_;
-  Pose interpolated_;  // the plain interpolation at the corrected frame: free joints turn at most maxFreeTurn from it
-  const Clip* turnReference_ = nullptr;  // when set, interpolated_ comes from this clip instead of clip_
-  std::vector<LimbPair> tolerated_;      // contacts a corrected pose may keep (FrameCorrector::correct)
-  bool asLayer_ = false;                 // aroundIsFree adds the corrected turns to the motion around the frame (Context)
-  Pose framePose_;                       // the clip's pose at the corrected frame
+  Pose pose_;  // the pose being searched (a correction's result when it succeeds)
   std::vector<Mat4> world_;
-  std::vector<Mat4> before_, after_;  // world transforms at the frames before and after the corrected one
-  int tried_ = 0;
-  int budget_ = 0;  // tried_ may reach this in the current member's search
-  bool wholeSpan_ = false;  // aroundIsFree checks from the key before the frame to the key after it
-  int depth_ = 0;
-  double frameTime_ = 0.0;
-  int frameSample_ = 0;
-  std::optional<std::vector<Quat>> fallback_;
 };
 
 // Section 4.1: the member to move, its starting limb and its fixed limbs, other collisions of
 // the same member at that frame merged in. With `otherThan` (a member index), the pair's other
 // member: beyond the paper, tried when the one that moved most cannot clear the pair alone.
-Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair>& now, int otherThan) {
+Planner::Choice Planner::choose(const Search& search, const LimbPair& pair, const std::vector<LimbPair>& now, int otherThan) {
   const auto members = tree_.members();
   Choice choice;
   auto startAndFixed = [&](const std::vector<int>& member, const LimbPair& p, int& start, int& fixed) {
@@ -236,7 +241,7 @@ Planner::Choice Planner::choose(const LimbPair& pair, const std::vector<LimbPair
       const int shared = sharedPrefix(member, members[static_cast<size_t>(m == ma ? mb : ma)]);
       double sum = 0.0;
       for (size_t i = static_cast<size_t>(shared + 1); i < member.size(); ++i)
-        sum += glm::length(endPoint(member, i, after_) - endPoint(member, i, before_));
+        sum += glm::length(endPoint(member, i, search.after) - endPoint(member, i, search.before));
       return sum;
     };
     choice.member = otherThan >= 0 ? (otherThan == ma ? mb : ma) : motion(ma) >= motion(mb) ? ma : mb;
@@ -311,11 +316,11 @@ std::vector<Vec3> candidateEndPoints(const Vec3& b, const Vec3& e, const Vec3& e
 
 namespace {
 
-std::vector<Quat> Planner::candidates(const std::vector<int>& member, int position, int joint) {
+std::vector<Quat> Planner::candidates(const Search& search, const std::vector<int>& member, int position, int joint) {
   const size_t p = static_cast<size_t>(position);
   const Vec3 b = Vec3(world_[static_cast<size_t>(joint)][3]);
   const Vec3 e = endPoint(member, p, world_);
-  const std::vector<Vec3> points = candidateEndPoints(b, e, endPoint(member, p, before_), endPoint(member, p, after_), o_);
+  const std::vector<Vec3> points = candidateEndPoints(b, e, endPoint(member, p, search.before), endPoint(member, p, search.after), o_);
   std::vector<Quat> out;
   if (points.empty()) return out;
   const double radius = glm::length(e - b);
@@ -334,7 +339,7 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
       if (!limits.contains(offset)) continue;
       local = glm::normalize(rest * offset);
     }
-    if (limits.isFree() && angleBetween(local, interpolated_.rotations[static_cast<size_t>(joint)]) > o_.maxFreeTurn) continue;
+    if (limits.isFree() && angleBetween(local, search.reference.rotations[static_cast<size_t>(joint)]) > o_.maxFreeTurn) continue;
     if (glm::dot(local, current) < 0.0) local = -local;
     if (angleBetween(local, current) < 1e-4) continue;
     if (std::any_of(out.begin(), out.end(), [&](const Quat& q) { return angleBetween(q, local) < 1e-4; })) continue;
@@ -350,7 +355,7 @@ std::vector<Quat> Planner::candidates(const std::vector<int>& member, int positi
 // The positions of the limb at `start` in `member`: rotations of its own joint, then (beyond the
 // paper) of the joints without triangles between it and the limb above it in the member (a neck
 // between a torso and a head), nearest first: each turns the limb about another point.
-std::vector<std::pair<int, Quat>> Planner::positionsOf(const std::vector<int>& member, int start) {
+std::vector<std::pair<int, Quat>> Planner::positionsOf(const Search& search, const std::vector<int>& member, int start) {
   const int limb = member[static_cast<size_t>(start)];
   std::vector<std::pair<int, Quat>> positions;
   const int above = start > 0 ? member[static_cast<size_t>(start) - 1] : -1;
@@ -358,79 +363,79 @@ std::vector<std::pair<int, Quat>> Planner::positionsOf(const std::vector<int>& m
     // Only a joint that carries no other limb than this one's subtree (a neck, not a chest that
     // also carries the arms): turning a branch point would move limbs this search never checks.
     if (subtreeLimbs_[static_cast<size_t>(joint)] != subtreeLimbs_[static_cast<size_t>(limb)]) break;
-    std::vector<Quat> turns = candidates(member, start, joint);
+    std::vector<Quat> turns = candidates(search, member, start, joint);
     // Below a limb that just moved, only the nearest positions: a far one undoes what the parent did.
-    if (depth_ > 0 && turns.size() > static_cast<size_t>(o_.childCandidates)) turns.resize(static_cast<size_t>(o_.childCandidates));
+    if (search.depth > 0 && turns.size() > static_cast<size_t>(o_.childCandidates)) turns.resize(static_cast<size_t>(o_.childCandidates));
     for (const Quat& q : turns) positions.push_back({joint, q});
     if (above < 0) break;  // a member's root limb turns about its own joint only
   }
   return positions;
 }
 
-bool Planner::move(const std::vector<int>& member, int fixed, int start) {
+bool Planner::move(Search& search, const std::vector<int>& member, int fixed, int start) {
   const int limb = member[static_cast<size_t>(start)];
   const std::vector<Quat> saved = pose_.rotations;
-  const std::vector<std::pair<int, Quat>> positions = positionsOf(member, start);
+  const std::vector<std::pair<int, Quat>> positions = positionsOf(search, member, start);
   for (const auto& [joint, q] : positions) {
-    if (++tried_ > budget_) break;
+    if (++search.tried > search.budget) break;
     pose_.rotations = saved;
     pose_.rotations[static_cast<size_t>(joint)] = q;
     apply();
-    if (collides(limb)) continue;
+    if (collides(search, limb)) continue;
     bool free = true;
     for (size_t i = static_cast<size_t>(start) + 1; i < member.size() && free; ++i) {
-      if (!collides(member[i])) continue;
-      ++depth_;
-      free = move(member, start, static_cast<int>(i));
-      --depth_;
+      if (!collides(search, member[i])) continue;
+      ++search.depth;
+      free = move(search, member, start, static_cast<int>(i));
+      --search.depth;
       apply();  // a moved child changed the pose
     }
-    if (free && depth_ == 0 && !aroundIsFree(member)) {
-      if (!fallback_) fallback_ = pose_.rotations;
+    if (free && search.depth == 0 && !aroundIsFree(search, member)) {
+      if (!search.fallback) search.fallback = pose_.rotations;
       free = false;
     }
     if (free) return true;
   }
   pose_.rotations = saved;
   apply();
-  if (start - 1 <= fixed || tried_ > budget_) return false;
-  return move(member, fixed, start - 1);
+  if (start - 1 <= fixed || search.tried > search.budget) return false;
+  return move(search, member, fixed, start - 1);
 }
 
-// True when, with the current pose inserted as a sub-keyframe (asLayer_: with its turns from the
-// frame's pose added to the motion, as a layer adds them), no limb of `member` collides at the
-// samples between the frames before and after the corrected one (wholeSpan_: between the keys
-// before and after it), contacts in tolerated_ aside.
-bool Planner::aroundIsFree(const std::vector<int>& member) {
-  const int k = o_.substeps;
-  int lo = std::max(0, frameSample_ - k), hi = std::min(static_cast<int>(times_.size()) - 1, frameSample_ + k);
-  if (wholeSpan_) {
+// True when, with the current pose inserted as a sub-keyframe (search.asLayer: with its turns from
+// the frame's pose added to the motion, as a layer adds them), no limb of `member` collides at the
+// samples between the frames before and after the corrected one (search.wholeSpan: between the
+// keys before and after it), contacts in search.tolerated aside.
+bool Planner::aroundIsFree(const Search& search, const std::vector<int>& member) {
+  const int k = o_.substeps, at = search.sample;
+  int lo = std::max(0, at - k), hi = std::min(static_cast<int>(times_.size()) - 1, at + k);
+  if (search.wholeSpan) {
     const std::vector<double> keys = clip_.keyTimes();
-    const auto next = std::upper_bound(keys.begin(), keys.end(), frameTime_ + 1e-9);
+    const auto next = std::upper_bound(keys.begin(), keys.end(), search.time + 1e-9);
     const double before = next == keys.begin() ? times_.front() : *(next - 1), after = next == keys.end() ? times_.back() : *next;
     lo = static_cast<int>(std::lower_bound(times_.begin(), times_.end(), before) - times_.begin());
     hi = static_cast<int>(std::upper_bound(times_.begin(), times_.end(), after) - times_.begin()) - 1;
   }
   std::optional<Clip> keep;  // the clip before the trial sub-keyframe
-  std::vector<std::pair<int, Quat>> turns;  // asLayer_: per joint changed, corrected · sampled⁻¹
-  if (asLayer_) {
-    turns = turnsBetween(framePose_, pose_);
+  std::vector<std::pair<int, Quat>> turns;  // asLayer: per joint changed, corrected · sampled⁻¹
+  if (search.asLayer) {
+    turns = turnsBetween(search.framePose, pose_);
   } else {
     keep = clip_;
     Correction scratch;
-    addSubkey(frameTime_, scratch);
+    addSubkey(search.time, scratch);
   }
   Pose p;
   bool free = true;
   // Outward from the frame: a collision the new key causes shows nearest it first.
-  for (int d = 1; d <= std::max(frameSample_ - lo, hi - frameSample_) && free; ++d)
-    for (const int i : {frameSample_ - d, frameSample_ + d}) {
+  for (int d = 1; d <= std::max(at - lo, hi - at) && free; ++d)
+    for (const int i : {at - d, at + d}) {
       if (i < lo || i > hi || !free) continue;
       samplePose(clip_, s_, times_[static_cast<size_t>(i)], p);
       for (const auto& [node, turn] : turns) p.rotations[static_cast<size_t>(node)] = turn * p.rotations[static_cast<size_t>(node)];
       computeWorld(s_, p, world_);
       backend_.setPose(world_, p);
-      for (size_t m = 0; m < member.size() && free; ++m) free = !collides(member[m]);
+      for (size_t m = 0; m < member.size() && free; ++m) free = !collides(search, member[m]);
     }
   if (keep) clip_ = std::move(*keep);
   apply();
@@ -470,37 +475,41 @@ void Planner::addSubkey(double t, Correction& correction) {
   }
 }
 
-// Section 4.1, last paragraph, and Fig. 2: moves members until the pose at sample `sample` is
+// The context of a correction at sample `sample` (Search): its frame's pose, the poses its turns
+// are measured from (turnReference's, else the clip's own) and the frames around it.
+Planner::Search Planner::searchAt(int sample, const Clip* turnReference) {
+  Search search;
+  search.sample = sample;
+  search.time = times_[static_cast<size_t>(sample)];
+  samplePose(clip_, s_, search.time, search.framePose);
+  search.reference = search.framePose;
+  if (turnReference) samplePose(*turnReference, s_, search.time, search.reference);
+  search.before = worldAt(search.time - 1.0 / o_.fps);
+  search.after = worldAt(search.time + 1.0 / o_.fps);
+  return search;
+}
+
+// Section 4.1, last paragraph, and Fig. 2: moves members until the pose at the search's frame is
 // free (every remaining collision at this frame in one correction; the period's pair first), but
-// for the contacts in tolerated_. A
-// frame that is itself free (the period collides between frames) moves the pair's member until the
-// motion around the frame is free. The pose found is left in pose_.
-bool Planner::correctAt(int sample, const LimbPair& period, Correction& correction) {
-  const double frameStep = 1.0 / o_.fps;
-  const double t = times_[static_cast<size_t>(sample)];
+// for the contacts in search.tolerated. A frame that is itself free (the period collides between
+// frames) moves the pair's member until the motion around the frame is free. The pose found is
+// left in pose_.
+bool Planner::correctAt(Search& search, const LimbPair& period, Correction& correction) {
   const auto members = tree_.members();
-  samplePose(clip_, s_, t, pose_);
-  framePose_ = pose_;
-  interpolated_ = pose_;
-  if (turnReference_) samplePose(*turnReference_, s_, t, interpolated_);
-  frameTime_ = t;
-  frameSample_ = sample;
-  before_ = worldAt(t - frameStep);
-  after_ = worldAt(t + frameStep);
-  tried_ = 0;
+  pose_ = search.framePose;
   bool success = false;
   for (int round = 0; round < 16; ++round) {
     apply();
     std::vector<LimbPair> colliding;
     backend_.collidingPairs(colliding);
-    std::erase_if(colliding, [&](const LimbPair& p) { return isTolerated(p); });
+    std::erase_if(colliding, [&](const LimbPair& p) { return isTolerated(search, p); });
     const bool betweenFrames = round == 0 && colliding.empty();
     if (colliding.empty() && !betweenFrames) {
       success = true;
       break;
     }
     const LimbPair pair = betweenFrames || std::find(colliding.begin(), colliding.end(), period) != colliding.end() ? period : colliding.front();
-    const Choice choice = choose(pair, colliding);
+    const Choice choice = choose(search, pair, colliding);
     const auto& member = members[static_cast<size_t>(choice.member)];
     const bool first = correction.member < 0;
     auto record = [&](const Choice& c) {  // the first round's member, as the report names it
@@ -511,51 +520,53 @@ bool Planner::correctAt(int sample, const LimbPair& period, Correction& correcti
       correction.fixedLimbs.assign(m.begin(), m.begin() + c.fixed + 1);
     };
     record(choice);
-    fallback_.reset();
-    budget_ = tried_ + (wholeSpan_ ? o_.spanCandidates : o_.maxCandidates);
-    bool moved = move(member, choice.fixed, choice.start);
-    if (!moved && !fallback_ && !oneMember(pair)) {  // the pair's other member, from the same pose, with its own budget
-      const Choice other = choose(pair, colliding, choice.member);
-      budget_ = tried_ + (wholeSpan_ ? o_.spanCandidates : o_.maxCandidates);
-      moved = move(members[static_cast<size_t>(other.member)], other.fixed, other.start);
+    search.fallback.reset();
+    const int budget = search.wholeSpan ? o_.spanCandidates : o_.maxCandidates;
+    search.budget = search.tried + budget;
+    bool moved = move(search, member, choice.fixed, choice.start);
+    if (!moved && !search.fallback && !oneMember(pair)) {  // the pair's other member, from the same pose, with its own budget
+      const Choice other = choose(search, pair, colliding, choice.member);
+      search.budget = search.tried + budget;
+      moved = move(search, members[static_cast<size_t>(other.member)], other.fixed, other.start);
       if (moved) record(other);
     }
-    if (!moved && !fallback_ && !betweenFrames && !wholeSpan_ && o_.partialSteps && reduceOverlap(pair, colliding)) continue;
+    if (!moved && !search.fallback && !betweenFrames && !search.wholeSpan && o_.partialSteps && reduceOverlap(search, pair, colliding))
+      continue;
     if (!moved) {
       // The whole-span pass takes no pose free at the frame only: the paper's search follows it.
-      if (!fallback_ || betweenFrames || wholeSpan_) break;
-      pose_.rotations = *fallback_;  // free at the frame, if not around it
+      if (!search.fallback || betweenFrames || search.wholeSpan) break;
+      pose_.rotations = *search.fallback;  // free at the frame, if not around it
     }
   }
-  correction.candidatesTried = tried_;
+  correction.candidatesTried = search.tried;
   return success;
 }
 
 // PlannerOptions::partialSteps: of the positions move() would try first for either member of the
 // pair (each limb from the starting one up to the fixed ones, one joint turned), the one that
 // most reduces the pair's overlap and brings no limb it moves into a contact that `colliding` and
-// tolerated_ do not already hold. Left in pose_; false (pose_ unchanged) when none reduces it.
-bool Planner::reduceOverlap(const LimbPair& pair, const std::vector<LimbPair>& colliding) {
+// search.tolerated do not already hold. Left in pose_; false (pose_ unchanged) when none reduces it.
+bool Planner::reduceOverlap(Search& search, const LimbPair& pair, const std::vector<LimbPair>& colliding) {
   const auto members = tree_.members();
-  std::vector<Choice> choices = {choose(pair, colliding)};
-  if (!oneMember(pair)) choices.push_back(choose(pair, colliding, choices.front().member));
+  std::vector<Choice> choices = {choose(search, pair, colliding)};
+  if (!oneMember(pair)) choices.push_back(choose(search, pair, colliding, choices.front().member));
   auto contactsAllowed = [&](int limb) {  // the limbs `limb` already touches at this frame
     std::vector<int> others;
-    for (const std::vector<LimbPair>* list : {&colliding, static_cast<const std::vector<LimbPair>*>(&tolerated_)})
-      for (const LimbPair& p : *list)
+    for (const std::vector<LimbPair>& list : {std::cref(colliding), std::cref(search.tolerated)})
+      for (const LimbPair& p : list)
         if (p.a == limb || p.b == limb) others.push_back(p.a == limb ? p.b : p.a);
     return others;
   };
   const std::vector<Quat> saved = pose_.rotations;
   apply();
-  budget_ = tried_ + o_.maxCandidates;
+  search.budget = search.tried + o_.maxCandidates;
   double best = backend_.overlap(pair.a, pair.b);
   std::optional<std::vector<Quat>> bestPose;
   for (const Choice& choice : choices) {
     const auto& member = members[static_cast<size_t>(choice.member)];
     for (int start = choice.start; start > choice.fixed; --start)
-      for (const auto& [joint, q] : positionsOf(member, start)) {
-        if (++tried_ > budget_) continue;
+      for (const auto& [joint, q] : positionsOf(search, member, start)) {
+        if (++search.tried > search.budget) continue;
         pose_.rotations = saved;
         pose_.rotations[static_cast<size_t>(joint)] = q;
         apply();
@@ -711,18 +722,19 @@ int Planner::chooseFrame(const IntersectionPeriod& period, const std::vector<int
 // paper's search. `correction` says what was tried; correction.success when a key was added.
 void Planner::subkeyAt(int sample, Correction& correction) {
   const Correction unsearched = correction;
-  wholeSpan_ = o_.spanCandidates > 0;
-  bool success = wholeSpan_ && correctAt(sample, correction.pair, correction);
-  wholeSpan_ = false;
+  Search search = searchAt(sample, nullptr);
+  search.wholeSpan = o_.spanCandidates > 0;
+  bool success = search.wholeSpan && correctAt(search, correction.pair, correction);
   if (!success) {
     correction = unsearched;
-    success = correctAt(sample, correction.pair, correction);
+    search = searchAt(sample, nullptr);
+    success = correctAt(search, correction.pair, correction);
   }
   if (success) addSubkey(times_[static_cast<size_t>(sample)], correction);
   correction.success = success && !correction.changedJoints.empty();
   if (!correction.success)
     correction.reason = success ? "the free pose found is the plain interpolation itself (no joint changed), so it adds nothing"
-                                : "no collision-free position among the " + std::to_string(tried_) + " candidates tried for the member";
+                                : "no collision-free position among the " + std::to_string(search.tried) + " candidates tried for the member";
 }
 
 PlanResult Planner::run(const Clip& clip) {
