@@ -118,7 +118,7 @@ TEST(Planner, PartialStepsFreeWithBothMembersWhatNeitherFreesAlone) {
   alone.coneRings = 4;
   alone.maxCandidates = 2000;
   PlannerOptions together = alone;
-  together.partialSteps = true;
+  together.partialSteps = 1;
   FrameCorrector one(c, *mesh, alone), both(c, *mesh, together);
   int tried = 0, freedAlone = 0, onlyTogether = 0;
   for (size_t f = 0; f < frames.size(); ++f)

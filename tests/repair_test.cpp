@@ -113,9 +113,9 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
 
 TEST(Repair, CesiumManWalk) { UNTANGLE_REQUIRE_SHARED(); repairModel("CesiumMan/CesiumMan.glb", {0}); }
 TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {0, 3, 5, 6, 7, 8, 9, 10, 11}); }
-// Walk: free, mean deviation 1.1°. Run: 617 -> 19 (measured; the low-poly left hind leg deep in
+// Walk: free, mean deviation 1.1°. Run: 617 -> 14 (measured; the low-poly left hind leg deep in
 // the flank when gathered: the hip, the leg and the spine each turn 20° there and it still
-// collides), mean deviation 2.2°.
+// collides), mean deviation 2.15°.
 TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0, 1}, {}, {{2, 25}}); }
 
 // Step 5 (the simplification): on the clips with the most layers, it keeps the clip free, leaves

@@ -118,6 +118,7 @@ class Planner {
     int tried = 0;                    // candidate positions tried
     int budget = 0;                   // where the current member's search stops
     int depth = 0;                    // Fig. 2's inner Move: limbs moved below the starting one
+    int steps = 0;                    // partial steps taken (at most PlannerOptions::partialSteps)
     std::optional<std::vector<Quat>> fallback;  // the first pose free at the frame but not around it
   };
 
@@ -530,8 +531,11 @@ bool Planner::correctAt(Search& search, const LimbPair& period, Correction& corr
       moved = move(search, members[static_cast<size_t>(other.member)], other.fixed, other.start);
       if (moved) record(other);
     }
-    if (!moved && !search.fallback && !betweenFrames && !search.wholeSpan && o_.partialSteps && reduceOverlap(search, pair, colliding))
+    if (!moved && !search.fallback && !betweenFrames && !search.wholeSpan && search.steps < o_.partialSteps &&
+        reduceOverlap(search, pair, colliding)) {
+      ++search.steps;
       continue;
+    }
     if (!moved) {
       // The whole-span pass takes no pose free at the frame only: the paper's search follows it.
       if (!search.fallback || betweenFrames || search.wholeSpan) break;

@@ -38,8 +38,10 @@ struct PlannerOptions {
   /// Beyond the paper: when no position of either member frees a pair, the one joint turn that most
   /// reduces the pair's overlap (CollisionBackend::overlap) without a new contact is taken and the
   /// search goes on from it, so that both members together clear what neither clears alone within
-  /// maxFreeTurn. Repair uses it: its turns are bounded.
-  bool partialSteps = false;
+  /// maxFreeTurn; at most this many such steps per correction (0: none). Repair takes one: its
+  /// turns are bounded, and a second step mostly spends the turn later layers need (the Fox's
+  /// Run: 14 collisions left with one step, 19 with two or more).
+  int partialSteps = 0;
   /// After the paper's loop, remove the sub-keyframes the motion does not need and move the rest
   /// toward their neighbours and the plain interpolation as far as it stays free (planner.cpp,
   /// Planner::simplify).

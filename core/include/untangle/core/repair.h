@@ -59,7 +59,7 @@ struct RepairOptions {
     PlannerOptions o;
     o.maxFreeTurn = radians(20.0);
     o.maxCandidates = 2000;
-    o.partialSteps = true;
+    o.partialSteps = 1;
     return o;
   }();
 };
