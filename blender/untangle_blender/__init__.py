@@ -14,6 +14,7 @@ bl_info = {
 import math
 import os
 import textwrap
+import traceback
 
 import bpy
 
@@ -72,15 +73,14 @@ def active_armature(context):
     return o, None
 
 
-def show_collisions(scene, report):
-    """Lists the colliding frames of a check report and marks them on the timeline."""
+def show_collisions(scene, report, fps):
+    """Lists the colliding frames of a check report (made at `fps`) and marks them on the timeline."""
     for marker in [m for m in scene.timeline_markers if m.name.startswith(MARKER_PREFIX)]:
         scene.timeline_markers.remove(marker)
     scene.untangle.collisions.clear()
-    fps = scene.render.fps
     frames = {}
     for sample in report.get("colliding", []):
-        frame = math.floor(sample["time"] * fps + 1e-6)
+        frame = math.floor(sample["time"] * fps + roundtrip.FRAME_TOLERANCE)  # times are stored as float
         pairs = frames.setdefault(frame, [])
         for pair in sample["pairs"]:
             name = " × ".join(pair["limbs"])
@@ -93,62 +93,104 @@ def show_collisions(scene, report):
     return len(frames)
 
 
+EXPECTED = (runner.RunError, roundtrip.RoundTripError, roundtrip.gltf_read.GltfError, OSError)
+
+
+def message_of(error):
+    """What the user reads: the message of an expected error; for any other, its type too, and the
+    traceback on the console (a bug to report, never a traceback in the UI)."""
+    if isinstance(error, EXPECTED):
+        return str(error)
+    traceback.print_exception(error)
+    return f"internal error ({type(error).__name__}: {error}); the system console has the details"
+
+
 class UntangleOperator:
-    """Check, Solve and Repair share this: export, run (modal from the UI: progress shown while
-    untangle runs; synchronous from scripts), read the result back, report."""
+    """Check, Solve and Repair share this: export, run untangle (modal from the UI, with progress,
+    Esc cancels; synchronous from scripts), write the result into the action, then check the
+    action as exported again. What the run was started on (armature, action, scene, options) is
+    kept: a result is written only there."""
     verb = ""
-    _run = None
-    _timer = None
+    running = False  # one run at a time (poll)
 
     @classmethod
     def poll(cls, context):
+        if UntangleOperator.running:
+            cls.poll_message_set("untangle is running")
+            return False
         armature, problem = active_armature(context)
         if problem:
             cls.poll_message_set(problem)
         return armature is not None
 
-    def _start(self, context):
+    def _begin(self, context):
         armature, problem = active_armature(context)
         if problem:
             raise runner.RunError(problem)
         prefs = context.preferences.addons[__package__].preferences
-        options = settings_options(context.scene)
-        self._armature_name = armature.name
-        self._options = options
-        self._run = runner.Run(runner.find_executable(prefs.executable), self.verb, options)
-        roundtrip.export(context, armature, self._run.sent)
-        self._run.start()
+        self._options = settings_options(context.scene)
+        self._target = (context.scene.name, armature.name, armature.animation_data.action.name)
+        self._executable = runner.find_executable(bpy.path.abspath(prefs.executable))
+        self._run = None
+        self._verification = None
+        self._applied = None
+        self._timer = None
+        UntangleOperator.running = True
+        self._start(context, self.verb)
 
-    def _finish(self, context):
+    def _start(self, context, verb):
+        run = runner.Run(self._executable, verb, self._options)
+        if verb == "check" and self.verb != "check":
+            self._verification = run
+        else:
+            self._run = run
+        roundtrip.export(context, self._armature(context), run.sent)
+        run.start()
+
+    def _armature(self, context):
+        """The armature the run was started on, still with that action in that scene; else an error."""
+        scene, name, action = self._target
+        armature = bpy.data.objects.get(name)
+        if context.scene.name != scene or armature is None or armature.animation_data is None or \
+                armature.animation_data.action is None or armature.animation_data.action.name != action:
+            raise runner.RunError(f"the scene, {name} or its action {action} changed while untangle ran: nothing written")
+        return armature
+
+    def _step(self, context):
+        """After a run ended: the next phase. Returns (level, message) when all is done, else None
+        (the check of the result runs)."""
         scene = context.scene
-        armature = bpy.data.objects[self._armature_name]
+        fps = self._options["fps"]
+        if self._verification is not None:  # the check of the action as it now is
+            left = self._verification.result()
+            show_collisions(scene, left, fps)
+            a = self._applied
+            what = (f"{a['added']} breakdown keys" if self.verb == "solve" else f"{a['changed']} keys changed, {a['added']} added") + \
+                f" on {len(a['bones'])} bones"
+            if left["collisions"] == 0:
+                return ("INFO", f"{what}; the action is free as exported ({left['samples']} samples)")
+            return ("WARNING", f"{what}; {left['collisions']} collisions remain (marked on the timeline)")
         report = self._run.result()
         if self.verb == "check":
-            frames = show_collisions(scene, report)
-            n = report.get("collisions", 0)
+            frames = show_collisions(scene, report, fps)
+            n = report["collisions"]
             return ("INFO", f"no collision at {report['samples']} samples" if n == 0
                     else f"{n} collisions on {frames} frames (marked on the timeline)")
+        armature = self._armature(context)
         key_type = "BREAKDOWN" if self.verb == "solve" else "KEYFRAME"
-        applied = roundtrip.apply_keys(scene, armature, self._run.sent, self._run.received, key_type) \
+        self._applied = roundtrip.apply_keys(armature, fps, self._run.sent, self._run.received, key_type) \
             if os.path.exists(self._run.received) else {"added": 0, "changed": 0, "bones": []}
-        left = self._verify(context, armature)
-        show_collisions(scene, left)
-        what = (f"{applied['added']} breakdown keys" if self.verb == "solve"
-                else f"{applied['changed']} keys changed, {applied['added']} added") + f" on {len(applied['bones'])} bones"
-        if left["collisions"] == 0:
-            return ("INFO", f"{what}; the action is free as exported ({left['samples']} samples)")
-        return ("WARNING", f"{what}; {left['collisions']} collisions remain (marked on the timeline)")
-
-    def _verify(self, context, armature):
-        """untangle check on an export of the action as it now is: what any glTF viewer will play."""
-        check = runner.Run(self._run.args[0], "check", self._options)
         try:
-            roundtrip.export(context, armature, check.sent)
-            check.start()
-            check.wait()
-            return check.result()
-        finally:
-            check.close()
+            self._start(context, "check")
+        except Exception as e:  # the keys are written: a warning, and the operator still finishes (undo)
+            return ("WARNING", f"keys written, but the check after them failed: {message_of(e)}")
+        return None
+
+    def _finish_verification(self, context):
+        try:
+            return self._step(context)
+        except Exception as e:
+            return ("WARNING", f"keys written, but the check after them failed: {message_of(e)}")
 
     def _close(self, context):
         if self._timer is not None:
@@ -157,9 +199,11 @@ class UntangleOperator:
         context.window_manager.progress_end()
         if context.workspace:
             context.workspace.status_text_set(None)
-        if self._run is not None:
-            self._run.close()
-            self._run = None
+        for run in (self._run, self._verification):
+            if run is not None:
+                run.close()
+        self._run = self._verification = None
+        UntangleOperator.running = False
 
     def _report(self, context, level, message):
         context.scene.untangle.status = message
@@ -168,26 +212,41 @@ class UntangleOperator:
             for area in window.screen.areas:
                 area.tag_redraw()
 
+    def _current(self):
+        return self._verification if self._verification is not None else self._run
+
+    def _advance(self, context):
+        """One finished run handled: (level, message) when done, else None."""
+        if self._verification is not None:
+            return self._finish_verification(context)
+        return self._step(context)
+
     def execute(self, context):
+        self._timer = None
+        self._run = self._verification = None
         try:
             context.window_manager.progress_begin(0, 3)
-            self._start(context)
-            context.window_manager.progress_update(1)
-            self._run.wait()
-            context.window_manager.progress_update(2)
-            self._report(context, *self._finish(context))
+            self._begin(context)
+            done = None
+            while done is None:
+                self._current().wait()
+                context.window_manager.progress_update(2 if self._verification is None else 3)
+                done = self._advance(context)
+            self._report(context, *done)
             return {"FINISHED"}
-        except (runner.RunError, roundtrip.RoundTripError, roundtrip.gltf_read.GltfError, OSError) as e:
-            self._report(context, "ERROR", str(e))
+        except Exception as e:
+            self._report(context, "ERROR", message_of(e))
             return {"CANCELLED"}
         finally:
             self._close(context)
 
     def invoke(self, context, event):
+        self._timer = None
+        self._run = self._verification = None
         try:
-            self._start(context)
-        except (runner.RunError, roundtrip.RoundTripError, OSError) as e:
-            self._report(context, "ERROR", str(e))
+            self._begin(context)
+        except Exception as e:
+            self._report(context, "ERROR", message_of(e))
             self._close(context)
             return {"CANCELLED"}
         wm = context.window_manager
@@ -198,24 +257,35 @@ class UntangleOperator:
 
     def modal(self, context, event):
         if event.type == "ESC":
-            self._report(context, "WARNING", "cancelled")
+            self._report(context, "WARNING", "cancelled" if self._verification is None else
+                         "cancelled while checking the result (the keys are written)")
+            written = self._verification is not None
             self._close(context)
-            return {"CANCELLED"}
+            return {"FINISHED"} if written else {"CANCELLED"}
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
-        if self._run.poll() is None:
-            seconds = self._run.elapsed()
+        run = self._current()
+        if run.poll() is None:
+            seconds = run.elapsed()
             context.window_manager.progress_update(int(100 * (1 - 1 / (1 + seconds / 5))))
-            context.workspace.status_text_set(f"untangle {self.verb}: running, {seconds:.1f} s (Esc cancels)")
+            phase = "checking the result" if self._verification is not None else "running"
+            if context.workspace:
+                context.workspace.status_text_set(f"untangle {self.verb}: {phase}, {seconds:.1f} s (Esc cancels)")
             return {"RUNNING_MODAL"}
         try:
-            self._report(context, *self._finish(context))
-            return {"FINISHED"}
-        except (runner.RunError, roundtrip.RoundTripError, roundtrip.gltf_read.GltfError, OSError) as e:
-            self._report(context, "ERROR", str(e))
-            return {"CANCELLED"}
-        finally:
+            done = self._advance(context)
+        except Exception as e:
+            self._report(context, "ERROR", message_of(e))
             self._close(context)
+            return {"CANCELLED"}
+        if done is None:
+            return {"RUNNING_MODAL"}  # the check of the result runs
+        self._report(context, *done)
+        self._close(context)
+        return {"FINISHED"}
+
+    def cancel(self, context):  # Blender ends the modal run (a new file, quitting)
+        self._close(context)
 
 
 class UNTANGLE_OT_check(UntangleOperator, bpy.types.Operator):

@@ -26,7 +26,12 @@ def _chunks(path, data):
         size, kind = struct.unpack_from("<II", data, offset)
         body = data[offset + 8:offset + 8 + size]
         if kind == _JSON_CHUNK and document is None:
-            document = json.loads(body.decode("utf-8"))
+            try:
+                document = json.loads(body.decode("utf-8"))
+            except (UnicodeDecodeError, ValueError) as e:
+                raise GltfError(f"{path}: the JSON chunk is not valid JSON ({e})") from None
+            if not isinstance(document, dict):
+                raise GltfError(f"{path}: the JSON chunk is not an object")
         elif kind == _BIN_CHUNK and not binary:
             binary = body
         offset += 8 + size + (-size % 4)
@@ -55,11 +60,28 @@ def _floats(path, document, binary, index):
         raise GltfError(f"{path}: accessors[{index}]: malformed ({e!r})") from None
 
 
+def _read(path):
+    with open(path, "rb") as f:
+        return _chunks(path, f.read())
+
+
+def mesh_count(path):
+    """How many nodes of the file carry a mesh."""
+    document, _ = _read(path)
+    nodes = document.get("nodes", [])
+    return sum(1 for n in nodes if isinstance(n, dict) and "mesh" in n) if isinstance(nodes, list) else 0
+
+
 def rotation_keys(path, animation=0):
     """{node name: (interpolation, [time], [(x, y, z, w)])} for every rotation channel of
     animations[animation]; CUBICSPLINE values are the keys' own values (tangents dropped)."""
-    with open(path, "rb") as f:
-        document, binary = _chunks(path, f.read())
+    try:
+        return _rotation_keys(path, *_read(path), animation)
+    except (KeyError, IndexError, TypeError, AttributeError) as e:
+        raise GltfError(f"{path}: animations[{animation}]: malformed ({e!r})") from None
+
+
+def _rotation_keys(path, document, binary, animation):
     animations = document.get("animations", [])
     if animation >= len(animations):
         raise GltfError(f"{path}: animations[{animation}]: the file has {len(animations)} animations")
@@ -78,6 +100,8 @@ def rotation_keys(path, animation=0):
         values = _floats(path, document, binary, sampler["output"])
         if interpolation == "CUBICSPLINE":
             values = values[1::3]
+        if any(len(v) != 4 for v in values):
+            raise GltfError(f"{path}: animations[{animation}].channels[{c}]: rotations are not VEC4")
         if len(values) != len(times):
             raise GltfError(f"{path}: animations[{animation}].samplers[{channel['sampler']}]: {len(times)} times, {len(values)} values")
         out[nodes[node].get("name", f"nodes[{node}]")] = (interpolation, times, values)

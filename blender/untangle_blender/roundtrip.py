@@ -7,9 +7,11 @@
 #     (rest of the bone in its parent's frame), or  Y-up · bone.matrix_local  for a root bone;
 #   - keys are written as keyed (no sampling) when every channel of a bone is keyed at the same
 #     frames with one interpolation; otherwise the exporter samples every frame;
-#   - nodes without keys are written as posed at the current frame (export_current_frame);
-#   - Euler keys are read as XYZ whatever the bone's order, axis-angle keys' angles as degrees:
-#     bones keyed so are refused (unexportable_rotations).
+#   - nodes without keys are written as posed at the current frame (export_current_frame).
+# What the exported file cannot say the way Blender plays it is refused by name (problems()):
+# Euler and axis-angle keys (glTF interpolates rotations as quaternions, Blender the channels;
+# 3.4's exporter also reads every Euler order as XYZ and axis-angle angles as degrees), bones
+# moved by constraints or drivers (written without their motion), negative frames.
 # tests/blender/test_addon.py checks these: an exported action read back equals the action.
 import bpy
 import mathutils
@@ -20,6 +22,7 @@ _Y_UP = mathutils.Matrix(((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, -1.0, 0.0)))
 _INTERPOLATION = {"LINEAR": "LINEAR", "STEP": "CONSTANT", "CUBICSPLINE": "BEZIER"}
 TIME_TOLERANCE = 1e-5  # seconds: the same key in two files (times are stored as float)
 VALUE_TOLERANCE = 1e-6  # a quaternion component that moved less is the same key (float storage)
+FRAME_TOLERANCE = 1e-3  # a key time within this of a frame (times are float) is on that frame
 
 
 class RoundTripError(Exception):
@@ -39,60 +42,84 @@ def numpy_problem():
     return None
 
 
+def _with_parents(objects, o):
+    while o is not None and o not in objects:
+        objects.append(o)
+        o = o.parent
+
+
 def character_objects(scene, armature):
-    """The armature, its parents and the meshes it moves: its descendants and the meshes deformed
-    by it. The parents are exported too: without them Blender 3.4's exporter samples every frame
-    (a "truncated tree"), and then fails on keyed bones."""
-    objects = [armature]
-    parent = armature.parent
-    while parent is not None:
-        objects.append(parent)
-        parent = parent.parent
+    """The armature, the meshes it moves (its descendants and the meshes deformed by it) and the
+    parents of all of them. Parents are exported too: without them Blender 3.4's exporter samples
+    every frame (a "truncated tree") and then fails on keyed bones."""
+    objects = []
+    _with_parents(objects, armature)
     for o in scene.objects:
-        if o.type != "MESH" or o is armature:
+        if o.type != "MESH":
             continue
         deformed = any(m.type == "ARMATURE" and m.object is armature for m in o.modifiers)
         parent = o.parent
         while parent is not None and parent is not armature:
             parent = parent.parent
         if deformed or parent is armature:
-            objects.append(o)
+            _with_parents(objects, o)
     return objects
 
 
-def unexportable_rotations(armature):
-    """Bones whose rotation keys Blender 3.4's exporter writes wrongly when it writes them as
-    keyed: Euler orders other than XYZ (read as XYZ) and axis-angle (its angle read as degrees)."""
+def _bone_path(pose_bone):
+    return f'pose.bones["{bpy.utils.escape_identifier(pose_bone.name)}"]'
+
+
+def problems(armature):
+    """Why the export would not be the motion Blender plays, as sentences naming the bones (empty
+    when it is)."""
     action = armature.animation_data.action
-    keyed = {fc.data_path for fc in action.fcurves}
-    bad = []
-    for pose_bone in armature.pose.bones:
-        path, _ = _channels(pose_bone)
-        if pose_bone.rotation_mode not in ("QUATERNION", "XYZ") and path in keyed:
-            bad.append(f"{pose_bone.name} ({pose_bone.rotation_mode})")
-    return bad
+    rotations = [fc.data_path for fc in action.fcurves if ".rotation_" in fc.data_path]
+    drivers = [d.data_path for d in armature.animation_data.drivers]
+    out = []
+
+    def named(what, bones, fix):
+        if bones:
+            out.append(f"{what}: {', '.join(bones[:3])}{' and more' if len(bones) > 3 else ''} ({fix})")
+
+    def keyed(pose_bone, paths):
+        return any(p.startswith(_bone_path(pose_bone) + ".") for p in paths)
+
+    bones = armature.pose.bones
+    named("rotations keyed in an Euler or axis-angle mode, which glTF plays along another path than Blender",
+          [b.name for b in bones if b.rotation_mode != "QUATERNION" and keyed(b, rotations)], "key them as Quaternion (WXYZ)")
+    named("bones moved by constraints, which the glTF export leaves out",
+          [b.name for b in bones if any(not c.mute and c.influence > 0.0 for c in b.constraints)], "bake the action or mute them")
+    named("bones moved by drivers, which the glTF export leaves out", [b.name for b in bones if keyed(b, drivers)], "bake the action")
+    if not any(fc.data_path.startswith(_bone_path(b) + ".") for b in bones for fc in action.fcurves):
+        out.append(f"the action {action.name} keys no bone of {armature.name}: nothing to check")
+    if action.frame_range[0] < 0.0:
+        out.append(f"the action starts at frame {action.frame_range[0]:g}; glTF has no negative times (move it to frame 0 or later)")
+    return out
 
 
 def export(context, armature, path):
     """Writes the armature, its meshes and its active action to `path` (.glb) with Blender's
-    exporter, keys as keyed; the selection is restored afterwards."""
+    exporter, keys as keyed. The selection, the frame and the object mode are restored."""
     problem = numpy_problem()
     if problem:
         raise RoundTripError(problem)
-    bad = unexportable_rotations(armature)
-    if bad:
-        raise RoundTripError(f"Blender 3.4's glTF exporter writes the keys of {', '.join(bad[:3])}"
-                             f"{' and more' if len(bad) > 3 else ''} wrongly: key these bones as Quaternion or XYZ Euler")
-    view_layer = context.view_layer
-    selected = [o for o in view_layer.objects if o.select_get()]
-    active = view_layer.objects.active
+    refused = problems(armature)
+    if refused:
+        raise RoundTripError("; ".join(refused))
     objects = character_objects(context.scene, armature)
     hidden = [o.name for o in objects if not o.visible_get()]
     if hidden:
         raise RoundTripError(f"hidden objects cannot be exported: {', '.join(hidden)} (show them first)")
-    scene = context.scene
+    view_layer, scene = context.view_layer, context.scene
+    selected = [o for o in view_layer.objects if o.select_get()]
+    active = view_layer.objects.active
+    mode = active.mode if active is not None else "OBJECT"
     frame = scene.frame_current, scene.frame_subframe
+    unselectable = [o for o in objects if o.hide_select]
     try:
+        for o in unselectable:
+            o.hide_select = False
         for o in selected:
             o.select_set(False)
         for o in objects:
@@ -101,21 +128,28 @@ def export(context, armature, path):
         # Nodes as posed at the action's first frame: bones that are posed but not keyed keep
         # that pose (the rest pose otherwise), and objects parented to bones keep their place
         # (3.4's exporter misplaces them at another frame, or at rest when the armature moves).
+        # The active action only (not every action of the armature, as NLA tracks would add).
         scene.frame_set(int(armature.animation_data.action.frame_range[0]))
         result = bpy.ops.export_scene.gltf(
             filepath=path, export_format="GLB", use_selection=True, export_yup=True, export_apply=False,
             export_animations=True, export_force_sampling=False, export_nla_strips=False, export_frame_range=False,
             export_current_frame=True, export_def_bones=False, export_skins=True, export_morph=True,
-            export_materials="NONE", export_anim_single_armature=True)
+            export_materials="NONE", export_anim_single_armature=False)
     finally:
         scene.frame_set(frame[0], subframe=frame[1])
         for o in objects:
             o.select_set(False)
         for o in selected:
             o.select_set(True)
+        for o in unselectable:
+            o.hide_select = True
         view_layer.objects.active = active
+        if active is not None and active.mode != mode:  # the exporter leaves Pose and Edit mode
+            bpy.ops.object.mode_set(mode=mode)
     if "FINISHED" not in result:
         raise RoundTripError(f"Blender's glTF exporter did not finish writing {path}")
+    if gltf_read.mesh_count(path) == 0:
+        raise RoundTripError(f"{armature.name} moves no mesh (none deformed by it or parented to it): nothing to check")
 
 
 def correction(bone):
@@ -137,37 +171,17 @@ def to_gltf(bone, basis):
     return (q.x, q.y, q.z, q.w)
 
 
-def _channels(pose_bone):
-    """(data path, channel count) of the bone's rotation in its rotation mode."""
-    path = f'pose.bones["{bpy.utils.escape_identifier(pose_bone.name)}"]'
-    mode = pose_bone.rotation_mode
-    if mode == "QUATERNION":
-        return path + ".rotation_quaternion", 4
-    if mode == "AXIS_ANGLE":
-        return path + ".rotation_axis_angle", 4
-    return path + ".rotation_euler", 3
-
-
-def _values(pose_bone, basis, current):
-    """`basis` in the bone's rotation mode, continuous with `current` (the channels' values there):
-    the quaternion of the same sign, the XYZ Euler angles nearest."""
-    mode = pose_bone.rotation_mode
-    if mode == "QUATERNION":
-        q = basis.copy()
-        if q.dot(mathutils.Quaternion(current)) < 0.0:
-            q.negate()
-        return list(q)
-    return list(basis.to_euler(mode, mathutils.Euler(current, mode)))  # XYZ (unexportable_rotations)
-
-
-def _pose_values(pose_bone):
-    return list(pose_bone.rotation_quaternion if pose_bone.rotation_mode == "QUATERNION" else pose_bone.rotation_euler)
+def _quaternion_curves(action, pose_bone):
+    """The bone's four rotation_quaternion F-curves, made where missing."""
+    path = _bone_path(pose_bone) + ".rotation_quaternion"
+    curves = [action.fcurves.find(path, index=i) for i in range(4)]
+    return [c if c is not None else action.fcurves.new(path, index=i, action_group=pose_bone.name) for i, c in enumerate(curves)]
 
 
 def _set_key(fcurve, frame, value, key_type, interpolation):
     """Inserts or moves the key at `frame`; an existing key keeps its type and its handles' shape."""
     for point in fcurve.keyframe_points:
-        if abs(point.co.x - frame) < 1e-3:
+        if abs(point.co.x - frame) < FRAME_TOLERANCE:
             delta = value - point.co.y
             point.co.y = value
             point.handle_left.y += delta
@@ -187,12 +201,12 @@ def _interpolation_near(fcurve, frame, fallback):
     return after[0].interpolation if after else fallback
 
 
-def apply_keys(scene, armature, sent, received, key_type):
+def apply_keys(armature, fps, sent, received, key_type):
     """Writes into the armature's action every rotation key of `received` (untangle's output)
     that `sent` (the export untangle read) does not hold at that time with that value: new keys
-    as `key_type`, changed ones in place. Returns {"added": n, "changed": n, "bones": [names]}."""
+    as `key_type`, changed ones in place; `fps` is the frame rate both were written at. Returns
+    {"added": n, "changed": n, "bones": [names]}."""
     action = armature.animation_data.action
-    fps = scene.render.fps
     before = gltf_read.rotation_keys(sent)
     after = gltf_read.rotation_keys(received)
     # Every edit first, checked, so that nothing is written when one cannot be.
@@ -209,32 +223,27 @@ def apply_keys(scene, armature, sent, received, key_type):
         pose_bone = armature.pose.bones.get(name)
         if pose_bone is None:
             raise RoundTripError(f"untangle changed the rotation of '{name}', which is not a bone of {armature.name}")
-        if pose_bone.rotation_mode not in ("QUATERNION", "XYZ"):
-            raise RoundTripError(f"untangle turned {name}, whose rotation mode {pose_bone.rotation_mode} Blender 3.4's "
-                                 "glTF exporter writes wrongly: set it to Quaternion or XYZ Euler")
+        if pose_bone.rotation_mode != "QUATERNION":
+            raise RoundTripError(f"untangle turned {name}, whose rotation mode is {pose_bone.rotation_mode}: "
+                                 "set it to Quaternion (WXYZ) and run again")
         edited.append((pose_bone, interpolation, edits))
     added = changed = 0
-    bones = []
     for pose_bone, interpolation, edits in edited:
-        name = pose_bone.name
-        path, count = _channels(pose_bone)
-        fcurves = [action.fcurves.find(path, index=i) for i in range(count)]
-        rest = _pose_values(pose_bone)
-        for i in range(count):
-            if fcurves[i] is None:  # the bone held its pose all along: keep it so outside the new keys
-                fcurves[i] = action.fcurves.new(path, index=i, action_group=name)
+        held = list(pose_bone.rotation_quaternion)  # a bone without keys holds its pose: kept outside the new keys
+        curves = _quaternion_curves(action, pose_bone)
         for t, xyzw in edits:
             frame = t * fps
-            current = [fc.evaluate(frame) if len(fc.keyframe_points) else rest[i] for i, fc in enumerate(fcurves)]
-            value = _values(pose_bone, to_basis(pose_bone.bone, xyzw), current)
+            if abs(frame - round(frame)) < FRAME_TOLERANCE:
+                frame = float(round(frame))
+            current = mathutils.Quaternion([c.evaluate(frame) if len(c.keyframe_points) else held[i] for i, c in enumerate(curves)])
+            q = to_basis(pose_bone.bone, xyzw)
+            if q.dot(current) < 0.0:  # the sign of the curve around it
+                q.negate()
             fallback = _INTERPOLATION.get(interpolation, "LINEAR")
-            modes = [_interpolation_near(fc, frame, fallback) for fc in fcurves]
-            results = [_set_key(fc, frame, v, key_type, m) for fc, v, m in zip(fcurves, value, modes)]
-            if any(results):
+            if any([_set_key(c, frame, v, key_type, _interpolation_near(c, frame, fallback)) for c, v in zip(curves, q)]):
                 added += 1
             else:
                 changed += 1
-        for fc in fcurves:
-            fc.update()
-        bones.append(name)
-    return {"added": added, "changed": changed, "bones": bones}
+        for c in curves:
+            c.update()
+    return {"added": added, "changed": changed, "bones": [b.name for b, _, _ in edited]}

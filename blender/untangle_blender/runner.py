@@ -3,6 +3,7 @@
 import json
 import os
 import shutil
+import signal
 import subprocess
 import tempfile
 import time
@@ -13,9 +14,14 @@ class RunError(Exception):
 
 
 def find_executable(configured):
-    """The untangle executable: the add-on preference (a path, or a name looked up on PATH)."""
-    name = configured.strip() or "untangle"
-    path = shutil.which(os.path.expanduser(name))
+    """The untangle executable: the add-on preference (an absolute path, or a name looked up on PATH)."""
+    name = os.path.expanduser(configured.strip() or "untangle")
+    if os.sep in name:
+        if os.path.isdir(name):
+            raise RunError(f"the untangle executable '{name}' is a folder: set the program's path in the add-on's preferences")
+        if os.path.isfile(name) and not os.access(name, os.X_OK):
+            raise RunError(f"'{name}' is not executable (chmod +x it, or set another path in the add-on's preferences)")
+    path = shutil.which(name)
     if path is None:
         raise RunError(f"the untangle executable '{name}' was not found: set its path in the add-on's preferences")
     return path
@@ -80,13 +86,21 @@ class Run:
         self._err.close()
         code = self.process.returncode
         if code not in (0, 1):
-            with open(os.path.join(self.folder, "stderr.txt")) as f:
+            with open(os.path.join(self.folder, "stderr.txt"), errors="replace") as f:
                 lines = [line.strip() for line in f if line.strip()]
-            message = lines[-1] if lines else f"exit code {code}"
+            last = lines[-1] if lines else ""
+            if code < 0:
+                name = signal.Signals(-code).name if -code in signal.valid_signals() else f"signal {-code}"
+                raise RunError(f"untangle {self.verb} was killed by {name}" + (f" (its last words: {last})" if last else ""))
+            message = last or f"untangle {self.verb} ended with exit code {code}"
             raise RunError(message[len("untangle: "):] if message.startswith("untangle: ") else message)
         try:
             with open(self.report_path) as f:
                 report = json.load(f)
+            if not isinstance(report, dict):
+                raise ValueError("not a JSON object")
+            if self.verb == "check" and not (isinstance(report.get("samples"), int) and isinstance(report.get("collisions"), int)):
+                raise ValueError("no samples or collisions in it")
         except (OSError, ValueError) as e:
             raise RunError(f"untangle {self.verb} wrote no readable report ({e})") from None
         return report

@@ -5,8 +5,9 @@
 # action read back equals the action (the round trip's conventions); Check finds and marks the
 # collisions; Solve adds BREAKDOWN keys and leaves every original key as it was; `untangle check`
 # on an export of the result finds no collision at 4 substeps, and its rotations are those untangle
-# wrote; undo restores the action. The same with the bones in an Euler rotation mode. Then
-# Repair on a baked clip (CesiumMan's walk, a key on every frame) frees it the same way.
+# wrote; undo restores the action. Repair on a baked clip (CesiumMan's walk, a key on every frame)
+# frees it the same way. What an export cannot say as Blender plays it is refused by name; only the
+# active action is exported; mode, frame and selection come back; errors are reports.
 import argparse
 import json
 import os
@@ -24,6 +25,11 @@ args.add_argument("--shared", required=True)
 args = args.parse_args(sys.argv[sys.argv.index("--") + 1:])
 
 failures = []
+workspace = tempfile.TemporaryDirectory(prefix="untangle-addon-test-")  # every file this test writes
+
+
+def folder():
+    return tempfile.mkdtemp(dir=workspace.name)
 
 
 def expect(condition, message):
@@ -65,7 +71,7 @@ def keys(action):
 def expect_export_is_the_action(armature, label):
     """The exporter's conventions as roundtrip.py states them: each bone's rotation keys, read
     back from an export, are roundtrip.to_gltf of the action's pose at the key's frame."""
-    path = os.path.join(tempfile.mkdtemp(), "export.glb")
+    path = os.path.join(folder(), "export.glb")
     roundtrip.export(bpy.context, armature, path)
     fps = bpy.context.scene.render.fps
     checked = 0
@@ -85,7 +91,7 @@ def expect_export_is_the_action(armature, label):
 
 def collisions_of(path, fps):
     """`untangle check` at 4 substeps of animation 0 of a file: (exit code, report)."""
-    report = os.path.join(tempfile.mkdtemp(), "check.json")
+    report = os.path.join(folder(), "check.json")
     code = subprocess.call([args.untangle, "check", path, "--animation", "0", "--fps", str(fps), "--substeps", "4", "-o", report],
                            stdout=subprocess.DEVNULL)
     with open(report) as f:
@@ -94,7 +100,7 @@ def collisions_of(path, fps):
 
 def untangle_check(armature, fps):
     """`untangle check` at 4 substeps on an export of the action: (exit code, report)."""
-    path = os.path.join(tempfile.mkdtemp(), "result.glb")
+    path = os.path.join(folder(), "result.glb")
     roundtrip.export(bpy.context, armature, path)
     return collisions_of(path, fps)
 
@@ -102,8 +108,8 @@ def untangle_check(armature, fps):
 def untangle_solve(armature, fps):
     """What `untangle solve` itself writes for an export of the action (the add-on's options at
     their defaults): the rotation keys of its output (gltf_read.rotation_keys)."""
-    folder = tempfile.mkdtemp()
-    sent, received = os.path.join(folder, "sent.glb"), os.path.join(folder, "solved.glb")
+    where = folder()
+    sent, received = os.path.join(where, "sent.glb"), os.path.join(where, "solved.glb")
     roundtrip.export(bpy.context, armature, sent)
     subprocess.call([args.untangle, "solve", sent, "--animation", "0", "--fps", repr(float(fps)), "--substeps", "4",
                      "--backend", "mesh", "--skin", "0.0", "-o", received], stdout=subprocess.DEVNULL)
@@ -113,7 +119,7 @@ def untangle_solve(armature, fps):
 def expect_rotations_as_untangle_wrote(armature, wrote, label):
     """Each rotation key untangle wrote is, in an export of the action, a key at the same time
     with the same rotation: the keys read back mean in Blender what they meant in the file."""
-    path = os.path.join(tempfile.mkdtemp(), "after.glb")
+    path = os.path.join(folder(), "after.glb")
     roundtrip.export(bpy.context, armature, path)
     exported = gltf_read.rotation_keys(path)
     for name, (_, times, values) in wrote.items():
@@ -144,11 +150,9 @@ def as_euler(armature, mode):
             action.fcurves.remove(c)
 
 
-def solve_scenario(glb, fps, mode="QUATERNION"):
-    label = os.path.basename(glb) + ("" if mode == "QUATERNION" else f" ({mode} Euler)")
+def solve_scenario(glb, fps):
+    label = os.path.basename(glb)
     armature = load(glb, fps)
-    if mode != "QUATERNION":
-        as_euler(armature, mode)
     expect_export_is_the_action(armature, label)
     # The character survives the round trip: its export collides where the scenario does.
     _, given = collisions_of(glb, fps)
@@ -175,8 +179,6 @@ def solve_scenario(glb, fps, mode="QUATERNION"):
     added = [(channel, p) for channel, points in after.items() for p in points if p[2] == "BREAKDOWN"]
     expect(len(added) > 0, f"{label}: Solve added no breakdown key")
     expect(all(abs(p[0] - round(p[0])) < 1e-3 for _, p in added), f"{label}: a breakdown key off the frames")
-    if mode != "QUATERNION":
-        expect(all(".rotation_euler" in channel[0] for channel, _ in added), f"{label}: keys added outside the Euler curves")
     expect_rotations_as_untangle_wrote(armature, wrote, label)
     code, report = untangle_check(armature, fps)
     expect(code == 0 and report["collisions"] == 0, f"{label}: untangle check of the export finds {report['collisions']} collisions")
@@ -196,10 +198,9 @@ expect(len(names) >= 5, f"only {len(names)} scenarios in {scenarios}")
 for name in names:
     with open(os.path.join(scenarios, name[:-4] + ".json")) as f:
         solve_scenario(os.path.join(scenarios, name), json.load(f)["fps"])
-# Bones in the XYZ Euler rotation mode get Euler keys (the same rotations).
 with open(os.path.join(scenarios, names[0][:-4] + ".json")) as f:
     first_fps = json.load(f)["fps"]
-solve_scenario(os.path.join(scenarios, names[0]), first_fps, "XYZ")
+first = os.path.join(scenarios, names[0])
 
 # Repair of a baked action, with the learned policy, as a user of baked files would run it.
 armature = load(os.path.join(args.shared, "models", "CesiumMan", "CesiumMan.glb"), 24)  # keyed at 24 fps
@@ -222,22 +223,73 @@ def error_of(operator):
     return ""
 
 
+# What the export cannot say as Blender plays it is refused by name, before anything runs:
+# Euler keys (glTF interpolates them as quaternions), bones moved by constraints, a character
+# with no mesh.
+for mode in ("XYZ", "YZX"):
+    armature = load(first, first_fps)
+    as_euler(armature, mode)
+    message = error_of(bpy.ops.untangle.check)
+    expect("Euler" in message and "key them as Quaternion" in message, f"Euler ({mode}) keys: {message}")
+armature = load(first, first_fps)
+constrained = armature.pose.bones[-1]
+constraint = constrained.constraints.new("COPY_ROTATION")
+constraint.target, constraint.subtarget = armature, armature.pose.bones[0].name
+message = error_of(bpy.ops.untangle.check)
+expect("constraints" in message and constrained.name in message, f"a constrained bone: {message}")
+armature = load(first, first_fps)
+for o in [o for o in bpy.context.scene.objects if o.type == "MESH"]:
+    bpy.data.objects.remove(o)
+message = error_of(bpy.ops.untangle.check)
+expect("moves no mesh" in message, f"an armature without a mesh: {message}")
+armature = load(first, first_fps)
+for fc in list(armature.animation_data.action.fcurves):
+    armature.animation_data.action.fcurves.remove(fc)
+message = error_of(bpy.ops.untangle.check)
+expect("keys no bone" in message, f"an action without keys: {message}")
+
+# Only the active action is exported (not a fake-user copy, an NLA track or a stash); meshes
+# that cannot be selected are exported all the same; Pose mode, the selection and the frame
+# are as they were.
+armature = load(first, first_fps)
+scene = bpy.context.scene
+action = armature.animation_data.action
+other = action.copy()  # an older take of the whole clip, kept by a fake user
+other.use_fake_user = True
+bones = sorted({fc.data_path.split('"')[1] for fc in action.fcurves})
+for fc in [fc for fc in action.fcurves if fc.data_path.split('"')[1] == bones[-1]]:
+    action.fcurves.remove(fc)  # the active action no longer moves one of its bones
+for o in scene.objects:
+    if o.type == "MESH":
+        o.hide_select = True
+bpy.ops.object.mode_set(mode="POSE")
+scene.frame_set(5)
+expect(bpy.ops.untangle.check() == {"FINISHED"}, f"Check failed: {scene.untangle.status}")
+with_other = scene.untangle.status
+expect(bpy.context.active_object.mode == "POSE" and scene.frame_current == 5, "the mode or the frame changed")
+expect(all(o.hide_select for o in scene.objects if o.type == "MESH"), "hide_select was not restored")
+other.use_fake_user = False
+bpy.data.actions.remove(other)
+expect(bpy.ops.untangle.check() == {"FINISHED"}, f"Check failed: {scene.untangle.status}")
+expect(with_other == scene.untangle.status, f"another action was exported with the active one: {with_other} "
+       f"(alone: {scene.untangle.status})")
+bpy.ops.object.mode_set(mode="OBJECT")
+
 # Errors reach the user as Blender reports naming the fault, never as a traceback.
-armature = load(os.path.join(scenarios, names[0]), first_fps)  # keys in an order the exporter misreads
-as_euler(armature, "YZX")
-message = error_of(bpy.ops.untangle.solve)
-expect("(YZX)" in message and "Quaternion or XYZ Euler" in message, f"a YZX Euler bone: {message}")
 armature = load(os.path.join(args.shared, "models", "CesiumMan", "CesiumMan.glb"), 24)
 settings = bpy.context.scene.untangle
 preferences = bpy.context.preferences.addons["untangle_blender"].preferences
 preferences.executable = "/nonexistent/untangle"
 message = error_of(bpy.ops.untangle.check)
 expect("was not found" in message and "Traceback" not in message, f"a missing executable: {message}")
+preferences.executable = scenarios
+message = error_of(bpy.ops.untangle.check)
+expect("is a folder" in message, f"a folder as the executable: {message}")
 preferences.executable = os.path.abspath(args.untangle)
 settings.policy, settings.policy_file = "file", "/nonexistent/policy.json"
 message = error_of(bpy.ops.untangle.solve)
 expect("does not exist" in message, f"a missing policy file: {message}")
-bad = os.path.join(tempfile.mkdtemp(), "policy.json")
+bad = os.path.join(folder(), "policy.json")
 with open(bad, "w") as f:
     f.write("{not json")
 settings.policy_file = bad
@@ -246,4 +298,5 @@ expect("policy.json" in message and "Traceback" not in message, f"a policy file 
 print("errors:", message)
 
 print(f"{len(failures)} failures")
+workspace.cleanup()
 sys.exit(1 if failures else 0)
