@@ -4,8 +4,8 @@
 # On every scenario of ../shared/scenarios, imported with Blender's own importer: an export of the
 # action read back equals the action (the round trip's conventions); Check finds and marks the
 # collisions; Solve adds BREAKDOWN keys and leaves every original key as it was; `untangle check`
-# on an export of the result finds no collision at 4 substeps, and its rotations are those untangle
-# wrote; undo restores the action. Repair on a baked clip (CesiumMan's walk, a key on every frame)
+# on an export of the result finds no collision at 4 substeps, its rotations are those untangle
+# wrote, and the motion as Blender itself plays it is free too; undo restores the action. Repair on a baked clip (CesiumMan's walk, a key on every frame)
 # frees it the same way. What an export cannot say as Blender plays it is refused by name; only the
 # active action is exported; mode, frame and selection come back; errors are reports.
 import argparse
@@ -105,6 +105,39 @@ def untangle_check(armature, fps):
     return collisions_of(path, fps)
 
 
+def played_collisions(armature, fps, substeps=4):
+    """Collisions of the motion as Blender itself plays it, `substeps` samples a frame: a copy of
+    the action stretched `substeps` times, exported sampled (Blender's evaluation at every frame),
+    checked at one sample a frame."""
+    scene, action = bpy.context.scene, armature.animation_data.action
+    stretched = action.copy()
+    for fc in stretched.fcurves:
+        for p in fc.keyframe_points:
+            p.co.x *= substeps
+            p.handle_left.x *= substeps
+            p.handle_right.x *= substeps
+        fc.update()
+    armature.animation_data.action = stretched
+    scene.render.fps = fps * substeps
+    path = os.path.join(folder(), "played.glb")
+    try:
+        objects = roundtrip.character_objects(scene, armature)
+        for o in scene.objects:
+            o.select_set(o in objects)
+        bpy.ops.export_scene.gltf(filepath=path, export_format="GLB", use_selection=True, export_animations=True,
+                                  export_force_sampling=True, export_nla_strips=False, export_frame_range=False,
+                                  export_current_frame=True, export_materials="NONE", export_anim_single_armature=False)
+    finally:
+        scene.render.fps = fps
+        armature.animation_data.action = action
+        bpy.data.actions.remove(stretched)
+    report = os.path.join(folder(), "played.json")
+    subprocess.call([args.untangle, "check", path, "--animation", "0", "--fps", str(fps * substeps), "--substeps", "1", "-o", report],
+                    stdout=subprocess.DEVNULL)
+    with open(report) as f:
+        return json.load(f)["collisions"]
+
+
 def untangle_solve(armature, fps):
     """What `untangle solve` itself writes for an export of the action (the add-on's options at
     their defaults): the rotation keys of its output (gltf_read.rotation_keys)."""
@@ -182,6 +215,8 @@ def solve_scenario(glb, fps):
     expect_rotations_as_untangle_wrote(armature, wrote, label)
     code, report = untangle_check(armature, fps)
     expect(code == 0 and report["collisions"] == 0, f"{label}: untangle check of the export finds {report['collisions']} collisions")
+    played = played_collisions(armature, fps)
+    expect(played == 0, f"{label}: as Blender plays it (4 samples a frame), {played} collisions remain")
     name = armature.name
     bpy.ops.ed.undo()
     armature = bpy.data.objects[name]
