@@ -60,39 +60,58 @@ TEST(Planner, AJointWithoutTrianglesIsADegreeOfFreedomOfTheLimbBelow) {
   EXPECT_GT(changed, 0);
 }
 
+// The Fox's Run (a baked clip whose keys collide) on the mesh backend with its learned policy, and
+// the pairs colliding at each of its frames (30 fps).
+class PlannerOnFoxRun : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    UNTANGLE_REQUIRE_SHARED();
+    auto loaded = io::load(test::sharedDir() / "models/Fox/Fox.glb");
+    ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+    asset = std::move(*loaded);
+    ASSERT_EQ(run().name, "Run");
+    mesh = makeMeshBackend(CollisionSetup::create(c(), test::learnedPolicyOptions(c(), asset.animations)));
+    frames = sampleTimes(run().startTime(), run().endTime(), 30.0, 1);
+    detected = detectSamples(c(), &run(), frames, *mesh).perSample;
+  }
+  const Character& c() const { return asset.character; }
+  const Clip& run() const { return asset.animations[2]; }
+
+  io::Asset asset;
+  std::unique_ptr<CollisionBackend> mesh;
+  std::vector<double> frames;
+  std::vector<std::vector<LimbPair>> detected;
+};
+
+// The pairs colliding at `pose`.
+std::vector<LimbPair> collidingAt(const Character& c, CollisionBackend& backend, const Pose& pose) {
+  std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
+  computeWorld(c.skeleton, pose, world);
+  backend.setPose(world, pose);
+  std::vector<LimbPair> out;
+  backend.collidingPairs(out);
+  return out;
+}
+
 // A baked pose where several pairs collide at once (the Fox's Run, legs gathered under the belly):
 // with the other pairs tolerated, the search frees the one asked for and adds no other contact.
-TEST(Planner, ATolerantCorrectionFreesThePairAndAddsNoOtherContact) {
-  UNTANGLE_REQUIRE_SHARED();
-  auto asset = io::load(test::sharedDir() / "models/Fox/Fox.glb");
-  ASSERT_TRUE(asset.ok()) << asset.error().message;
-  const Character& c = asset->character;
-  const Clip& run = asset->animations[2];
-  ASSERT_EQ(run.name, "Run");
-  const CollisionOptions options = test::learnedPolicyOptions(c, asset->animations);
-  auto mesh = makeMeshBackend(CollisionSetup::create(c, options));
-  const std::vector<double> frames = sampleTimes(run.startTime(), run.endTime(), 30.0, 1);
-  const auto detected = detectSamples(c, &run, frames, *mesh).perSample;
+TEST_F(PlannerOnFoxRun, ATolerantCorrectionFreesThePairAndAddsNoOtherContact) {
   const auto most = std::max_element(detected.begin(), detected.end(), [](const auto& a, const auto& b) { return a.size() < b.size(); });
   ASSERT_GE(most->size(), 3u) << "a frame where several pairs collide";
   const double t = frames[static_cast<size_t>(most - detected.begin())];
   PlannerOptions o;
   o.maxFreeTurn = radians(20.0);
   o.coneRings = 4;
-  FrameCorrector corrector(c, *mesh, o);
+  FrameCorrector corrector(c(), *mesh, o);
   int freed = 0;
   for (const LimbPair& pair : *most) {
     std::vector<LimbPair> others = *most;
     std::erase(others, pair);
     Pose corrected;
     Correction correction;
-    if (!corrector.correct(run, t, pair, corrected, correction, {.tolerated = others, .asLayer = true})) continue;
+    if (!corrector.correct(run(), t, pair, corrected, correction, {.tolerated = others, .asLayer = true})) continue;
     ++freed;
-    std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
-    computeWorld(c.skeleton, corrected, world);
-    mesh->setPose(world, corrected);
-    std::vector<LimbPair> now;
-    mesh->collidingPairs(now);
+    const std::vector<LimbPair> now = collidingAt(c(), *mesh, corrected);
     EXPECT_EQ(std::find(now.begin(), now.end(), pair), now.end()) << "the pair asked for still collides at t=" << t;
     for (const LimbPair& p : now) EXPECT_NE(std::find(others.begin(), others.end(), p), others.end()) << "a new contact " << p.a << "-" << p.b;
   }
@@ -103,46 +122,33 @@ TEST(Planner, ATolerantCorrectionFreesThePairAndAddsNoOtherContact) {
 // PlannerOptions::partialSteps on the Fox's Run, every frame and every colliding pair of two
 // members, the whole pose to be freed within 20°: some pairs that neither member frees alone are
 // freed by both together, and then the pose is free and no joint turned more than 20°.
-TEST(Planner, PartialStepsFreeWithBothMembersWhatNeitherFreesAlone) {
-  UNTANGLE_REQUIRE_SHARED();
-  auto asset = io::load(test::sharedDir() / "models/Fox/Fox.glb");
-  ASSERT_TRUE(asset.ok()) << asset.error().message;
-  const Character& c = asset->character;
-  const Clip& run = asset->animations[2];
-  ASSERT_EQ(run.name, "Run");
-  auto mesh = makeMeshBackend(CollisionSetup::create(c, test::learnedPolicyOptions(c, asset->animations)));
-  const std::vector<double> frames = sampleTimes(run.startTime(), run.endTime(), 30.0, 1);
-  const auto detected = detectSamples(c, &run, frames, *mesh).perSample;
+TEST_F(PlannerOnFoxRun, PartialStepsFreeWithBothMembersWhatNeitherFreesAlone) {
   PlannerOptions alone;
   alone.maxFreeTurn = radians(20.0);
   alone.coneRings = 4;
   alone.maxCandidates = 2000;
   PlannerOptions together = alone;
   together.partialSteps = 1;
-  FrameCorrector one(c, *mesh, alone), both(c, *mesh, together);
+  FrameCorrector one(c(), *mesh, alone), both(c(), *mesh, together);
   int tried = 0, freedAlone = 0, onlyTogether = 0;
   for (size_t f = 0; f < frames.size(); ++f)
     for (const LimbPair& pair : detected[f]) {
-      if (c.skeleton.isAncestorOrSelf(pair.a, pair.b) || c.skeleton.isAncestorOrSelf(pair.b, pair.a)) continue;
+      if (c().skeleton.isAncestorOrSelf(pair.a, pair.b) || c().skeleton.isAncestorOrSelf(pair.b, pair.a)) continue;
       ++tried;
       Pose corrected;
       Correction correction;
-      if (one.correct(run, frames[f], pair, corrected, correction, {})) {
+      if (one.correct(run(), frames[f], pair, corrected, correction, {})) {
         ++freedAlone;
         continue;
       }
-      if (!both.correct(run, frames[f], pair, corrected, correction, {})) continue;
+      if (!both.correct(run(), frames[f], pair, corrected, correction, {})) continue;
       ++onlyTogether;
-      std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
-      computeWorld(c.skeleton, corrected, world);
-      mesh->setPose(world, corrected);
-      std::vector<LimbPair> now;
-      mesh->collidingPairs(now);
+      const std::vector<LimbPair> now = collidingAt(c(), *mesh, corrected);
       EXPECT_TRUE(now.empty()) << "t=" << frames[f] << ": " << now.size() << " pairs still collide";
       Pose original;
-      samplePose(run, c.skeleton, frames[f], original);
+      samplePose(run(), c().skeleton, frames[f], original);
       for (const auto& [node, turn] : turnsBetween(original, corrected))
-        EXPECT_LE(degrees(angleBetween(turn, Quat(1, 0, 0, 0))), 20.0) << c.skeleton.node(node).name << " at t=" << frames[f];
+        EXPECT_LE(degrees(angleBetween(turn, Quat(1, 0, 0, 0))), 20.0) << c().skeleton.node(node).name << " at t=" << frames[f];
     }
   std::printf("Fox Run, pairs of two members at its frames: %d, freed by one member %d, only by both together %d\n", tried, freedAlone,
               onlyTogether);
