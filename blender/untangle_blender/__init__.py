@@ -75,17 +75,20 @@ def active_armature(context):
 
 def show_collisions(scene, report, fps):
     """Lists the colliding frames of a check report (made at `fps`) and marks them on the timeline."""
+    frames = {}
+    try:
+        for sample in report.get("colliding", []):
+            frame = math.floor(sample["time"] * fps + roundtrip.FRAME_TOLERANCE)  # times are stored as float
+            pairs = frames.setdefault(frame, [])
+            for pair in sample["pairs"]:
+                name = " × ".join(str(limb) for limb in pair["limbs"])
+                if name not in pairs:
+                    pairs.append(name)
+    except (KeyError, TypeError, ValueError) as e:
+        raise runner.RunError(f"untangle's report lists its colliding samples in a form this add-on does not read ({e!r})") from None
     for marker in [m for m in scene.timeline_markers if m.name.startswith(MARKER_PREFIX)]:
         scene.timeline_markers.remove(marker)
     scene.untangle.collisions.clear()
-    frames = {}
-    for sample in report.get("colliding", []):
-        frame = math.floor(sample["time"] * fps + roundtrip.FRAME_TOLERANCE)  # times are stored as float
-        pairs = frames.setdefault(frame, [])
-        for pair in sample["pairs"]:
-            name = " × ".join(pair["limbs"])
-            if name not in pairs:
-                pairs.append(name)
     for frame, pairs in sorted(frames.items()):
         item = scene.untangle.collisions.add()
         item.frame, item.pairs = frame, ", ".join(pairs)
@@ -103,6 +106,14 @@ def message_of(error):
         return str(error)
     traceback.print_exception(error)
     return f"internal error ({type(error).__name__}: {error}); the system console has the details"
+
+
+_live = set()  # operators with a run going, closed when the add-on is disabled
+
+
+def fingerprint(action):
+    """The keys of an action (path, index, frame, value of every key): to see whether it changed."""
+    return [(fc.data_path, fc.array_index, tuple(tuple(p.co) for p in fc.keyframe_points)) for fc in action.fcurves]
 
 
 class UntangleOperator:
@@ -129,13 +140,15 @@ class UntangleOperator:
             raise runner.RunError(problem)
         prefs = context.preferences.addons[__package__].preferences
         self._options = settings_options(context.scene)
-        self._target = (context.scene.name, armature.name, armature.animation_data.action.name)
+        self._target = (context.scene.name, armature.name, armature.animation_data.action.name, context.scene.render.fps)
+        self._keys = fingerprint(armature.animation_data.action)
         self._executable = runner.find_executable(bpy.path.abspath(prefs.executable))
         self._run = None
         self._verification = None
         self._applied = None
         self._timer = None
         UntangleOperator.running = True
+        _live.add(self)
         self._start(context, self.verb)
 
     def _start(self, context, verb):
@@ -148,12 +161,14 @@ class UntangleOperator:
         run.start()
 
     def _armature(self, context):
-        """The armature the run was started on, still with that action in that scene; else an error."""
-        scene, name, action = self._target
+        """The armature the run was started on, still with that action in that scene at that frame
+        rate; else an error."""
+        scene, name, action, fps = self._target
         armature = bpy.data.objects.get(name)
-        if context.scene.name != scene or armature is None or armature.animation_data is None or \
+        if context.scene.name != scene or context.scene.render.fps != fps or armature is None or armature.animation_data is None or \
                 armature.animation_data.action is None or armature.animation_data.action.name != action:
-            raise runner.RunError(f"the scene, {name} or its action {action} changed while untangle ran: nothing written")
+            raise runner.RunError(f"the scene, its frame rate, {name} or its action {action} changed while untangle ran: "
+                                  "nothing written")
         return armature
 
     def _step(self, context):
@@ -163,6 +178,9 @@ class UntangleOperator:
         fps = self._options["fps"]
         if self._verification is not None:  # the check of the action as it now is
             left = self._verification.result()
+            armature = self._armature(context)
+            if fingerprint(armature.animation_data.action) != self._keys:
+                return ("WARNING", "keys written, but the action changed while they were checked (undo?): check it again")
             show_collisions(scene, left, fps)
             a = self._applied
             what = (f"{a['added']} breakdown keys" if self.verb == "solve" else f"{a['changed']} keys changed, {a['added']} added") + \
@@ -171,39 +189,49 @@ class UntangleOperator:
                 return ("INFO", f"{what}; the action is free as exported ({left['samples']} samples)")
             return ("WARNING", f"{what}; {left['collisions']} collisions remain (marked on the timeline)")
         report = self._run.result()
+        armature = self._armature(context)
         if self.verb == "check":
             frames = show_collisions(scene, report, fps)
             n = report["collisions"]
             return ("INFO", f"no collision at {report['samples']} samples" if n == 0
                     else f"{n} collisions on {frames} frames (marked on the timeline)")
-        armature = self._armature(context)
+        if fingerprint(armature.animation_data.action) != self._keys:
+            raise runner.RunError("the action was edited while untangle ran: nothing written (run it again)")
         key_type = "BREAKDOWN" if self.verb == "solve" else "KEYFRAME"
         self._applied = roundtrip.apply_keys(armature, fps, self._run.sent, self._run.received, key_type) \
             if os.path.exists(self._run.received) else {"added": 0, "changed": 0, "bones": []}
+        self._keys = fingerprint(armature.animation_data.action)
         try:
             self._start(context, "check")
         except Exception as e:  # the keys are written: a warning, and the operator still finishes (undo)
-            return ("WARNING", f"keys written, but the check after them failed: {message_of(e)}")
+            return ("WARNING", f"{self._written()}, but the check after them failed: {message_of(e)}")
         return None
+
+    def _written(self):
+        a = self._applied
+        return "keys written" if a and (a["added"] or a["changed"]) else "no key written"
 
     def _finish_verification(self, context):
         try:
             return self._step(context)
         except Exception as e:
-            return ("WARNING", f"keys written, but the check after them failed: {message_of(e)}")
+            return ("WARNING", f"{self._written()}, but the check after them failed: {message_of(e)}")
 
     def _close(self, context):
-        if self._timer is not None:
-            context.window_manager.event_timer_remove(self._timer)
-            self._timer = None
-        context.window_manager.progress_end()
-        if context.workspace:
-            context.workspace.status_text_set(None)
-        for run in (self._run, self._verification):
-            if run is not None:
-                run.close()
-        self._run = self._verification = None
-        UntangleOperator.running = False
+        try:
+            if self._timer is not None:
+                context.window_manager.event_timer_remove(self._timer)
+                self._timer = None
+            context.window_manager.progress_end()
+            if context.workspace:
+                context.workspace.status_text_set(None)
+        finally:
+            for run in (self._run, self._verification):
+                if run is not None:
+                    run.close()
+            self._run = self._verification = None
+            _live.discard(self)
+            UntangleOperator.running = False
 
     def _report(self, context, level, message):
         context.scene.untangle.status = message
@@ -256,7 +284,7 @@ class UntangleOperator:
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
-        if event.type == "ESC":
+        if event.type == "ESC" and event.value == "PRESS":
             self._report(context, "WARNING", "cancelled" if self._verification is None else
                          "cancelled while checking the result (the keys are written)")
             written = self._verification is not None
@@ -357,6 +385,7 @@ classes = (UntanglePreferences, UntangleCollision, UntangleSettings, UNTANGLE_OT
 
 
 def register():
+    UntangleOperator.running = False
     for c in classes:
         bpy.utils.register_class(c)
     bpy.types.Scene.untangle = bpy.props.PointerProperty(type=UntangleSettings)
@@ -364,6 +393,8 @@ def register():
 
 
 def unregister():
+    for operator in list(_live):  # a run going: its process and files end with it
+        operator._close(bpy.context)
     del bpy.types.Scene.untangle
     for c in reversed(classes):
         bpy.utils.unregister_class(c)

@@ -70,12 +70,20 @@ def _bone_path(pose_bone):
     return f'pose.bones["{bpy.utils.escape_identifier(pose_bone.name)}"]'
 
 
+def first_key_frame(action):
+    return min((p.co.x for fc in action.fcurves for p in fc.keyframe_points), default=0.0)
+
+
 def problems(armature):
     """Why the export would not be the motion Blender plays, as sentences naming the bones (empty
     when it is)."""
     action = armature.animation_data.action
     rotations = [fc.data_path for fc in action.fcurves if ".rotation_" in fc.data_path]
-    drivers = [d.data_path for d in armature.animation_data.drivers]
+    moving = (".location", ".rotation_quaternion", ".rotation_euler", ".rotation_axis_angle", ".scale")
+    drivers = [d.data_path for d in armature.animation_data.drivers if not d.mute and d.data_path.endswith(moving)]
+    # Keyed or driven constraint settings (an influence keyed from 0 to 1) move the bone too.
+    constraint_curves = [fc.data_path for fc in list(action.fcurves) + list(armature.animation_data.drivers)
+                         if ".constraints[" in fc.data_path]
     out = []
 
     def named(what, bones, fix):
@@ -89,12 +97,17 @@ def problems(armature):
     named("rotations keyed in an Euler or axis-angle mode, which glTF plays along another path than Blender",
           [b.name for b in bones if b.rotation_mode != "QUATERNION" and keyed(b, rotations)], "key them as Quaternion (WXYZ)")
     named("bones moved by constraints, which the glTF export leaves out",
-          [b.name for b in bones if any(not c.mute and c.influence > 0.0 for c in b.constraints)], "bake the action or mute them")
+          [b.name for b in bones if any(not c.mute and c.is_valid and c.influence > 0.0 for c in b.constraints)
+           or keyed(b, constraint_curves)], "bake the action or mute them")
     named("bones moved by drivers, which the glTF export leaves out", [b.name for b in bones if keyed(b, drivers)], "bake the action")
     if not any(fc.data_path.startswith(_bone_path(b) + ".") for b in bones for fc in action.fcurves):
         out.append(f"the action {action.name} keys no bone of {armature.name}: nothing to check")
-    if action.frame_range[0] < 0.0:
-        out.append(f"the action starts at frame {action.frame_range[0]:g}; glTF has no negative times (move it to frame 0 or later)")
+    first = first_key_frame(action)
+    if first < 0.0:
+        out.append(f"the action has keys at frame {first:g}; glTF has no negative times (move them to frame 0 or later)")
+    if action.library or armature.library:
+        out.append(f"{action.name if action.library else armature.name} is linked from a library, where keys written here "
+                   "are not saved (make it local first)")
     return out
 
 
@@ -111,6 +124,9 @@ def export(context, armature, path):
     hidden = [o.name for o in objects if not o.visible_get()]
     if hidden:
         raise RoundTripError(f"hidden objects cannot be exported: {', '.join(hidden)} (show them first)")
+    editing = [o.name for o in objects if o.mode == "EDIT"]
+    if editing:
+        raise RoundTripError(f"{', '.join(editing)} in Edit mode: leave Edit mode first (the exporter cannot read a mesh being edited)")
     view_layer, scene = context.view_layer, context.scene
     selected = [o for o in view_layer.objects if o.select_get()]
     active = view_layer.objects.active
@@ -129,12 +145,16 @@ def export(context, armature, path):
         # that pose (the rest pose otherwise), and objects parented to bones keep their place
         # (3.4's exporter misplaces them at another frame, or at rest when the armature moves).
         # The active action only (not every action of the armature, as NLA tracks would add).
-        scene.frame_set(int(armature.animation_data.action.frame_range[0]))
-        result = bpy.ops.export_scene.gltf(
-            filepath=path, export_format="GLB", use_selection=True, export_yup=True, export_apply=False,
-            export_animations=True, export_force_sampling=False, export_nla_strips=False, export_frame_range=False,
-            export_current_frame=True, export_def_bones=False, export_skins=True, export_morph=True,
-            export_materials="NONE", export_anim_single_armature=False)
+        scene.frame_set(int(first_key_frame(armature.animation_data.action)))
+        try:
+            result = bpy.ops.export_scene.gltf(
+                filepath=path, export_format="GLB", use_selection=True, export_yup=True, export_apply=False,
+                export_animations=True, export_force_sampling=False, export_nla_strips=False, export_frame_range=False,
+                export_current_frame=True, export_def_bones=False, export_skins=True, export_morph=True,
+                export_materials="NONE", export_anim_single_armature=False)
+        except RuntimeError as e:  # the exporter's own failure: its last line says what
+            lines = [line for line in str(e).splitlines() if line.strip()]
+            raise RoundTripError(f"Blender's glTF exporter failed: {lines[-1] if lines else e}") from None
     finally:
         scene.frame_set(frame[0], subframe=frame[1])
         for o in objects:

@@ -60,7 +60,8 @@ class Run:
         self._err = open(os.path.join(self.folder, "stderr.txt"), "w")
         self.started = time.monotonic()
         try:
-            self.process = subprocess.Popen(self.args, stdout=self._out, stderr=self._err, stdin=subprocess.DEVNULL)
+            # A session of its own: cancelling ends what it started too (a wrapper script's child).
+            self.process = subprocess.Popen(self.args, stdout=self._out, stderr=self._err, stdin=subprocess.DEVNULL, start_new_session=True)
         except OSError as e:
             raise RunError(f"cannot run {self.args[0]}: {e.strerror}") from None
 
@@ -76,7 +77,10 @@ class Run:
 
     def cancel(self):
         if self.process and self.process.poll() is None:
-            self.process.kill()
+            try:
+                os.killpg(self.process.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
             self.process.wait()
 
     def result(self):

@@ -272,6 +272,20 @@ constraint = constrained.constraints.new("COPY_ROTATION")
 constraint.target, constraint.subtarget = armature, armature.pose.bones[0].name
 message = error_of(bpy.ops.untangle.check)
 expect("constraints" in message and constrained.name in message, f"a constrained bone: {message}")
+constraint.mute = True  # a muted constraint moves nothing: accepted
+expect(bpy.ops.untangle.check() == {"FINISHED"}, f"a muted constraint refused: {bpy.context.scene.untangle.status}")
+constraint.keyframe_insert("mute", frame=0)  # keyed constraint settings move the bone: refused again
+message = error_of(bpy.ops.untangle.check)
+expect("constraints" in message, f"a keyed constraint: {message}")
+armature = load(first, first_fps)
+mesh = next(o for o in bpy.context.scene.objects if o.type == "MESH")
+bpy.context.view_layer.objects.active = mesh
+bpy.ops.object.mode_set(mode="EDIT")
+bpy.context.view_layer.objects.active = armature
+message = error_of(bpy.ops.untangle.check)
+expect("Edit mode" in message and mesh.name in message, f"a mesh in Edit mode: {message}")
+bpy.context.view_layer.objects.active = mesh
+bpy.ops.object.mode_set(mode="OBJECT")
 armature = load(first, first_fps)
 for o in [o for o in bpy.context.scene.objects if o.type == "MESH"]:
     bpy.data.objects.remove(o)
