@@ -143,13 +143,14 @@ namespace {
 // Steps 2–4 of repair.h for one clip.
 class Repairer {
  public:
-  /// onePairFirst: step 2 frees the period's pair alone first (see repairPeriod)
-  Repairer(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o, bool onePairFirst)
-      : c_(c), clip_(clip), backend_(backend), o_(o), onePairFirst_(onePairFirst), start_(clip.startTime()), end_(clip.endTime()),
+  Repairer(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o)
+      : c_(c), clip_(clip), backend_(backend), o_(o), start_(clip.startTime()), end_(clip.endTime()),
         paper_(c, backend, plannerOptions(o, 0)), fine_(c, backend, plannerOptions(o, o.coneRings)),
         originalPeak_(motionFigures(c.skeleton, clip, o.fps, o.substeps).peakAccel), loop_(loopLength(clip)) {}
 
   void run(RepairResult& r);
+  /// From now on step 2 frees the whole pose at once, not the period's pair alone first (see repairPeriod).
+  void wholePoses() { onePairFirst_ = false; }
 
  private:
   // Two searches: the paper's candidate planes first, then rings around the limb's own end point
@@ -257,7 +258,7 @@ class Repairer {
   const Clip& clip_;
   CollisionBackend& backend_;
   const RepairOptions& o_;
-  const bool onePairFirst_;
+  bool onePairFirst_ = true;
   const double start_, end_;
   FrameCorrector paper_, fine_;
   const double originalPeak_;
@@ -611,18 +612,16 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
   r.after = r.before;
   r.fault = detected.fault;
   if (!r.fault.empty()) return r;
-  const RepairResult given = r;
-  Repairer(c, clip, backend, o, true).run(r);
+  Repairer repairer(c, clip, backend, o);
+  repairer.run(r);
   if (r.collisionFree() || !r.fault.empty()) return r;
   // Which layers come first changes what the later ones find: where one pair at a time leaves
-  // collisions, the whole-pose order is run too and the better repair kept (fewer collisions,
-  // then the smaller mean deviation), as plan() does with its two searches.
-  RepairResult other = given;
-  Repairer(c, clip, backend, o, false).run(other);
-  if (!other.fault.empty()) return r;
-  const long long a = collisionCount(r.after), b = collisionCount(other.after);
-  auto meanDeviation = [&](const RepairResult& x) { return motionFigures(c.skeleton, x.clip, o.fps, o.substeps, &clip).deviationMeanDeg; };
-  return b < a || (b == a && meanDeviation(other) < meanDeviation(r)) ? other : r;
+  // collisions, the periods left are taken again with the whole pose freed at once, over the
+  // layers made so far (a humanoid scenario, long-sequence, is freed so; the Fox's Run in 3 s
+  // where a second repair from the start took 2.3 s more and ended worse).
+  repairer.wholePoses();
+  repairer.run(r);
+  return r;
 }
 
 }  // namespace untangle
