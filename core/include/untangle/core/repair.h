@@ -10,7 +10,9 @@
 //      collide around the frame may stay, no new one may appear), then, where that layer is not
 //      kept, for the whole pose, among the paper's candidate planes, then among rings of small
 //      turns around each limb's end point (coneRings); where the repair so made leaves
-//      collisions, it is made again with the whole-pose search alone and the better one kept;
+//      collisions, the periods left are taken again with the whole-pose searches alone, over the
+//      layers already made; where neither member clears a pair within the bound, one partial step
+//      (PlannerOptions::partialSteps) lets both members together clear it;
 //   3. per joint it changed, the offset rotation Δ = corrected · current⁻¹ (in the parent's
 //      frame) is applied to the clip as  q'(t) = slerp(1, Δ, w(t)) · q(t), with w = 1 from the
 //      frame at or before the period to the frame at or after it, easing to 0 over `ease`
