@@ -130,7 +130,11 @@ def export(context, armature, path):
     view_layer, scene = context.view_layer, context.scene
     selected = [o for o in view_layer.objects if o.select_get()]
     active = view_layer.objects.active
-    mode = active.mode if active is not None else "OBJECT"
+    # The exporter leaves Pose and paint modes: every mode to restore, the active object's last
+    # (weight painting keeps the armature in Pose mode beside the active mesh).
+    modes = [(o, o.mode) for o in objects if o.mode != "OBJECT" and o is not active]
+    if active is not None:
+        modes.append((active, active.mode))
     frame = scene.frame_current, scene.frame_subframe
     unselectable = [o for o in objects if o.hide_select]
     try:
@@ -163,9 +167,11 @@ def export(context, armature, path):
             o.select_set(True)
         for o in unselectable:
             o.hide_select = True
+        for o, mode in modes:
+            view_layer.objects.active = o
+            if o.mode != mode:
+                bpy.ops.object.mode_set(mode=mode)
         view_layer.objects.active = active
-        if active is not None and active.mode != mode:  # the exporter leaves Pose and Edit mode
-            bpy.ops.object.mode_set(mode=mode)
     if "FINISHED" not in result:
         raise RoundTripError(f"Blender's glTF exporter did not finish writing {path}")
     if gltf_read.mesh_count(path) == 0:

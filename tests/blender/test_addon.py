@@ -323,6 +323,19 @@ expect(bpy.ops.untangle.check() == {"FINISHED"}, f"Check failed: {scene.untangle
 expect(with_other == scene.untangle.status, f"another action was exported with the active one: {with_other} "
        f"(alone: {scene.untangle.status})")
 bpy.ops.object.mode_set(mode="OBJECT")
+# Weight painting: the mesh active in Weight Paint, the armature in Pose mode beside it.
+mesh = next(o for o in scene.objects if o.type == "MESH" and any(m.type == "ARMATURE" for m in o.modifiers))
+bpy.context.view_layer.objects.active = armature
+bpy.ops.object.mode_set(mode="POSE")
+mesh.hide_select = False
+bpy.context.view_layer.objects.active = mesh
+bpy.ops.object.mode_set(mode="WEIGHT_PAINT")
+roundtrip.export(bpy.context, armature, os.path.join(folder(), "painting.glb"))
+expect(mesh.mode == "WEIGHT_PAINT" and armature.mode == "POSE" and bpy.context.view_layer.objects.active == mesh,
+       f"weight painting not restored: mesh {mesh.mode}, armature {armature.mode}")
+bpy.ops.object.mode_set(mode="OBJECT")
+bpy.context.view_layer.objects.active = armature
+bpy.ops.object.mode_set(mode="OBJECT")
 
 # Errors reach the user as Blender reports naming the fault, never as a traceback.
 armature = load(os.path.join(args.shared, "models", "CesiumMan", "CesiumMan.glb"), 24)
