@@ -3,7 +3,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 
-.PHONY: setup build demo test bench fuzz models clean
+.PHONY: setup setup-tests build demo test bench fuzz models clean
 
 setup:
 	@./scripts/setup.sh
@@ -17,8 +17,12 @@ demo: build
 	@$(BUILD)/cli/untangle demo --out out --docs docs
 
 # The whole test suite (what .ci/run runs).
-test: build
+test: setup-tests build
 	@ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+
+# What only the tests need (Blender, for the add-on's test), before the build looks for it.
+setup-tests:
+	@./scripts/setup.sh --tests
 
 # The benchmarks, as bench/README.md reports them.
 bench: build

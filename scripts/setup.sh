@@ -11,8 +11,11 @@ packages=(
   nlohmann-json3-dev libstb-dev libcli11-dev
   libtbb-dev
   python3-numpy  # tests: ../shared/tools/motion_quality.py cross-checks core/motion_quality.h
-  blender        # tests: the Blender add-on (blender/), headless; its glTF exporter needs python3-numpy
 )
+# For the test suite only (`setup.sh --tests`, as `make test` runs it): the Blender add-on's test.
+if [[ "${1:-}" == --tests ]]; then
+  packages+=(blender)  # blender/ headless; its glTF exporter needs python3-numpy
+fi
 # Benchmark peers: installed when asked (UNTANGLE_WITH_PEERS=1), used only by bench/.
 if [[ "${UNTANGLE_WITH_PEERS:-0}" == 1 ]]; then
   packages+=(libfcl-dev libompl-dev)
