@@ -211,12 +211,6 @@ class UntangleOperator:
         a = self._applied
         return "keys written" if a and (a["added"] or a["changed"]) else "no key written"
 
-    def _finish_verification(self, context):
-        try:
-            return self._step(context)
-        except Exception as e:
-            return ("WARNING", f"{self._written()}, but the check after them failed: {message_of(e)}")
-
     def _close(self, context):
         try:
             if self._timer is not None:
@@ -244,10 +238,14 @@ class UntangleOperator:
         return self._verification if self._verification is not None else self._run
 
     def _advance(self, context):
-        """One finished run handled: (level, message) when done, else None."""
-        if self._verification is not None:
-            return self._finish_verification(context)
-        return self._step(context)
+        """One finished run handled: (level, message) when done, else None. Once the keys are
+        written, a failure is a warning: the operator still finishes (its undo step holds them)."""
+        if self._verification is None:
+            return self._step(context)
+        try:
+            return self._step(context)
+        except Exception as e:
+            return ("WARNING", f"{self._written()}, but the check after them failed: {message_of(e)}")
 
     def execute(self, context):
         self._timer = None

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <optional>
+#include <span>
 
 #include "untangle/core/detect.h"
 #include "untangle/core/posed_geometry.h"
@@ -156,9 +156,13 @@ class Planner {
   bool collides(const Search& search, int limb) {
     if (search.tolerated.empty()) return backend_.collides(limb);
     std::vector<int> others;
-    for (const LimbPair& p : search.tolerated)
-      if (p.a == limb || p.b == limb) others.push_back(p.a == limb ? p.b : p.a);
+    partnersIn(search.tolerated, limb, others);
     return backend_.collidesExcept(limb, others);
+  }
+  // The other limb of each pair in `pairs` that `limb` is in, appended to `out`.
+  static void partnersIn(std::span<const LimbPair> pairs, int limb, std::vector<int>& out) {
+    for (const LimbPair& p : pairs)
+      if (p.a == limb || p.b == limb) out.push_back(p.a == limb ? p.b : p.a);
   }
   // The end point E of the limb at `position` in `member`, for the world transforms `world`.
   Vec3 endPoint(const std::vector<int>& member, size_t position, const std::vector<Mat4>& world) const {
@@ -556,9 +560,8 @@ bool Planner::reduceOverlap(Search& search, const LimbPair& pair, const std::vec
   if (!oneMember(pair)) choices.push_back(choose(search, pair, colliding, choices.front().member));
   auto contactsAllowed = [&](int limb) {  // the limbs `limb` already touches at this frame
     std::vector<int> others;
-    for (const std::vector<LimbPair>& list : {std::cref(colliding), std::cref(search.tolerated)})
-      for (const LimbPair& p : list)
-        if (p.a == limb || p.b == limb) others.push_back(p.a == limb ? p.b : p.a);
+    partnersIn(colliding, limb, others);
+    partnersIn(search.tolerated, limb, others);
     return others;
   };
   const std::vector<Quat> saved = pose_.rotations;
