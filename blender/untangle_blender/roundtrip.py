@@ -70,6 +70,20 @@ def _bone_path(pose_bone):
     return f'pose.bones["{bpy.utils.escape_identifier(pose_bone.name)}"]'
 
 
+def _bone_heads(paths):
+    """The 'pose.bones["NAME"]' start of each path that has one (quotes in NAME are escaped): a set,
+    so that a rig's thousands of curves are looked at once, not once per bone."""
+    prefix, heads = 'pose.bones["', set()
+    for path in paths:
+        if not path.startswith(prefix):
+            continue
+        i = len(prefix)
+        while i < len(path) and path[i] != '"':
+            i += 2 if path[i] == "\\" else 1
+        heads.add(path[:i + 2])
+    return heads
+
+
 def first_key_frame(action):
     return min((p.co.x for fc in action.fcurves for p in fc.keyframe_points), default=0.0)
 
@@ -78,29 +92,27 @@ def problems(armature):
     """Why the export would not be the motion Blender plays, as sentences naming the bones (empty
     when it is)."""
     action = armature.animation_data.action
-    rotations = [fc.data_path for fc in action.fcurves if ".rotation_" in fc.data_path]
+    keyed = _bone_heads(fc.data_path for fc in action.fcurves)
+    rotations = _bone_heads(fc.data_path for fc in action.fcurves if ".rotation_" in fc.data_path)
     moving = (".location", ".rotation_quaternion", ".rotation_euler", ".rotation_axis_angle", ".scale")
-    drivers = [d.data_path for d in armature.animation_data.drivers if not d.mute and d.data_path.endswith(moving)]
+    drivers = _bone_heads(d.data_path for d in armature.animation_data.drivers if not d.mute and d.data_path.endswith(moving))
     # Keyed or driven constraint settings (an influence keyed from 0 to 1) move the bone too.
-    constraint_curves = [fc.data_path for fc in list(action.fcurves) + list(armature.animation_data.drivers)
-                         if ".constraints[" in fc.data_path]
+    constraint_curves = _bone_heads(fc.data_path for fc in list(action.fcurves) + list(armature.animation_data.drivers)
+                                    if ".constraints[" in fc.data_path)
     out = []
 
     def named(what, bones, fix):
         if bones:
             out.append(f"{what}: {', '.join(bones[:3])}{' and more' if len(bones) > 3 else ''} ({fix})")
 
-    def keyed(pose_bone, paths):
-        return any(p.startswith(_bone_path(pose_bone) + ".") for p in paths)
-
     bones = armature.pose.bones
     named("rotations keyed in an Euler or axis-angle mode, which glTF plays along another path than Blender",
-          [b.name for b in bones if b.rotation_mode != "QUATERNION" and keyed(b, rotations)], "key them as Quaternion (WXYZ)")
+          [b.name for b in bones if b.rotation_mode != "QUATERNION" and _bone_path(b) in rotations], "key them as Quaternion (WXYZ)")
     named("bones moved by constraints, which the glTF export leaves out",
           [b.name for b in bones if any(not c.mute and c.is_valid and c.influence > 0.0 for c in b.constraints)
-           or keyed(b, constraint_curves)], "bake the action or mute them")
-    named("bones moved by drivers, which the glTF export leaves out", [b.name for b in bones if keyed(b, drivers)], "bake the action")
-    if not any(fc.data_path.startswith(_bone_path(b) + ".") for b in bones for fc in action.fcurves):
+           or _bone_path(b) in constraint_curves], "bake the action or mute them")
+    named("bones moved by drivers, which the glTF export leaves out", [b.name for b in bones if _bone_path(b) in drivers], "bake the action")
+    if not any(_bone_path(b) in keyed for b in bones):
         out.append(f"the action {action.name} keys no bone of {armature.name}: nothing to check")
     first = first_key_frame(action)
     if first < 0.0:

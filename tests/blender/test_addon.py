@@ -264,8 +264,11 @@ def error_of(operator):
 for mode in ("XYZ", "YZX"):
     armature = load(first, first_fps)
     as_euler(armature, mode)
+    odd = 'a "quoted" \\ bone'  # its curves' paths escape the quotes and the backslash
+    euler = next(b for b in armature.pose.bones if b.rotation_mode == mode)
+    armature.data.bones[euler.name].name = odd
     message = error_of(bpy.ops.untangle.check)
-    expect("Euler" in message and "key them as Quaternion" in message, f"Euler ({mode}) keys: {message}")
+    expect("Euler" in message and "key them as Quaternion" in message and odd in message, f"Euler ({mode}) keys: {message}")
 armature = load(first, first_fps)
 constrained = armature.pose.bones[-1]
 constraint = constrained.constraints.new("COPY_ROTATION")
