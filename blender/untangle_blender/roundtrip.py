@@ -13,6 +13,8 @@
 # 3.4's exporter also reads every Euler order as XYZ and axis-angle angles as degrees), bones
 # moved by constraints or drivers (written without their motion), negative frames.
 # tests/blender/test_addon.py checks these: an exported action read back equals the action.
+import bisect
+
 import bpy
 import mathutils
 
@@ -250,11 +252,12 @@ def apply_keys(armature, fps, sent, received, key_type):
     # Every edit first, checked, so that nothing is written when one cannot be.
     edited = []
     for name, (interpolation, times, values) in sorted(after.items()):
-        old = before.get(name, ("LINEAR", [], []))
+        _, old_times, old_values = before.get(name, ("LINEAR", [], []))
         edits = []
         for t, xyzw in zip(times, values):
-            same = [v for s, v in zip(old[1], old[2]) if abs(s - t) < TIME_TOLERANCE]
-            if not same or max(abs(a - b) for a, b in zip(same[0], xyzw)) > VALUE_TOLERANCE:
+            i = bisect.bisect_left(old_times, t - TIME_TOLERANCE)  # key times are sorted
+            same = i < len(old_times) and abs(old_times[i] - t) < TIME_TOLERANCE
+            if not same or max(abs(a - b) for a, b in zip(old_values[i], xyzw)) > VALUE_TOLERANCE:
                 edits.append((t, xyzw))
         if not edits:
             continue
