@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "support.h"
+#include "untangle/core/motion_quality.h"
 #include "untangle/io/gltf.h"
 
 namespace untangle {
@@ -48,6 +49,34 @@ TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
     for (json* r : {&first, &second}) r->erase("timings"), r->erase("output");
     EXPECT_EQ(first, second);
   }
+}
+
+// Issue 10's count and effort against the hand-made solutions (../shared/scenarios/solutions): over
+// the five scenarios, untangle adds no more keys than the hand solutions do and its motion costs no
+// more effort (motion_quality.h, as ../shared/tools/motion_quality.py measures it). The retiming of
+// the simplification (planner.cpp, Planner::retime) is what brings the keys down to the hand's 8.
+TEST(SolveScenarios, NoMoreKeysAndEffortThanTheHandSolutionsInAll) {
+  UNTANGLE_REQUIRE_SHARED();
+  test::TempDir dir;
+  const auto scenarios = test::sharedDir() / "scenarios";
+  const json expected = json::parse(test::readText(scenarios / "expected.json"))["scenarios"];
+  int handKeys = 0, ourKeys = 0;
+  double handEffort = 0.0, ourEffort = 0.0;
+  for (const auto& [name, e] : expected.items()) {
+    const double fps = e["fps"].get<double>();
+    const std::string in = (scenarios / (name + ".glb")).string(), out = (dir / (name + ".glb")).string();
+    ASSERT_EQ(test::untangle("solve '" + in + "' -o '" + out + "' --fps " + e["fps"].dump()).exitCode, 0) << name;
+    auto plain = io::load(in), ours = io::load(out), hand = io::load(scenarios / "solutions" / (name + "_solution.glb"));
+    ASSERT_TRUE(plain.ok() && ours.ok() && hand.ok()) << name;
+    auto figures = [&](const io::Asset& a) { return motionFigures(a.character.skeleton, a.animations[0], fps, 4); };
+    const MotionFigures p = figures(*plain), o = figures(*ours), h = figures(*hand);
+    std::printf("%s: keys added %d (hand %d), effort %.0f (hand %.0f)\n", name.c_str(), o.keys - p.keys, h.keys - p.keys, o.effort, h.effort);
+    ourKeys += o.keys - p.keys, handKeys += h.keys - p.keys;
+    ourEffort += o.effort, handEffort += h.effort;
+  }
+  EXPECT_EQ(handKeys, 8) << "../shared/scenarios/solutions/README.md";
+  EXPECT_LE(ourKeys, handKeys);
+  EXPECT_LE(ourEffort, handEffort);
 }
 
 // The README's figures, asserted: capsules fitted to each limb's surface (median radius) with the

@@ -7,6 +7,7 @@
 #include <span>
 
 #include "untangle/core/detect.h"
+#include "untangle/core/motion_quality.h"
 #include "untangle/core/posed_geometry.h"
 
 namespace untangle {
@@ -199,6 +200,14 @@ class Planner {
   void addSubkey(double t, Correction& correction);
   void simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
   bool keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now);
+  bool retime(std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
+  // The effort (motion_quality.h) of the rotation tracks of `joints` alone: what a change to those
+  // tracks changes of the clip's.
+  double effortOf(const std::vector<int>& joints) const {
+    Clip some;
+    for (const int node : joints) some.tracks.push_back(clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))]);
+    return motionFigures(s_, some, o_.fps, o_.substeps).effort;
+  }
   bool correctAt(Search& search, const LimbPair& pair, Correction& correction);
   const IntersectionPeriod* selectPeriod(const std::vector<IntersectionPeriod>& periods) const;
   int chooseFrame(const IntersectionPeriod& period, const std::vector<int>& excluded) const;
@@ -631,7 +640,8 @@ bool Planner::keepIfNoWorse(double t, const std::vector<int>& joints, const Clip
 
 // Beyond the paper, after its loop (the anchor is OMPL's PathSimplifier: reduce vertices, then
 // smooth): (1) each sub-keyframe, the last added first, is removed when the motion stays as free
-// without it (a later one often does its work); (2) over three passes, the keys of each one left,
+// without it (a later one often does its work); (1b) two with no key between them are merged into
+// one, and each is slid toward the middle of the keys around it (retime); (2) over three passes, the keys of each one left,
 // all its joints together, are moved half, a quarter or an eighth of the way toward what their
 // tracks would be without them (their neighbours), as OMPL's smoothing moves a path's vertices
 // toward the midpoint of theirs; (3) each joint's key is removed, or moved half or a quarter of
@@ -646,6 +656,8 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
     for (Track& track : clip_.tracks)
       if (const int k = track.path == TrackPath::Rotation ? keyAt(track, t) : -1; k >= 0) eraseKey(track, k);
     if (keepIfNoWorse(t, joints, before, now)) subkeys.erase(subkeys.begin() + static_cast<std::ptrdiff_t>(i));
+  }
+  for (int pass = 0; pass < 3 && retime(subkeys, now); ++pass) {  // a move can make a merge possible
   }
   // The value each keyed joint's track would have at t without its key there.
   auto neighboursAt = [&](size_t index, int k, double t) {
@@ -695,6 +707,95 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
     }
   }
   std::erase_if(subkeys, [&](double t) { return keyedJoints(clip_, t).empty(); });  // every joint's key removed
+}
+
+// Beyond the paper, step (1b) of simplify: a breakdown key costs the least effort halfway between
+// the keys around it (beside a key, the motion turns sharply twice), so, as an animator slides a
+// breakdown along the timeline: two sub-keyframes with no key between them are replaced by one at
+// the frame nearest the middle of the keys around them, holding the pose the motion had there or
+// either one's pose; or one sub-keyframe is moved to a frame nearer that middle, with its pose.
+// Each is kept, the first found, where the motion stays as free and the effort of the tracks
+// changed drops (for a merge: does not grow).
+bool Planner::retime(std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now) {
+  bool changed = false;
+  // The frames strictly between the keys around [a, b], nearest their middle first.
+  auto framesBetween = [&](double a, double b) {
+    const std::vector<double> keys = clip_.keyTimes();
+    const auto at = std::lower_bound(keys.begin(), keys.end(), a - 1e-6);
+    const double lo = at == keys.begin() ? times_.front() : *(at - 1);
+    const auto above = std::upper_bound(keys.begin(), keys.end(), b + 1e-6);
+    const double hi = above == keys.end() ? times_.back() : *above;
+    std::vector<double> frames;
+    for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps))
+      if (times_[i] > lo + 1e-6 && times_[i] < hi - 1e-6) frames.push_back(times_[i]);
+    const double middle = 0.5 * (lo + hi);
+    std::stable_sort(frames.begin(), frames.end(), [&](double x, double y) { return std::abs(x - middle) < std::abs(y - middle); });
+    return std::pair{frames, middle};
+  };
+  // Replaces the rotation keys at `from` (each a sub-keyframe) by keys at t holding `pose`'s rotations on `joints`.
+  auto rekey = [&](std::span<const double> from, double t, const std::vector<int>& joints, const Pose& pose) {
+    for (const double f : from)
+      for (Track& track : clip_.tracks)
+        if (const int k = track.path == TrackPath::Rotation ? keyAt(track, f) : -1; k >= 0) eraseKey(track, k);
+    for (const int node : joints) {
+      const Quat q = pose.rotations[static_cast<size_t>(node)];
+      insertKey(clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))], t,
+                std::vector<double>{static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z), static_cast<float>(q.w)});
+    }
+  };
+  std::sort(subkeys.begin(), subkeys.end());
+  auto tryRekey = [&](std::vector<double> from, double t, const Pose& pose, bool fewer) {
+    std::vector<int> joints;
+    for (const double f : from)
+      for (const int node : keyedJoints(clip_, f))
+        if (std::find(joints.begin(), joints.end(), node) == joints.end()) joints.push_back(node);
+    const Clip before = clip_;
+    const double was = effortOf(joints);
+    rekey(from, t, joints, pose);
+    const double after = effortOf(joints);
+    if ((fewer ? after > was : after >= was) || !keepIfNoWorse(t, joints, before, now)) {
+      clip_ = before;
+      return false;
+    }
+    std::erase_if(subkeys, [&](double k) { return std::find(from.begin(), from.end(), k) != from.end(); });
+    subkeys.insert(std::lower_bound(subkeys.begin(), subkeys.end(), t), t);
+    return true;
+  };
+  Pose p, a, b;
+  auto merged = [&](size_t i) {
+    const double t1 = subkeys[i], t2 = subkeys[i + 1];
+    const std::vector<double> keys = clip_.keyTimes();
+    if (std::upper_bound(keys.begin(), keys.end(), t1 + 1e-6) != std::lower_bound(keys.begin(), keys.end(), t2 - 1e-6)) return false;
+    samplePose(clip_, s_, t1, a);
+    samplePose(clip_, s_, t2, b);
+    for (const double t : framesBetween(t1, t2).first) {
+      if (t < t1 - 1e-9 || t > t2 + 1e-9) continue;  // between the two: the motion's pose there passes both detours
+      samplePose(clip_, s_, t, p);
+      for (const Pose* pose : {&p, &a, &b})
+        if (tryRekey({t1, t2}, t, *pose, true)) return true;
+    }
+    return false;
+  };
+  for (size_t i = 0; i + 1 < subkeys.size();)  // the merged key, then with the one after it
+    if (merged(i)) changed = true;
+    else ++i;
+  for (const double t : std::vector<double>(subkeys)) {
+    const auto [frames, middle] = framesBetween(t, t);
+    samplePose(clip_, s_, t, p);
+    // All the way to the middle, then half and a quarter of the way, on the frame nearest each.
+    std::vector<double> tries;
+    for (const double share : {1.0, 0.5, 0.25}) {
+      const double goal = t + share * (middle - t);
+      const auto nearest = std::min_element(frames.begin(), frames.end(), [&](double x, double y) { return std::abs(x - goal) < std::abs(y - goal); });
+      if (nearest != frames.end() && std::abs(*nearest - middle) < std::abs(t - middle) - 1e-9 && !containsTime(tries, *nearest)) tries.push_back(*nearest);
+    }
+    for (const double f : tries)
+      if (tryRekey({t}, f, p, false)) {
+        changed = true;
+        break;
+      }
+  }
+  return changed;
 }
 
 // Section 4.1: the longest intersection period (ties: the earliest).

@@ -42,9 +42,10 @@ struct PlannerOptions {
   /// turns are bounded, and a second step mostly spends the turn later layers need (the Fox's
   /// Run: 14 collisions left with one step, 19 with two or more).
   int partialSteps = 0;
-  /// After the paper's loop, remove the sub-keyframes the motion does not need and move the rest
-  /// toward their neighbours and the plain interpolation as far as it stays free (planner.cpp,
-  /// Planner::simplify).
+  /// After the paper's loop, remove the sub-keyframes the motion does not need, merge neighbouring
+  /// ones and slide them toward the middle of the keys around them where that costs less effort,
+  /// and move their poses toward their neighbours and the plain interpolation, each as far as the
+  /// motion stays free (planner.cpp, Planner::simplify).
   bool simplify = true;
 };
 
