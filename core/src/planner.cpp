@@ -211,6 +211,7 @@ class Planner {
   bool correctAt(Search& search, const LimbPair& pair, Correction& correction);
   const IntersectionPeriod* selectPeriod(const std::vector<IntersectionPeriod>& periods) const;
   int chooseFrame(const IntersectionPeriod& period, const std::vector<int>& excluded) const;
+  int middleFrame(int sample) const;
   void subkeyAt(int sample, Correction& correction);
 
   const Character& c_;
@@ -823,22 +824,51 @@ int Planner::chooseFrame(const IntersectionPeriod& period, const std::vector<int
   return best;
 }
 
+// Beyond the paper: the frame (sample index) nearest the middle of the keys around `sample`'s
+// time, -1 when no frame lies strictly between them.
+int Planner::middleFrame(int sample) const {
+  const std::vector<double> keys = clip_.keyTimes();
+  const double t = times_[static_cast<size_t>(sample)];
+  const auto next = std::upper_bound(keys.begin(), keys.end(), t + 1e-9);
+  const auto previous = std::lower_bound(keys.begin(), keys.end(), t - 1e-9);
+  const double lo = previous == keys.begin() ? times_.front() : *(previous - 1), hi = next == keys.end() ? times_.back() : *next;
+  int best = -1;
+  for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps))
+    if (times_[i] > lo + 1e-6 && times_[i] < hi - 1e-6 &&
+        (best < 0 || std::abs(times_[i] - 0.5 * (lo + hi)) < std::abs(times_[static_cast<size_t>(best)] - 0.5 * (lo + hi)) - 1e-9))
+      best = static_cast<int>(i);
+  return best;
+}
+
 // Sections 4.1 (the member) and 4.2 (its new position, Fig. 2's Move) at frame `sample`, the
-// pose found added as a sub-keyframe (section 3). Beyond the paper: first a short search for a
-// pose that frees the member over the whole span between the keys around the frame (one
-// sub-keyframe where the nearest pose would need several, as an animator keys it), then the
-// paper's search. `correction` says what was tried; correction.success when a key was added.
+// pose found added as a sub-keyframe (section 3). Beyond the paper: first a search for a pose that
+// frees the member over the whole span between the keys around the frame, at the frame nearest
+// their middle and then at the frame itself (one sub-keyframe where the nearest pose would need
+// several, as an animator keys it), then the paper's search. `correction` says what was tried; correction.success when a key was added.
 void Planner::subkeyAt(int sample, Correction& correction) {
   const Correction unsearched = correction;
-  Search search = searchAt(sample, nullptr);
-  search.wholeSpan = o_.spanCandidates > 0;
-  bool success = search.wholeSpan && correctAt(search, correction.pair, correction);
+  bool success = false;
+  Search search;
+  // The whole-span search at the frame nearest the middle of the keys around, then at the frame
+  // itself: a breakdown halfway between two keys turns the motion the least.
+  std::vector<int> spanFrames = {sample};
+  if (const int middle = middleFrame(sample); middle >= 0 && middle != sample) spanFrames.insert(spanFrames.begin(), middle);
+  for (const int at : spanFrames) {
+    if (success || o_.spanCandidates <= 0) break;
+    correction = unsearched;
+    search = searchAt(at, nullptr);
+    search.wholeSpan = true;
+    success = correctAt(search, correction.pair, correction);
+    if (success) sample = at;
+  }
   if (!success) {
     correction = unsearched;
     search = searchAt(sample, nullptr);
     success = correctAt(search, correction.pair, correction);
   }
-  if (success) addSubkey(times_[static_cast<size_t>(sample)], correction);
+  correction.time = times_[static_cast<size_t>(sample)];
+  correction.frame = sample / o_.substeps;
+  if (success) addSubkey(correction.time, correction);
   correction.success = success && !correction.changedJoints.empty();
   if (!correction.success)
     correction.reason = success ? "the free pose found is the plain interpolation itself (no joint changed), so it adds nothing"
@@ -885,8 +915,8 @@ PlanResult Planner::run(const Clip& clip) {
       excluded.push_back(bestSample);
       continue;
     }
-    result.subkeyTimes.push_back(t);
-    result.fault = redetect(now, t, correction.changedJoints);
+    result.subkeyTimes.push_back(correction.time);
+    result.fault = redetect(now, correction.time, correction.changedJoints);
     if (!result.fault.empty()) break;
   }
   if (o_.simplify && result.fault.empty()) {

@@ -24,9 +24,11 @@ struct PlannerOptions {
   int planes = 7;        ///< candidate planes between the previous and next end points (4.2)
   int pointsPerCircle = 24;
   int maxCandidates = 20000;  ///< candidate positions tried per member searched before giving up
-  /// Candidates of a first, short search per sub-keyframe for a pose that keeps the moved member
-  /// free from the key before the frame to the key after it (0: none, the paper's search only).
-  int spanCandidates = 400;
+  /// Candidates of a first search per sub-keyframe for a pose that keeps the moved member free from
+  /// the key before the frame to the key after it, at the frame nearest the middle of those keys
+  /// and then at the frame itself (0: none, the paper's search only): one breakdown halfway, as an
+  /// animator keys it, where the paper's nearest pose would need several beside the period.
+  int spanCandidates = 3000;
   int childCandidates = 16;   ///< nearest positions tried for a limb moved below another (Fig. 2's inner Move)
   /// Rings of positions around the limb's own end point, out to maxFreeTurn, added to the
   /// candidates of 4.2 (0: the paper's planes only). Repair uses them: its turns are small.
