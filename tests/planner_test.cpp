@@ -222,5 +222,34 @@ TEST(Planner, TheMemberThatMovedMostMovesFromTheCollidingLimbWithTheSharedLimbsF
   }
 }
 
+
+// Beyond the paper, the simplification's retiming (Planner::retime): with the paper's search alone
+// (no whole-span search) the haymaker is keyed three times, two of them (0.2 and 0.267 s) around the
+// frame between them; the simplification merges those two into one key on that frame, and the
+// motion stays free. Both merged corrections say where their key went.
+TEST(Planner, TheSimplificationMergesTwoSubkeyframesIntoOne) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "scenarios/robot_haymaker.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  auto mesh = makeMeshBackend(CollisionSetup::create(asset->character, {}));
+  PlannerOptions paperOnly;
+  paperOnly.fps = 30.0;
+  paperOnly.spanCandidates = 0;
+  const PlanResult r = plan(asset->character, asset->animations[0], *mesh, paperOnly);
+  EXPECT_TRUE(r.collisionFree());
+  std::vector<const Correction*> merged;
+  int found = 0;
+  for (const Correction& k : r.corrections) {
+    found += k.success;
+    if (k.movedTo >= 0.0) merged.push_back(&k);
+  }
+  ASSERT_EQ(merged.size(), 2u) << "two sub-keyframes merged into one";
+  const double to = merged[0]->movedTo;
+  EXPECT_EQ(merged[1]->movedTo, to);
+  EXPECT_TRUE(containsTime(r.subkeyTimes, to));
+  EXPECT_GT(to, std::min(merged[0]->time, merged[1]->time));
+  EXPECT_LT(to, std::max(merged[0]->time, merged[1]->time));
+  EXPECT_EQ(static_cast<int>(r.subkeyTimes.size()), found - 1);
+}
 }  // namespace
 }  // namespace untangle

@@ -53,8 +53,9 @@ TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
 
 // Issue 10's count and effort against the hand-made solutions (../shared/scenarios/solutions): over
 // the five scenarios, untangle adds no more keys than the hand solutions do and its motion costs no
-// more effort (motion_quality.h, as ../shared/tools/motion_quality.py measures it). The retiming of
-// the simplification (planner.cpp, Planner::retime) is what brings the keys down to the hand's 8.
+// more effort (motion_quality.h, as ../shared/tools/motion_quality.py measures it): 6 keys against
+// 8 and 23.5k against 38.5k, since the whole-span search looks first at the frame halfway between
+// the keys (PlannerOptions::spanCandidates; before it, 9 keys).
 TEST(SolveScenarios, NoMoreKeysAndEffortThanTheHandSolutionsInAll) {
   UNTANGLE_REQUIRE_SHARED();
   test::TempDir dir;

@@ -223,6 +223,7 @@ class Planner {
   std::vector<int> subtreeLimbs_;  // per node, the limbs at or below it
   std::vector<double> times_;
   Clip clip_;
+  std::vector<std::pair<double, double>> retimed_;  // simplify's moves of sub-keyframes: (from, to), in order
   Pose pose_;  // the pose being searched (a correction's result when it succeeds)
   std::vector<Mat4> world_;
 };
@@ -758,6 +759,7 @@ bool Planner::retime(std::vector<double>& subkeys, std::vector<std::vector<LimbP
       clip_ = before;
       return false;
     }
+    for (const double f : from) retimed_.push_back({f, t});
     std::erase_if(subkeys, [&](double k) { return std::find(from.begin(), from.end(), k) != from.end(); });
     subkeys.insert(std::lower_bound(subkeys.begin(), subkeys.end(), t), t);
     return true;
@@ -921,7 +923,13 @@ PlanResult Planner::run(const Clip& clip) {
   }
   if (o_.simplify && result.fault.empty()) {
     simplify(clip, result.subkeyTimes, now);
-    for (Correction& k : result.corrections) k.removed = k.success && !containsTime(result.subkeyTimes, k.time);
+    for (Correction& k : result.corrections) {
+      double at = k.time;  // where the simplification's moves took it
+      for (const auto& [from, to] : retimed_)
+        if (std::abs(from - at) < 1e-9) at = to;
+      if (k.success && at != k.time) k.movedTo = at;
+      k.removed = k.success && !containsTime(result.subkeyTimes, at);
+    }
   }
   std::sort(result.subkeyTimes.begin(), result.subkeyTimes.end());
   result.after = now;

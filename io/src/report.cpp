@@ -66,7 +66,12 @@ json correctionJson(const Character& c, const Correction& k) {
           {"fixed_limbs", fixed},
           {"candidates_tried", k.candidatesTried},
           {"changed_joints", changed},
-          {"result", k.removed ? "removed by simplification" : k.success ? "sub-keyframe" : k.inReach ? "failed" : "no frame in reach"},
+          {"result", k.removed                ? "removed by simplification"
+                     : k.movedTo >= 0.0       ? "sub-keyframe, moved by simplification"
+                     : k.success              ? "sub-keyframe"
+                     : k.inReach              ? "failed"
+                                              : "no frame in reach"},
+          {"moved_to", k.movedTo >= 0.0 && !k.removed ? json(k.movedTo) : json()},
           {"reason", k.reason.empty() ? json() : json(k.reason)}};
 }
 
