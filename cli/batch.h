@@ -108,6 +108,7 @@ struct BatchResult {
   int exitCode = 0;        ///< kOk, kProblem or kBadInput
   std::string report;      ///< the job's JSON report (an object's text), when asked for
   std::optional<Clip> changed;  ///< the new clip, for commands that write one
+  std::vector<std::string> notes;  ///< lines about the clip a command prints after the table
 };
 
 /// A result for a job that failed: result "error: MESSAGE", exit code 2.

@@ -26,12 +26,6 @@ struct CheckArgs {
   CollisionArgs collision;
 };
 
-std::string timeText(double t) {
-  char s[32];
-  std::snprintf(s, sizeof s, "%.4f", t);
-  return s;
-}
-
 int run(const CheckArgs& args) {
   auto input = loadInput(args.file, args.animation, args.input);
   if (!input) return kBadInput;

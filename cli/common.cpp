@@ -46,6 +46,12 @@ std::optional<std::pair<io::Asset, int>> loadInput(const std::string& file, cons
   return std::pair{std::move(*asset), *index};
 }
 
+std::string timeText(double t) {
+  char s[32];
+  std::snprintf(s, sizeof s, "%.4f", t);
+  return s;
+}
+
 std::string backendHelp() {
   std::string help = "collision backend:";
   for (const BackendInfo& b : backendRegistry()) help += "\n  " + std::string(b.name) + ": " + std::string(b.summary);

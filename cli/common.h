@@ -41,6 +41,9 @@ struct CollisionArgs {
 };
 /// --backend (unless `backend` is false: the command takes its own), --ignore, --skin, --skin-rel, --policy.
 void addCollisionOptions(CLI::App& cmd, CollisionArgs& args, bool backend = true);
+/// A time in seconds as the commands print it: 4 decimals.
+std::string timeText(double t);
+
 /// The registered backends' names, and a help text with each one's summary.
 std::vector<std::string> backendNames();
 std::string backendHelp();

@@ -2,6 +2,7 @@
 // clip asked for, on all cores, the rest of each file byte for byte as it was.
 #include <chrono>
 #include <iostream>
+#include <sstream>
 
 #include "batch.h"
 #include "batch_output.h"
@@ -79,6 +80,19 @@ int run(const RepairArgs& args) {
                                       {std::string(backend.name()), args.fps, args.substeps, input.setup->skin(), args.collision.ignore, args.collision.policy}, ms};
       r.report = io::repairReport(c, clip, result, info);
     }
+    const std::vector<std::string> names = c.limbNames();
+    for (const RepairResult::Unfreed& u : result.unfreed) {
+      const std::string &a = names[static_cast<size_t>(u.pair.a)], &b = names[static_cast<size_t>(u.pair.b)];
+      std::ostringstream note;
+      note << (a <= b ? a + " x " + b : b + " x " + a) << " at " << timeText(u.periodFrom) << "-" << timeText(u.periodTo)
+           << " s: no free pose found within " << args.maxTurn << " degrees of the clip; ";
+      if (u.freedWithinDeg > 0.0)
+        note << "one within " << u.freedWithinDeg << " frees its frame at " << timeText(u.frameTime) << " s (--max-turn " << u.freedWithinDeg
+             << " may repair it)";
+      else
+        note << "none within 90 degrees frees its frame at " << timeText(u.frameTime) << " s";
+      r.notes.push_back(note.str());
+    }
     if (!result.windows.empty()) r.changed = std::move(result.clip);
     return r;
   };
@@ -87,6 +101,8 @@ int run(const RepairArgs& args) {
   auto files = writeOutputs(run, *outputs, "input");
   if (!files) return fail(files.error());
   printTable(std::cout, run.results, {.changes = "windows"});
+  for (const BatchResult& r : run.results)
+    for (const std::string& note : r.notes) std::cout << r.file << " " << r.clip << ": " << note << "\n";
   std::cout << "wrote " << *files << (*files == 1 ? " file" : " files")
             << (args.report.empty() ? std::string() : ", the report to " + args.report)
             << (*files < args.inputs.size() ? " (a file with nothing repaired is not written)" : "") << "\n";

@@ -4,6 +4,8 @@
 // outside the windows stay bit for bit, and the result is deterministic.
 #include <map>
 
+#include <nlohmann/json.hpp>
+
 #include "learned_policy.h"
 #include "support.h"
 #include "untangle/collision/backends.h"
@@ -55,6 +57,12 @@ double seam(const Character& c, const Clip& clip) {
   return worst;
 }
 
+Pose samplePoseAt(const Character& c, const Clip& clip, double t) {
+  Pose p;
+  samplePose(clip, c.skeleton, t, p);
+  return p;
+}
+
 // A clip that loops (every rotation the same at its ends: a walk cycle) still loops when repaired.
 void expectLoopKept(const Character& c, const Clip& before, const Clip& after) {
   if (seam(c, before) > 1e-5) return;
@@ -93,10 +101,27 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
       if (!listed(freeOverMean)) {
         EXPECT_LE(f1.deviationMeanDeg, 2.0);
       }
+      EXPECT_TRUE(r.unfreed.empty());
     } else {
       EXPECT_LT(after, before);
       if (const auto bound = atMost.find(static_cast<int>(k)); bound != atMost.end()) {
         EXPECT_LE(after, bound->second);
+      }
+      // What is left is diagnosed, and the diagnosis holds: a pose within the bound it names
+      // frees the period's pair at its frame, and that bound is beyond the repair's.
+      EXPECT_FALSE(r.unfreed.empty());
+      for (const RepairResult::Unfreed& u : r.unfreed) {
+        if (u.freedWithinDeg == 0.0) continue;
+        EXPECT_GT(u.freedWithinDeg, 20.0);
+        PlannerOptions wider = RepairOptions{}.planner;
+        wider.maxFreeTurn = radians(u.freedWithinDeg);
+        wider.coneRings = RepairOptions{}.coneRings;
+        FrameCorrector corrector(c, *mesh, wider);
+        Pose pose;
+        Correction correction;
+        ASSERT_TRUE(corrector.correct(r.clip, u.frameTime, u.pair, pose, correction, {.turnReference = &clip, .tolerated = {}, .asLayer = false}));
+        const auto turns = turnsBetween(samplePoseAt(c, clip, u.frameTime), pose);
+        for (const auto& [node, turn] : turns) EXPECT_LE(degrees(angleBetween(Quat(1, 0, 0, 0), turn)), u.freedWithinDeg + 1e-6);
       }
     }
     EXPECT_LE(f1.deviationMaxDeg, 20.0);  // the searches stay 0.001° inside, for the float-stored keys
@@ -113,9 +138,11 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
 
 TEST(Repair, CesiumManWalk) { UNTANGLE_REQUIRE_SHARED(); repairModel("CesiumMan/CesiumMan.glb", {0}); }
 TEST(Repair, RobotExpressive) { UNTANGLE_REQUIRE_SHARED(); repairModel("RobotExpressive/RobotExpressive.glb", {0, 3, 5, 6, 7, 8, 9, 10, 11}); }
-// Walk: free, mean deviation 1.1°. Run: 617 -> 14 (measured; the low-poly left hind leg deep in
-// the flank when gathered: the hip, the leg and the spine each turn 20° there and it still
-// collides), mean deviation 2.15°.
+// Walk: free, mean deviation 1.1°. Run: 617 -> 14 (measured), mean deviation 2.15°: at 0.93-1.0 s
+// the left hind leg's long triangle from the hip to the hock (its hip corner skinned 57 % to the
+// hip) cuts the belly's triangles within 3 units of that corner. A random local search over all
+// 22 joints, each within 20° of the clip, leaves those 4 triangle pairs in every one of 12 starts
+// (3 at 20.5°, 2 at 21°, none from 22°): no repair within 20° frees it; 25° frees the frame.
 TEST(Repair, Fox) { UNTANGLE_REQUIRE_SHARED(); repairModel("Fox/Fox.glb", {0, 1}, {}, {{2, 25}}); }
 
 // Step 5 (the simplification): on the clips with the most layers, it keeps the clip free, leaves
@@ -145,6 +172,25 @@ TEST(Repair, TheSimplificationChangesLessAndStaysFree) {
     expectKeysOutsideWindowsKept(clip, simplified);
   }
   EXPECT_TRUE(removedSome);
+}
+
+// Through the command line, what a repair leaves is said with what it would take: the Fox's Run
+// keeps its collisions at 0.93-1.0 s within 20° (TEST Repair.Fox), and the command names the
+// pair, the period and the larger --max-turn within which its frame is freed, exits 1, and the
+// report lists it as `unfreed`.
+TEST(Repair, TheCommandSaysWhatAPeriodItLeavesWouldNeed) {
+  UNTANGLE_REQUIRE_SHARED();
+  test::TempDir dir;
+  const std::string in = (test::sharedDir() / "models/Fox/Fox.glb").string(), out = (dir / "fox.glb").string();
+  const std::string report = (dir / "fox.json").string();
+  const test::RunResult r = test::untangle("repair '" + in + "' --animation Run --policy learn -o '" + out + "' --report '" + report + "'");
+  ASSERT_EQ(r.exitCode, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("Run: b_LeftLeg02_016 x b_Spine01_02 at "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("no free pose found within 20 degrees of the clip; one within 25 frees its frame"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(--max-turn 25 may repair it)"), std::string::npos) << r.out;
+  const auto unfreed = nlohmann::json::parse(test::readText(report))["runs"][0]["unfreed"];
+  ASSERT_EQ(unfreed.size(), 1u) << unfreed.dump();
+  EXPECT_EQ(unfreed[0]["freed_within_deg"].get<double>(), 25.0);
 }
 
 // Through the command line: the other clips of the file stay as they were, byte for byte in the

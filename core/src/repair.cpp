@@ -603,6 +603,42 @@ bool Repairer::simplifyLayer(RepairResult& r, size_t i, double perDegreeSecond, 
 
 }  // namespace
 
+namespace {
+
+// RepairResult::unfreed: each period that failed and still collides, searched once more at its
+// frame, the whole pose at once, within ever larger turns from the original clip.
+void diagnose(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o, RepairResult& r) {
+  for (const Correction& k : r.failed) {
+    bool collides = false;
+    for (size_t i = 0; i < r.times.size() && !collides; ++i)
+      collides = r.times[i] >= k.periodFrom - 1e-9 && r.times[i] <= k.periodTo + 1e-9 &&
+                 std::find(r.after[i].begin(), r.after[i].end(), k.pair) != r.after[i].end();
+    const bool seen = std::any_of(r.unfreed.begin(), r.unfreed.end(), [&](const RepairResult::Unfreed& u) {
+      return u.pair == k.pair && u.frameTime == k.time;
+    });
+    if (!collides || seen) continue;
+    RepairResult::Unfreed u{k.pair, k.periodFrom, k.periodTo, k.time, 0.0};
+    for (const double bound : {25.0, 30.0, 45.0, 60.0, 90.0}) {
+      if (radians(bound) <= o.planner.maxFreeTurn) continue;
+      PlannerOptions p = o.planner;
+      p.maxFreeTurn = radians(bound);
+      p.fps = o.fps;
+      p.substeps = o.substeps;
+      p.coneRings = o.coneRings;
+      FrameCorrector corrector(c, backend, p);
+      Pose pose;
+      Correction tried;
+      if (corrector.correct(r.clip, k.time, k.pair, pose, tried, {.turnReference = &clip, .tolerated = {}, .asLayer = false})) {
+        u.freedWithinDeg = bound;
+        break;
+      }
+    }
+    r.unfreed.push_back(u);
+  }
+}
+
+}  // namespace
+
 RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o) {
   RepairResult r;
   r.clip = clip;
@@ -621,6 +657,7 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
   // where a second repair from the start took 2.3 s more and ended worse).
   repairer.wholePoses();
   repairer.run(r);
+  if (r.fault.empty()) diagnose(c, clip, backend, o, r);
   return r;
 }
 

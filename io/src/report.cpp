@@ -136,11 +136,16 @@ std::string repairReport(const Character& c, const Clip& original, const RepairR
   }
   json failed = json::array();
   for (const Correction& k : r.failed) failed.push_back(correctionJson(c, k));
+  json unfreed = json::array();
+  for (const RepairResult::Unfreed& u : r.unfreed)
+    unfreed.push_back({{"limbs", pairJson(names, u.pair)}, {"period", {u.periodFrom, u.periodTo}}, {"frame_time", u.frameTime},
+                       {"freed_within_deg", u.freedWithinDeg > 0.0 ? json(u.freedWithinDeg) : json()}});
   const json report = {
       {"input", info.input}, {"output", info.output}, {"options", options},
       {"before", collisionsJson(c, r.times, r.before, info.detection.substeps)},
       {"windows", windows},
       {"failed", failed},
+      {"unfreed", unfreed},
       {"after", collisionsJson(c, r.times, r.after, info.detection.substeps)},
       {"collision_free", r.collisionFree()},
       {"motion", motionJson(c.skeleton, original, r.clip, info.detection.fps, info.detection.substeps)},

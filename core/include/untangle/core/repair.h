@@ -89,6 +89,17 @@ struct RepairResult {
   std::vector<std::vector<LimbPair>> after;   ///< and after the repair
   std::vector<RepairWindow> windows;          ///< the layers, in the order they were made
   std::vector<Correction> failed;             ///< periods no free pose was found for
+  /// A period that still collides after the repair where step 2 found no free pose, and what it
+  /// would take (a diagnosis beyond the paper, not a repair): the smallest of 25, 30, 45, 60 and 90°
+  /// from the clip's pose within which a pose free at its frame exists — at least what --max-turn
+  /// would need there; 0 when none of them does.
+  struct Unfreed {
+    LimbPair pair;
+    double periodFrom = 0.0, periodTo = 0.0;
+    double frameTime = 0.0;
+    double freedWithinDeg = 0.0;
+  };
+  std::vector<Unfreed> unfreed;
   std::string fault;                          ///< non-empty: a pose overflows (detect.h); nothing repaired
   bool collisionFree() const;
 };
