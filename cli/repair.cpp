@@ -84,13 +84,15 @@ int run(const RepairArgs& args) {
     for (const RepairResult::Unfreed& u : result.unfreed) {
       const std::string &a = names[static_cast<size_t>(u.pair.a)], &b = names[static_cast<size_t>(u.pair.b)];
       std::ostringstream note;
-      note << (a <= b ? a + " x " + b : b + " x " + a) << " at " << timeText(u.periodFrom) << "-" << timeText(u.periodTo)
-           << " s: no free pose found within " << args.maxTurn << " degrees of the clip; ";
-      if (u.freedWithinDeg > 0.0)
-        note << "one within " << u.freedWithinDeg << " frees its frame at " << timeText(u.frameTime) << " s (--max-turn " << u.freedWithinDeg
-             << " may repair it)";
+      note << (a <= b ? a + " x " + b : b + " x " + a) << " at " << timeText(u.periodFrom) << "-" << timeText(u.periodTo) << " s: ";
+      if (u.freedWithinDeg > 0.0 && u.freedWithinDeg <= args.maxTurn)
+        note << "a pose within " << args.maxTurn << " degrees of the clip frees its frame at " << timeText(u.frameTime)
+             << " s, but no layer over the period was kept (" << u.reason << ")";
+      else if (u.freedWithinDeg > 0.0)
+        note << "no free pose found within " << args.maxTurn << " degrees of the clip; one within " << u.freedWithinDeg
+             << " frees its frame at " << timeText(u.frameTime) << " s (--max-turn " << u.freedWithinDeg << " may repair it)";
       else
-        note << "none within 90 degrees frees its frame at " << timeText(u.frameTime) << " s";
+        note << "no free pose found within " << u.searchedDeg << " degrees of the clip at its frame " << timeText(u.frameTime) << " s";
       r.notes.push_back(note.str());
     }
     if (!result.windows.empty()) r.changed = std::move(result.clip);

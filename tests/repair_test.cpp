@@ -107,21 +107,38 @@ void repairModel(const char* file, const std::vector<int>& freeAfter, const std:
       if (const auto bound = atMost.find(static_cast<int>(k)); bound != atMost.end()) {
         EXPECT_LE(after, bound->second);
       }
-      // What is left is diagnosed, and the diagnosis holds: a pose within the bound it names
-      // frees the period's pair at its frame, and that bound is beyond the repair's.
+      // What is left is diagnosed, and the diagnosis holds: at the period's middle frame, the
+      // bound it names is the smallest of its list whose search frees the pair there (the one
+      // before it does not), and the pose found turns no joint further than it.
       EXPECT_FALSE(r.unfreed.empty());
       for (const RepairResult::Unfreed& u : r.unfreed) {
+        EXPECT_GE(u.frameTime, u.periodFrom - 1.0 / 30);
+        EXPECT_LE(u.frameTime, u.periodTo + 1.0 / 30);
         if (u.freedWithinDeg == 0.0) continue;
-        EXPECT_GT(u.freedWithinDeg, 20.0);
-        PlannerOptions wider = RepairOptions{}.planner;
-        wider.maxFreeTurn = radians(u.freedWithinDeg);
-        wider.coneRings = RepairOptions{}.coneRings;
-        FrameCorrector corrector(c, *mesh, wider);
-        Pose pose;
-        Correction correction;
-        ASSERT_TRUE(corrector.correct(r.clip, u.frameTime, u.pair, pose, correction, {.turnReference = &clip, .tolerated = {}, .asLayer = false}));
-        const auto turns = turnsBetween(samplePoseAt(c, clip, u.frameTime), pose);
-        for (const auto& [node, turn] : turns) EXPECT_LE(degrees(angleBetween(Quat(1, 0, 0, 0), turn)), u.freedWithinDeg + 1e-6);
+        auto search = [&](double deg, Pose& pose) {
+          PlannerOptions p = RepairOptions{}.planner;
+          p.maxFreeTurn = radians(deg);
+          p.coneRings = RepairOptions{}.coneRings;
+          FrameCorrector corrector(c, *mesh, p);
+          Correction correction;
+          return corrector.correct(r.clip, u.frameTime, u.pair, pose, correction, {.turnReference = &clip, .tolerated = {}, .asLayer = true});
+        };
+        const std::vector<double> bounds = {20.0, 25.0, 30.0, 45.0, 60.0, 90.0};
+        const auto at = std::find(bounds.begin(), bounds.end(), u.freedWithinDeg);
+        ASSERT_NE(at, bounds.end()) << u.freedWithinDeg;
+        Pose pose, nearer;
+        ASSERT_TRUE(search(u.freedWithinDeg, pose));
+        if (at != bounds.begin()) {
+          EXPECT_FALSE(search(*(at - 1) - 0.001, nearer)) << "a smaller bound frees it too";
+        }
+        std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
+        computeWorld(c.skeleton, pose, world);
+        mesh->setPose(world, pose);
+        std::vector<LimbPair> now;
+        mesh->collidingPairs(now);
+        EXPECT_EQ(std::find(now.begin(), now.end(), u.pair), now.end()) << "the pose found still collides";
+        for (const auto& [node, turn] : turnsBetween(samplePoseAt(c, clip, u.frameTime), pose))
+          EXPECT_LE(degrees(angleBetween(Quat(1, 0, 0, 0), turn)), u.freedWithinDeg + 1e-6) << c.skeleton.node(node).name;
       }
     }
     EXPECT_LE(f1.deviationMaxDeg, 20.0);  // the searches stay 0.001° inside, for the float-stored keys
@@ -186,7 +203,7 @@ TEST(Repair, TheCommandSaysWhatAPeriodItLeavesWouldNeed) {
   const test::RunResult r = test::untangle("repair '" + in + "' --animation Run --policy learn -o '" + out + "' --report '" + report + "'");
   ASSERT_EQ(r.exitCode, 1) << r.out << r.err;
   EXPECT_NE(r.out.find("Run: b_LeftLeg02_016 x b_Spine01_02 at "), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("no free pose found within 20 degrees of the clip; one within 25 frees its frame"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("no free pose found within 20 degrees of the clip; one within 25 frees its frame at 0.9667 s"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("(--max-turn 25 may repair it)"), std::string::npos) << r.out;
   const auto unfreed = nlohmann::json::parse(test::readText(report))["runs"][0]["unfreed"];
   ASSERT_EQ(unfreed.size(), 1u) << unfreed.dump();

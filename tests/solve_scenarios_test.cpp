@@ -55,7 +55,7 @@ TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
 // the five scenarios, untangle adds no more keys than the hand solutions do and its motion costs no
 // more effort (motion_quality.h, as ../shared/tools/motion_quality.py measures it): 6 keys against
 // 8 and 23.5k against 38.5k, since the whole-span search looks first at the frame halfway between
-// the keys (PlannerOptions::spanCandidates; before it, 9 keys).
+// the keys (PlannerOptions::spanCandidates; 8 with the simplification's retiming alone, 9 before).
 TEST(SolveScenarios, NoMoreKeysAndEffortThanTheHandSolutionsInAll) {
   UNTANGLE_REQUIRE_SHARED();
   test::TempDir dir;

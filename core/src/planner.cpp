@@ -200,7 +200,7 @@ class Planner {
   void addSubkey(double t, Correction& correction);
   void simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
   bool keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now);
-  bool retime(std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
+  bool retime(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
   // The effort (motion_quality.h) of the rotation tracks of `joints` alone: what a change to those
   // tracks changes of the clip's.
   double effortOf(const std::vector<int>& joints) const {
@@ -223,7 +223,8 @@ class Planner {
   std::vector<int> subtreeLimbs_;  // per node, the limbs at or below it
   std::vector<double> times_;
   Clip clip_;
-  std::vector<std::pair<double, double>> retimed_;  // simplify's moves of sub-keyframes: (from, to), in order
+  // What simplify did to sub-keyframes, in order: (from, to) a move or a merge, (from, −1) a removal.
+  std::vector<std::pair<double, double>> retimed_;
   Pose pose_;  // the pose being searched (a correction's result when it succeeds)
   std::vector<Mat4> world_;
 };
@@ -486,7 +487,13 @@ void Planner::addSubkey(double t, Correction& correction) {
       clip_.tracks.push_back(std::move(track));
       index = static_cast<int>(clip_.tracks.size()) - 1;
     }
-    insertKey(clip_.tracks[static_cast<size_t>(index)], t, value);
+    Track& track = clip_.tracks[static_cast<size_t>(index)];
+    if (const int k = keyAt(track, t); k >= 0) {  // a baked clip's own key (repair's trial sub-keyframe): set, not doubled
+      const bool flip = k > 0 && glm::dot(q, rotationKey(track, k - 1)) < 0.0;  // the hemisphere insertKey would give it
+      setRotationKey(track, k, flip ? -q : q);
+    } else {
+      insertKey(track, t, value);
+    }
     correction.changedJoints.push_back(node);
   }
 }
@@ -657,9 +664,12 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
     const Clip before = clip_;
     for (Track& track : clip_.tracks)
       if (const int k = track.path == TrackPath::Rotation ? keyAt(track, t) : -1; k >= 0) eraseKey(track, k);
-    if (keepIfNoWorse(t, joints, before, now)) subkeys.erase(subkeys.begin() + static_cast<std::ptrdiff_t>(i));
+    if (keepIfNoWorse(t, joints, before, now)) {
+      subkeys.erase(subkeys.begin() + static_cast<std::ptrdiff_t>(i));
+      retimed_.push_back({t, -1.0});
+    }
   }
-  for (int pass = 0; pass < 3 && retime(subkeys, now); ++pass) {  // a move can make a merge possible
+  for (int pass = 0; pass < 3 && retime(original, subkeys, now); ++pass) {  // a move can make a merge possible
   }
   // The value each keyed joint's track would have at t without its key there.
   auto neighboursAt = [&](size_t index, int k, double t) {
@@ -708,7 +718,11 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
       }
     }
   }
-  std::erase_if(subkeys, [&](double t) { return keyedJoints(clip_, t).empty(); });  // every joint's key removed
+  std::erase_if(subkeys, [&](double t) {  // every joint's key removed
+    const bool gone = keyedJoints(clip_, t).empty();
+    if (gone) retimed_.push_back({t, -1.0});
+    return gone;
+  });
 }
 
 // Beyond the paper, step (1b) of simplify: a breakdown key costs the least effort halfway between
@@ -716,9 +730,11 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
 // breakdown along the timeline: two sub-keyframes with no key between them are replaced by one at
 // the frame nearest the middle of the keys around them, holding the pose the motion had there or
 // either one's pose; or one sub-keyframe is moved to a frame nearer that middle, with its pose.
-// Each is kept, the first found, where the motion stays as free and the effort of the tracks
-// changed drops (for a merge: does not grow).
-bool Planner::retime(std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now) {
+// Each is kept, the first found, where the motion collides no more than before, each free joint
+// stays within maxFreeTurn of the plain interpolation at its new time, and the effort of the
+// tracks changed drops (for a merge: does not grow). "Keys" are those of every track: a sub-key
+// goes only where no track has one. `subkeys` comes back in time order.
+bool Planner::retime(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now) {
   bool changed = false;
   // The frames strictly between the keys around [a, b], nearest their middle first.
   auto framesBetween = [&](double a, double b) {
@@ -746,11 +762,17 @@ bool Planner::retime(std::vector<double>& subkeys, std::vector<std::vector<LimbP
     }
   };
   std::sort(subkeys.begin(), subkeys.end());
+  Pose plain;
   auto tryRekey = [&](std::vector<double> from, double t, const Pose& pose, bool fewer) {
     std::vector<int> joints;
     for (const double f : from)
       for (const int node : keyedJoints(clip_, f))
         if (std::find(joints.begin(), joints.end(), node) == joints.end()) joints.push_back(node);
+    samplePose(original, s_, t, plain);
+    for (const int node : joints) {
+      const size_t n = static_cast<size_t>(node);
+      if (c_.limits[n].isFree() && angleBetween(pose.rotations[n], plain.rotations[n]) > o_.maxFreeTurn) return false;
+    }
     const Clip before = clip_;
     const double was = effortOf(joints);
     rekey(from, t, joints, pose);
@@ -774,8 +796,10 @@ bool Planner::retime(std::vector<double>& subkeys, std::vector<std::vector<LimbP
     for (const double t : framesBetween(t1, t2).first) {
       if (t < t1 - 1e-9 || t > t2 + 1e-9) continue;  // between the two: the motion's pose there passes both detours
       samplePose(clip_, s_, t, p);
-      for (const Pose* pose : {&p, &a, &b})
+      for (const Pose* pose : {&p, &a, &b}) {
+        if ((pose == &a && t == t1) || (pose == &b && t == t2)) continue;  // that is p
         if (tryRekey({t1, t2}, t, *pose, true)) return true;
+      }
     }
     return false;
   };
@@ -850,9 +874,11 @@ int Planner::middleFrame(int sample) const {
 void Planner::subkeyAt(int sample, Correction& correction) {
   const Correction unsearched = correction;
   bool success = false;
+  int tried = 0;  // over every search below
   Search search;
   // The whole-span search at the frame nearest the middle of the keys around, then at the frame
-  // itself: a breakdown halfway between two keys turns the motion the least.
+  // itself: a breakdown halfway between two keys turns the motion the least. A pose found there
+  // that changes nothing (the frame's own pose is free over the span) is not one.
   std::vector<int> spanFrames = {sample};
   if (const int middle = middleFrame(sample); middle >= 0 && middle != sample) spanFrames.insert(spanFrames.begin(), middle);
   for (const int at : spanFrames) {
@@ -860,26 +886,30 @@ void Planner::subkeyAt(int sample, Correction& correction) {
     correction = unsearched;
     search = searchAt(at, nullptr);
     search.wholeSpan = true;
-    success = correctAt(search, correction.pair, correction);
+    success = correctAt(search, correction.pair, correction) && pose_.rotations != search.framePose.rotations;
+    tried += search.tried;
     if (success) sample = at;
   }
   if (!success) {
     correction = unsearched;
     search = searchAt(sample, nullptr);
     success = correctAt(search, correction.pair, correction);
+    tried += search.tried;
   }
   correction.time = times_[static_cast<size_t>(sample)];
   correction.frame = sample / o_.substeps;
+  correction.candidatesTried = tried;
   if (success) addSubkey(correction.time, correction);
   correction.success = success && !correction.changedJoints.empty();
   if (!correction.success)
     correction.reason = success ? "the free pose found is the plain interpolation itself (no joint changed), so it adds nothing"
-                                : "no collision-free position among the " + std::to_string(search.tried) + " candidates tried for the member";
+                                : "no collision-free position among the " + std::to_string(tried) + " candidates tried for the member";
 }
 
 PlanResult Planner::run(const Clip& clip) {
   PlanResult result;
   clip_ = clip;
+  retimed_.clear();
   times_ = sampleTimes(clip.startTime(), clip.endTime(), o_.fps, o_.substeps);
   result.times = times_;
   SampleDetection detected = detectSamples(c_, &clip_, times_, backend_);
@@ -924,11 +954,17 @@ PlanResult Planner::run(const Clip& clip) {
   if (o_.simplify && result.fault.empty()) {
     simplify(clip, result.subkeyTimes, now);
     for (Correction& k : result.corrections) {
-      double at = k.time;  // where the simplification's moves took it
-      for (const auto& [from, to] : retimed_)
-        if (std::abs(from - at) < 1e-9) at = to;
-      if (k.success && at != k.time) k.movedTo = at;
-      k.removed = k.success && !containsTime(result.subkeyTimes, at);
+      if (!k.success) continue;
+      double at = k.time;  // where the simplification took it, event by event, up to its removal
+      for (const auto& [from, to] : retimed_) {
+        if (std::abs(from - at) > 1e-9) continue;
+        if (to < 0.0) {
+          k.removed = true;
+          break;
+        }
+        at = to;
+      }
+      if (!k.removed && at != k.time) k.movedTo = at;
     }
   }
   std::sort(result.subkeyTimes.begin(), result.subkeyTimes.end());

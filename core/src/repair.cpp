@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "untangle/core/collision.h"
 #include "untangle/core/detect.h"
@@ -605,33 +606,38 @@ bool Repairer::simplifyLayer(RepairResult& r, size_t i, double perDegreeSecond, 
 
 namespace {
 
-// RepairResult::unfreed: each period that failed and still collides, searched once more at its
-// frame, the whole pose at once, within ever larger turns from the original clip.
+// RepairResult::unfreed: each period still colliding, searched once more at its middle frame, the
+// whole pose at once, within ever larger turns from the original clip.
 void diagnose(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o, RepairResult& r) {
-  for (const Correction& k : r.failed) {
-    bool collides = false;
-    for (size_t i = 0; i < r.times.size() && !collides; ++i)
-      collides = r.times[i] >= k.periodFrom - 1e-9 && r.times[i] <= k.periodTo + 1e-9 &&
-                 std::find(r.after[i].begin(), r.after[i].end(), k.pair) != r.after[i].end();
-    const bool seen = std::any_of(r.unfreed.begin(), r.unfreed.end(), [&](const RepairResult::Unfreed& u) {
-      return u.pair == k.pair && u.frameTime == k.time;
-    });
-    if (!collides || seen) continue;
-    RepairResult::Unfreed u{k.pair, k.periodFrom, k.periodTo, k.time, 0.0};
-    for (const double bound : {25.0, 30.0, 45.0, 60.0, 90.0}) {
-      if (radians(bound) <= o.planner.maxFreeTurn) continue;
-      PlannerOptions p = o.planner;
-      p.maxFreeTurn = radians(bound);
-      p.fps = o.fps;
-      p.substeps = o.substeps;
-      p.coneRings = o.coneRings;
-      FrameCorrector corrector(c, backend, p);
+  const double bound = degrees(o.planner.maxFreeTurn);
+  std::vector<double> bounds = {bound};
+  for (const double b : {25.0, 30.0, 45.0, 60.0, 90.0})
+    if (b > bound + 1e-9) bounds.push_back(b);
+  std::vector<std::unique_ptr<FrameCorrector>> correctors(bounds.size());  // made when first needed
+  const double start = clip.startTime(), end = clip.endTime();
+  for (const IntersectionPeriod& period : intersectionPeriods(r.after)) {
+    RepairResult::Unfreed u;
+    u.pair = period.pair;
+    u.periodFrom = r.times[static_cast<size_t>(period.first)];
+    u.periodTo = r.times[static_cast<size_t>(period.last)];
+    u.frameTime = std::clamp(start + std::round((0.5 * (u.periodFrom + u.periodTo) - start) * o.fps) / o.fps, start, end);
+    for (const Correction& k : r.failed)
+      if (k.pair == u.pair && k.periodFrom <= u.periodTo + 1e-9 && k.periodTo >= u.periodFrom - 1e-9) u.reason = k.reason;
+    if (u.reason.empty()) u.reason = "the repair made its " + std::to_string(o.maxCorrections) + " layers before it took this period";
+    for (size_t i = 0; i < bounds.size() && u.freedWithinDeg == 0.0; ++i) {
+      if (!correctors[i]) {
+        PlannerOptions p = o.planner;
+        p.maxFreeTurn = radians(bounds[i]) - (i == 0 ? radians(0.001) : 0.0);  // the repair's own search keeps inside its bound
+        p.fps = o.fps;
+        p.substeps = o.substeps;
+        p.coneRings = o.coneRings;
+        correctors[i] = std::make_unique<FrameCorrector>(c, backend, p);
+      }
       Pose pose;
       Correction tried;
-      if (corrector.correct(r.clip, k.time, k.pair, pose, tried, {.turnReference = &clip, .tolerated = {}, .asLayer = false})) {
-        u.freedWithinDeg = bound;
-        break;
-      }
+      u.searchedDeg = bounds[i];
+      if (correctors[i]->correct(r.clip, u.frameTime, u.pair, pose, tried, {.turnReference = &clip, .tolerated = {}, .asLayer = true}))
+        u.freedWithinDeg = bounds[i];
     }
     r.unfreed.push_back(u);
   }

@@ -65,8 +65,10 @@ struct Correction {
   int candidatesTried = 0;
   bool success = false;
   bool removed = false;  ///< a sub-keyframe the simplification found the motion does not need
-  /// ≥ 0: the simplification moved this sub-keyframe to that time, or merged it there with the
-  /// next (Planner::retime); `time` stays where it was found. −1: not moved.
+  /// ≥ 0: the simplification moved this sub-keyframe to that time, or merged it there with a
+  /// neighbouring one (Planner::retime); `time` stays where it was found. −1: not moved. `time`
+  /// may be the frame halfway between the keys around the period, where the whole-span search
+  /// found a pose (PlannerOptions::spanCandidates), not a frame within the period.
   double movedTo = -1.0;
   std::string reason;  ///< why it failed, one sentence (empty on success)
 };

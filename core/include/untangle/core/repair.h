@@ -89,15 +89,19 @@ struct RepairResult {
   std::vector<std::vector<LimbPair>> after;   ///< and after the repair
   std::vector<RepairWindow> windows;          ///< the layers, in the order they were made
   std::vector<Correction> failed;             ///< periods no free pose was found for
-  /// A period that still collides after the repair where step 2 found no free pose, and what it
-  /// would take (a diagnosis beyond the paper, not a repair): the smallest of 25, 30, 45, 60 and 90°
-  /// from the clip's pose within which a pose free at its frame exists — at least what --max-turn
-  /// would need there; 0 when none of them does.
+  /// A period that still collides after the repair, and what it would take (a diagnosis beyond
+  /// the paper, not a repair): the search of step 2 for the whole pose, once more at the frame
+  /// nearest the period's middle, within the repair's bound and then 25, 30, 45, 60 and 90° from
+  /// the clip's pose; `freedWithinDeg` is the first that frees that frame (0: none up to
+  /// `searchedDeg`). Freed within the repair's own bound, the pose was found but no layer over
+  /// the period was kept (`reason`, the last one given).
   struct Unfreed {
     LimbPair pair;
     double periodFrom = 0.0, periodTo = 0.0;
     double frameTime = 0.0;
     double freedWithinDeg = 0.0;
+    double searchedDeg = 0.0;
+    std::string reason;
   };
   std::vector<Unfreed> unfreed;
   std::string fault;                          ///< non-empty: a pose overflows (detect.h); nothing repaired
