@@ -251,5 +251,27 @@ TEST(Planner, TheSimplificationMergesTwoSubkeyframesIntoOne) {
   EXPECT_LT(to, std::max(merged[0]->time, merged[1]->time));
   EXPECT_EQ(static_cast<int>(r.subkeyTimes.size()), found - 1);
 }
+
+// Issue 10's third failure class: a collision right after a key leaves one frame in reach. The
+// hand from in front of the belly to behind the back over two frames (no-frame-between's keys,
+// the second a frame later): only the first frame after the key lies between them, and the
+// sub-keyframe goes there; the motion is then free.
+TEST(Planner, ASubkeyframeGoesOnTheOnlyFrameAfterAKey) {
+  const Character humanoid = makeHumanoid(34);
+  auto mesh = makeMeshBackend(CollisionSetup::create(humanoid, {}));
+  HumanoidScenario scenario;
+  for (const HumanoidScenario& s : humanoidScenarios())
+    if (s.name == "no-frame-between") scenario = s;
+  ASSERT_EQ(scenario.keys.size(), 2u);
+  scenario.keys[1].time = 0.2;
+  const Clip clip = scenarioClip(humanoid, scenario);
+  PlannerOptions o;
+  o.fps = scenario.fps;
+  const PlanResult r = plan(humanoid, clip, *mesh, o);
+  EXPECT_GT(collisionCount(r.before), 0);
+  EXPECT_TRUE(r.collisionFree()) << collisionCount(r.after) << " collisions left";
+  ASSERT_EQ(r.subkeyTimes.size(), 1u);
+  EXPECT_NEAR(r.subkeyTimes[0], 0.1, 1e-9);
+}
 }  // namespace
 }  // namespace untangle
