@@ -200,6 +200,45 @@ class MeshBackend final : public PairBackend {
   void update() override {
     for (Part& part : parts_) ensureBuilt(part);
   }
+  // The same pairs, in the same order, as PairBackend's loop over every checked pair, with a broad
+  // phase first: the parts' world boxes sorted and swept along the axis their centres spread most
+  // on, so that only checked pairs of limbs with two parts' boxes overlapping go on to
+  // partsCollide (an 840-limb rig has 350,000 checked pairs, a pose a few hundred near ones).
+  void collidingPairs(std::vector<LimbPair>& out) override {
+    out.clear();
+    sweep_.clear();
+    Box centres;
+    for (size_t p = 0; p < parts_.size(); ++p) {
+      if (parts_[p].triangles.empty()) continue;
+      prepareBounds(parts_[p]);
+      worldBounds(parts_[p]);
+      centres.add(0.5 * (parts_[p].worldBox.lo + parts_[p].worldBox.hi));
+      sweep_.push_back(p);
+    }
+    const Vec3 spread = centres.hi - centres.lo;
+    const int k = spread.x >= spread.y && spread.x >= spread.z ? 0 : spread.y >= spread.z ? 1 : 2;
+    std::sort(sweep_.begin(), sweep_.end(), [&](size_t x, size_t y) {
+      const double lx = parts_[x].worldBox.lo[k], ly = parts_[y].worldBox.lo[k];
+      return lx < ly || (lx == ly && x < y);
+    });
+    candidates_.clear();
+    active_.clear();
+    for (const size_t p : sweep_) {
+      const Box& box = parts_[p].worldBox;
+      std::erase_if(active_, [&](size_t q) { return parts_[q].worldBox.hi[k] < box.lo[k]; });  // closed: touching stays
+      const int limb = setup_->parts()[p].limb;
+      for (const size_t q : active_) {
+        const int other = setup_->parts()[q].limb;
+        if (other != limb && box.overlaps(parts_[q].worldBox) && setup_->checked(limb, other))
+          candidates_.push_back({std::min(limb, other), std::max(limb, other)});
+      }
+      active_.push_back(p);
+    }
+    std::sort(candidates_.begin(), candidates_.end(), [](const LimbPair& x, const LimbPair& y) { return x.a < y.a || (x.a == y.a && x.b < y.b); });
+    candidates_.erase(std::unique(candidates_.begin(), candidates_.end()), candidates_.end());
+    for (const LimbPair& p : candidates_)
+      if (pairCollides(p.a, p.b)) out.push_back(p);
+  }
 
  private:
   bool pairCollides(int a, int b) override { return intersectingPairs(a, b, 1) > 0; }
@@ -271,6 +310,8 @@ class MeshBackend final : public PairBackend {
   }
 
   std::vector<std::pair<uint32_t, uint32_t>> stack_;  // the traversal's node pairs still to visit
+  std::vector<size_t> sweep_, active_;                // collidingPairs' broad phase: parts by box
+  std::vector<LimbPair> candidates_;                  // and the checked pairs it leaves
   std::vector<Box> boxes_;                            // refit's scratch: every node's box
   long long poseStamp_ = 0;
   PosedMeshes posed_;
