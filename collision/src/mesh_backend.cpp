@@ -234,7 +234,7 @@ class MeshBackend final : public PairBackend {
       }
       active_.push_back(p);
     }
-    std::sort(candidates_.begin(), candidates_.end(), [](const LimbPair& x, const LimbPair& y) { return x.a < y.a || (x.a == y.a && x.b < y.b); });
+    std::sort(candidates_.begin(), candidates_.end(), [](const LimbPair& x, const LimbPair& y) { return std::pair{x.a, x.b} < std::pair{y.a, y.b}; });
     candidates_.erase(std::unique(candidates_.begin(), candidates_.end()), candidates_.end());
     for (const LimbPair& p : candidates_)
       if (pairCollides(p.a, p.b)) out.push_back(p);

@@ -650,10 +650,10 @@ bool Planner::keepIfNoWorse(double t, const std::vector<int>& joints, const Clip
 // Beyond the paper, after its loop (the anchor is OMPL's PathSimplifier: reduce vertices, then
 // smooth): (1) each sub-keyframe, the last added first, is removed when the motion stays as free
 // without it (a later one often does its work); (1b) two with no key between them are merged into
-// one, and each is slid toward the middle of the keys around it (retime); (2) over three passes, the keys of each one left,
-// all its joints together, are moved half, a quarter or an eighth of the way toward what their
-// tracks would be without them (their neighbours), as OMPL's smoothing moves a path's vertices
-// toward the midpoint of theirs; (3) each joint's key is removed, or moved half or a quarter of
+// one, and each is slid toward the middle of the keys around it (retime); (2) over three passes,
+// the keys of each one left, all its joints together, are moved half, a quarter or an eighth of
+// the way toward what their tracks would be without them (their neighbours), as OMPL's smoothing
+// moves a path's vertices toward the midpoint of theirs; (3) each joint's key is removed, or moved half or a quarter of
 // the way toward its neighbours, then toward the plain interpolation. Every step is kept only as
 // far as the motion stays as free. Fewer keys and keys nearer their neighbours are less effort;
 // nearer the plain interpolation, less deviation from what the animator keyed.
@@ -813,8 +813,9 @@ bool Planner::retime(const Clip& original, std::vector<double>& subkeys, std::ve
     std::vector<double> tries;
     for (const double share : {1.0, 0.5, 0.25}) {
       const double goal = t + share * (middle - t);
-      const auto nearest = std::min_element(frames.begin(), frames.end(), [&](double x, double y) { return std::abs(x - goal) < std::abs(y - goal); });
-      if (nearest != frames.end() && std::abs(*nearest - middle) < std::abs(t - middle) - 1e-9 && !containsTime(tries, *nearest)) tries.push_back(*nearest);
+      auto nearer = [&](double x, double y) { return std::abs(x - goal) < std::abs(y - goal); };
+      const auto f = std::min_element(frames.begin(), frames.end(), nearer);
+      if (f != frames.end() && std::abs(*f - middle) < std::abs(t - middle) - 1e-9 && !containsTime(tries, *f)) tries.push_back(*f);
     }
     for (const double f : tries)
       if (tryRekey({t}, f, p, false)) {
@@ -870,7 +871,8 @@ int Planner::middleFrame(int sample) const {
 // pose found added as a sub-keyframe (section 3). Beyond the paper: first a search for a pose that
 // frees the member over the whole span between the keys around the frame, at the frame nearest
 // their middle and then at the frame itself (one sub-keyframe where the nearest pose would need
-// several, as an animator keys it), then the paper's search. `correction` says what was tried; correction.success when a key was added.
+// several, as an animator keys it), then the paper's search. `correction` says what was tried;
+// correction.success when a key was added.
 void Planner::subkeyAt(int sample, Correction& correction) {
   const Correction unsearched = correction;
   bool success = false;
