@@ -358,8 +358,11 @@ std::vector<Quat> Planner::candidates(const Search& search, const std::vector<in
     }
     if (limits.isFree() && angleBetween(local, search.reference.rotations[static_cast<size_t>(joint)]) > o_.maxFreeTurn) continue;
     if (glm::dot(local, current) < 0.0) local = -local;
-    if (angleBetween(local, current) < 1e-4) continue;
-    if (std::any_of(out.begin(), out.end(), [&](const Quat& q) { return angleBetween(q, local) < 1e-4; })) continue;
+    // Closer than 1e-4 rad to the current rotation or to a candidate already in: |q·q'| > cos(5e-5)
+    // (a dot product, where angleBetween's atan2 made this quadratic loop a tenth of a repair).
+    const double same = std::cos(0.5e-4);
+    if (glm::dot(local, current) > same) continue;
+    if (std::any_of(out.begin(), out.end(), [&](const Quat& q) { return std::abs(glm::dot(q, local)) > same; })) continue;
     out.push_back(local);
   }
   return out;
