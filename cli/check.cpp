@@ -47,12 +47,8 @@ int run(const CheckArgs& args) {
   const SampleDetection detection = detectInParallel(c, clip, *times, args.collision.backend, setup, args.batch.threads);
   if (!detection.fault.empty()) return fail(args.file + ": " + (clip ? "animations[" + std::to_string(animation) + "]: " : "") + detection.fault);
 
-  // A pair reads "A x B" with the names in alphabetical order (as the scenarios' checker prints them).
   const std::vector<std::string> names = c.limbNames();
-  auto pairName = [&](const LimbPair& p) {
-    const std::string &a = names[static_cast<size_t>(p.a)], &b = names[static_cast<size_t>(p.b)];
-    return a <= b ? a + " x " + b : b + " x " + a;
-  };
+  auto pairName = [&](const LimbPair& p) { return pairText(names, p); };
   long long collisions = 0, colliding = 0;
   for (size_t s = 0; s < detection.perSample.size(); ++s) {
     const auto& pairs = detection.perSample[s];

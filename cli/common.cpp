@@ -52,6 +52,11 @@ std::string timeText(double t) {
   return s;
 }
 
+std::string pairText(std::span<const std::string> names, const LimbPair& pair) {
+  const std::string &a = names[static_cast<size_t>(pair.a)], &b = names[static_cast<size_t>(pair.b)];
+  return a <= b ? a + " x " + b : b + " x " + a;
+}
+
 std::string backendHelp() {
   std::string help = "collision backend:";
   for (const BackendInfo& b : backendRegistry()) help += "\n  " + std::string(b.name) + ": " + std::string(b.summary);

@@ -43,6 +43,9 @@ struct CollisionArgs {
 void addCollisionOptions(CLI::App& cmd, CollisionArgs& args, bool backend = true);
 /// A time in seconds as the commands print it: 4 decimals.
 std::string timeText(double t);
+/// A limb pair as the commands print it: "A x B", the names (Character::limbNames) in alphabetical
+/// order, as the scenarios' checker prints them.
+std::string pairText(std::span<const std::string> names, const LimbPair& pair);
 
 /// The registered backends' names, and a help text with each one's summary.
 std::vector<std::string> backendNames();

@@ -115,10 +115,7 @@ int run(PolicyArgs& args) {
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
   const std::vector<std::string> names = c.limbNames();
-  auto pairName = [&](const LimbPair& p) {
-    const std::string &a = names[static_cast<size_t>(p.a)], &b = names[static_cast<size_t>(p.b)];
-    return a <= b ? a + " x " + b : b + " x " + a;
-  };
+  auto pairName = [&](const LimbPair& p) { return pairText(names, p); };
   std::map<PolicyReason, int> counts;
   for (const PolicyPair& p : policy.disabled) ++counts[p.reason];
   const int randomPoses = args.options.samples - policy.randomFaults;

@@ -82,9 +82,8 @@ int run(const RepairArgs& args) {
     }
     const std::vector<std::string> names = c.limbNames();
     for (const RepairResult::Unfreed& u : result.unfreed) {
-      const std::string &a = names[static_cast<size_t>(u.pair.a)], &b = names[static_cast<size_t>(u.pair.b)];
       std::ostringstream note;
-      note << (a <= b ? a + " x " + b : b + " x " + a) << " at " << timeText(u.periodFrom) << "-" << timeText(u.periodTo) << " s: ";
+      note << pairText(names, u.pair) << " at " << timeText(u.periodFrom) << "-" << timeText(u.periodTo) << " s: ";
       if (u.freedWithinDeg > 0.0 && u.freedWithinDeg <= args.maxTurn)
         note << "a pose within " << args.maxTurn << " degrees of the clip frees its frame at " << timeText(u.frameTime)
              << " s, but no layer over the period was kept (" << u.reason << ")";
