@@ -90,8 +90,10 @@ int run(const RepairArgs& args) {
       else if (u.freedWithinDeg > 0.0)
         note << "no free pose found within " << args.maxTurn << " degrees of the clip; one within " << u.freedWithinDeg
              << " frees its frame at " << timeText(u.frameTime) << " s (--max-turn " << u.freedWithinDeg << " may repair it)";
-      else
+      else if (u.searchedDeg > 0.0)
         note << "no free pose found within " << u.searchedDeg << " degrees of the clip at its frame " << timeText(u.frameTime) << " s";
+      else
+        note << "not searched again (only the 8 longest periods are): " << u.reason;
       r.notes.push_back(note.str());
     }
     if (!result.windows.empty()) r.changed = std::move(result.clip);

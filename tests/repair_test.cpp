@@ -191,6 +191,38 @@ TEST(Repair, TheSimplificationChangesLessAndStaysFree) {
   EXPECT_TRUE(removedSome);
 }
 
+// The diagnosis of what a repair leaves is bounded: with no layer allowed, every period of the
+// Fox's Walk stays, each is listed (the longest first), and only the eight longest are searched
+// again; a searched one names a bound or says none up to 90° frees it.
+TEST(Repair, TheDiagnosisSearchesTheEightLongestPeriods) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "models/Fox/Fox.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  const Character& c = asset->character;
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, test::learnedPolicyOptions(c, asset->animations)));
+  const Clip& walk = asset->animations[1];
+  ASSERT_EQ(walk.name, "Walk");
+  RepairOptions none;
+  none.maxCorrections = 0;
+  const RepairResult r = repair(c, walk, *mesh, none);
+  const auto periods = intersectionPeriods(r.after);
+  ASSERT_GT(periods.size(), 8u);
+  ASSERT_EQ(r.unfreed.size(), periods.size());
+  for (size_t i = 0; i < r.unfreed.size(); ++i) {
+    const RepairResult::Unfreed& u = r.unfreed[i];
+    if (i > 0) {
+      EXPECT_LE(u.periodTo - u.periodFrom, r.unfreed[i - 1].periodTo - r.unfreed[i - 1].periodFrom + 1e-9);
+    }
+    if (i < 8) {
+      EXPECT_GT(u.searchedDeg, 0.0);
+      EXPECT_TRUE(u.freedWithinDeg > 0.0 || u.searchedDeg == 90.0);
+    } else {
+      EXPECT_EQ(u.searchedDeg, 0.0);
+      EXPECT_EQ(u.freedWithinDeg, 0.0);
+    }
+  }
+}
+
 // Through the command line, what a repair leaves is said with what it would take: the Fox's Run
 // keeps its collisions at 0.93-1.0 s within 20° (TEST Repair.Fox), and the command names the
 // pair, the period and the larger --max-turn within which its frame is freed, exits 1, and the

@@ -606,6 +606,8 @@ bool Repairer::simplifyLayer(RepairResult& r, size_t i, double perDegreeSecond, 
 
 namespace {
 
+constexpr size_t kDiagnosed = 8;  // periods searched again by diagnose(), the longest first
+
 // RepairResult::unfreed: each period still colliding, searched once more at its middle frame, the
 // whole pose at once, within ever larger turns from the original clip.
 void diagnose(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o, RepairResult& r) {
@@ -615,7 +617,12 @@ void diagnose(const Character& c, const Clip& clip, CollisionBackend& backend, c
     if (b > bound + 1e-9) bounds.push_back(b);
   std::vector<std::unique_ptr<FrameCorrector>> correctors(bounds.size());  // made when first needed
   const double start = clip.startTime(), end = clip.endTime();
-  for (const IntersectionPeriod& period : intersectionPeriods(r.after)) {
+  // The longest first, and only the first eight searched: a clip the repair gave up on may keep
+  // many periods, and each search costs as much as one of step 2's.
+  std::vector<IntersectionPeriod> periods = intersectionPeriods(r.after);
+  std::stable_sort(periods.begin(), periods.end(), [](const IntersectionPeriod& x, const IntersectionPeriod& y) { return x.length() > y.length(); });
+  for (size_t index = 0; index < periods.size(); ++index) {
+    const IntersectionPeriod& period = periods[index];
     RepairResult::Unfreed u;
     u.pair = period.pair;
     u.periodFrom = r.times[static_cast<size_t>(period.first)];
@@ -623,8 +630,8 @@ void diagnose(const Character& c, const Clip& clip, CollisionBackend& backend, c
     u.frameTime = std::clamp(start + std::round((0.5 * (u.periodFrom + u.periodTo) - start) * o.fps) / o.fps, start, end);
     for (const Correction& k : r.failed)
       if (k.pair == u.pair && k.periodFrom <= u.periodTo + 1e-9 && k.periodTo >= u.periodFrom - 1e-9) u.reason = k.reason;
-    if (u.reason.empty()) u.reason = "the repair made its " + std::to_string(o.maxCorrections) + " layers before it took this period";
-    for (size_t i = 0; i < bounds.size() && u.freedWithinDeg == 0.0; ++i) {
+    if (u.reason.empty()) u.reason = "the repair stopped at its limit of " + std::to_string(o.maxCorrections) + " layers before this period";
+    for (size_t i = 0; i < bounds.size() && u.freedWithinDeg == 0.0 && index < kDiagnosed; ++i) {
       if (!correctors[i]) {
         PlannerOptions p = o.planner;
         p.maxFreeTurn = radians(bounds[i]) - (i == 0 ? radians(0.001) : 0.0);  // the repair's own search keeps inside its bound

@@ -93,8 +93,9 @@ struct RepairResult {
   /// the paper, not a repair): the search of step 2 for the whole pose, once more at the frame
   /// nearest the period's middle, within the repair's bound and then 25, 30, 45, 60 and 90° from
   /// the clip's pose; `freedWithinDeg` is the first that frees that frame (0: none up to
-  /// `searchedDeg`). Freed within the repair's own bound, the pose was found but no layer over
-  /// the period was kept (`reason`, the last one given).
+  /// `searchedDeg`; `searchedDeg` 0: not searched again, as only the 8 longest periods are). Freed
+  /// within the repair's own bound, the pose was found but no layer over the period was kept
+  /// (`reason`, the last one given). Longest first.
   struct Unfreed {
     LimbPair pair;
     double periodFrom = 0.0, periodTo = 0.0;
