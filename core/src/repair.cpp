@@ -620,7 +620,8 @@ void diagnose(const Character& c, const Clip& clip, CollisionBackend& backend, c
   // The longest first, and only the first eight searched: a clip the repair gave up on may keep
   // many periods, and each search costs as much as one of step 2's.
   std::vector<IntersectionPeriod> periods = intersectionPeriods(r.after);
-  std::stable_sort(periods.begin(), periods.end(), [](const IntersectionPeriod& x, const IntersectionPeriod& y) { return x.length() > y.length(); });
+  std::stable_sort(periods.begin(), periods.end(),
+                   [](const IntersectionPeriod& x, const IntersectionPeriod& y) { return x.length() > y.length(); });
   for (size_t index = 0; index < periods.size(); ++index) {
     const IntersectionPeriod& period = periods[index];
     RepairResult::Unfreed u;
