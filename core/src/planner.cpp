@@ -211,7 +211,7 @@ class Planner {
   bool correctAt(Search& search, const LimbPair& pair, Correction& correction);
   const IntersectionPeriod* selectPeriod(const std::vector<IntersectionPeriod>& periods) const;
   int chooseFrame(const IntersectionPeriod& period, const std::vector<int>& excluded) const;
-  int middleFrame(int sample) const;
+  std::vector<double> framesBetweenKeys(double a, double b, double& middle) const;
   void subkeyAt(int sample, Correction& correction);
 
   const Character& c_;
@@ -739,20 +739,7 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
 // goes only where no track has one. `subkeys` comes back in time order.
 bool Planner::retime(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now) {
   bool changed = false;
-  // The frames strictly between the keys around [a, b], nearest their middle first.
-  auto framesBetween = [&](double a, double b) {
-    const std::vector<double> keys = clip_.keyTimes();
-    const auto at = std::lower_bound(keys.begin(), keys.end(), a - 1e-6);
-    const double lo = at == keys.begin() ? times_.front() : *(at - 1);
-    const auto above = std::upper_bound(keys.begin(), keys.end(), b + 1e-6);
-    const double hi = above == keys.end() ? times_.back() : *above;
-    std::vector<double> frames;
-    for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps))
-      if (times_[i] > lo + 1e-6 && times_[i] < hi - 1e-6) frames.push_back(times_[i]);
-    const double middle = 0.5 * (lo + hi);
-    std::stable_sort(frames.begin(), frames.end(), [&](double x, double y) { return std::abs(x - middle) < std::abs(y - middle); });
-    return std::pair{frames, middle};
-  };
+  double middle = 0.0;
   // Replaces the rotation keys at `from` (each a sub-keyframe) by keys at t holding `pose`'s rotations on `joints`.
   auto rekey = [&](std::span<const double> from, double t, const std::vector<int>& joints, const Pose& pose) {
     for (const double f : from)
@@ -796,7 +783,7 @@ bool Planner::retime(const Clip& original, std::vector<double>& subkeys, std::ve
     if (std::upper_bound(keys.begin(), keys.end(), t1 + 1e-6) != std::lower_bound(keys.begin(), keys.end(), t2 - 1e-6)) return false;
     samplePose(clip_, s_, t1, a);
     samplePose(clip_, s_, t2, b);
-    for (const double t : framesBetween(t1, t2).first) {
+    for (const double t : framesBetweenKeys(t1, t2, middle)) {
       if (t < t1 - 1e-9 || t > t2 + 1e-9) continue;  // between the two: the motion's pose there passes both detours
       samplePose(clip_, s_, t, p);
       for (const Pose* pose : {&p, &a, &b}) {
@@ -810,7 +797,7 @@ bool Planner::retime(const Clip& original, std::vector<double>& subkeys, std::ve
     if (merged(i)) changed = true;
     else ++i;
   for (const double t : std::vector<double>(subkeys)) {
-    const auto [frames, middle] = framesBetween(t, t);
+    const std::vector<double> frames = framesBetweenKeys(t, t, middle);
     samplePose(clip_, s_, t, p);
     // All the way to the middle, then half and a quarter of the way, on the frame nearest each.
     std::vector<double> tries;
@@ -854,20 +841,21 @@ int Planner::chooseFrame(const IntersectionPeriod& period, const std::vector<int
   return best;
 }
 
-// Beyond the paper: the frame (sample index) nearest the middle of the keys around `sample`'s
-// time, -1 when no frame lies strictly between them.
-int Planner::middleFrame(int sample) const {
+// Beyond the paper: the frames strictly between the key (of any track) at or before a and the one
+// after b, nearest their middle first (ties: the earlier); `middle` gets that middle. Where a
+// breakdown turns the motion least (retime, subkeyAt).
+std::vector<double> Planner::framesBetweenKeys(double a, double b, double& middle) const {
   const std::vector<double> keys = clip_.keyTimes();
-  const double t = times_[static_cast<size_t>(sample)];
-  const auto next = std::upper_bound(keys.begin(), keys.end(), t + 1e-9);
-  const auto previous = std::lower_bound(keys.begin(), keys.end(), t - 1e-9);
-  const double lo = previous == keys.begin() ? times_.front() : *(previous - 1), hi = next == keys.end() ? times_.back() : *next;
-  int best = -1;
+  const auto at = std::lower_bound(keys.begin(), keys.end(), a - 1e-6);
+  const double lo = at == keys.begin() ? times_.front() : *(at - 1);
+  const auto above = std::upper_bound(keys.begin(), keys.end(), b + 1e-6);
+  const double hi = above == keys.end() ? times_.back() : *above;
+  std::vector<double> frames;
   for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps))
-    if (times_[i] > lo + 1e-6 && times_[i] < hi - 1e-6 &&
-        (best < 0 || std::abs(times_[i] - 0.5 * (lo + hi)) < std::abs(times_[static_cast<size_t>(best)] - 0.5 * (lo + hi)) - 1e-9))
-      best = static_cast<int>(i);
-  return best;
+    if (times_[i] > lo + 1e-6 && times_[i] < hi - 1e-6) frames.push_back(times_[i]);
+  middle = 0.5 * (lo + hi);
+  std::stable_sort(frames.begin(), frames.end(), [&](double x, double y) { return std::abs(x - middle) < std::abs(y - middle); });
+  return frames;
 }
 
 // Sections 4.1 (the member) and 4.2 (its new position, Fig. 2's Move) at frame `sample`, the
@@ -885,7 +873,12 @@ void Planner::subkeyAt(int sample, Correction& correction) {
   // itself: a breakdown halfway between two keys turns the motion the least. A pose found there
   // that changes nothing (the frame's own pose is free over the span) is not one.
   std::vector<int> spanFrames = {sample};
-  if (const int middle = middleFrame(sample); middle >= 0 && middle != sample) spanFrames.insert(spanFrames.begin(), middle);
+  double middle = 0.0;
+  if (const std::vector<double> frames = framesBetweenKeys(times_[static_cast<size_t>(sample)], times_[static_cast<size_t>(sample)], middle);
+      !frames.empty()) {
+    const int at = static_cast<int>(std::lower_bound(times_.begin(), times_.end(), frames.front() - 1e-9) - times_.begin());
+    if (at != sample) spanFrames.insert(spanFrames.begin(), at);
+  }
   for (const int at : spanFrames) {
     if (success || o_.spanCandidates <= 0) break;
     correction = unsearched;
