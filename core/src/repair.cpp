@@ -602,10 +602,6 @@ bool Repairer::simplifyLayer(RepairResult& r, size_t i, double perDegreeSecond, 
   return changed;
 }
 
-}  // namespace
-
-namespace {
-
 constexpr size_t kDiagnosed = 8;  // periods searched again by diagnose(), the longest first
 
 // RepairResult::unfreed: each period still colliding, searched once more at its middle frame, the

@@ -138,8 +138,12 @@ std::string repairReport(const Character& c, const Clip& original, const RepairR
   for (const Correction& k : r.failed) failed.push_back(correctionJson(c, k));
   json unfreed = json::array();
   for (const RepairResult::Unfreed& u : r.unfreed)
-    unfreed.push_back({{"limbs", pairJson(names, u.pair)}, {"from", u.periodFrom}, {"to", u.periodTo}, {"frame_time", u.frameTime},
-                       {"freed_within_deg", u.freedWithinDeg > 0.0 ? json(u.freedWithinDeg) : json()}, {"searched_deg", u.searchedDeg > 0.0 ? json(u.searchedDeg) : json()},
+    unfreed.push_back({{"limbs", pairJson(names, u.pair)},
+                       {"from", u.periodFrom},
+                       {"to", u.periodTo},
+                       {"frame_time", u.frameTime},
+                       {"freed_within_deg", u.freedWithinDeg > 0.0 ? json(u.freedWithinDeg) : json()},
+                       {"searched_deg", u.searchedDeg > 0.0 ? json(u.searchedDeg) : json()},
                        {"reason", u.reason}});
   const json report = {
       {"input", info.input}, {"output", info.output}, {"options", options},
