@@ -10,6 +10,7 @@
 #include "untangle/core/detect.h"
 #include "untangle/core/humanoid.h"
 #include "untangle/core/humanoid_scenarios.h"
+#include "untangle/core/motion_quality.h"
 #include "untangle/core/planner.h"
 #include "untangle/io/gltf.h"
 
@@ -250,6 +251,40 @@ TEST(Planner, TheSimplificationMergesTwoSubkeyframesIntoOne) {
   EXPECT_GT(to, std::min(merged[0]->time, merged[1]->time));
   EXPECT_LT(to, std::max(merged[0]->time, merged[1]->time));
   EXPECT_EQ(static_cast<int>(r.subkeyTimes.size()), found - 1);
+}
+
+// Simplification step (4), Planner::polish: on the figure's arms-fold-swap (two sub-keyframes, the
+// forearms folded past each other) the search over the sub-keyframes' poses lowers the motion's
+// effort by a sixth or more without straying farther from the plain interpolation, and the motion
+// stays free; the animator's keys are the same, as are the sub-keyframes' times.
+TEST(Planner, ThePolishLowersTheEffortAndKeepsTheMotionFree) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "scenarios/figure_arms_fold_swap.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  auto mesh = makeMeshBackend(CollisionSetup::create(asset->character, {}));
+  const Clip& clip = asset->animations[0];
+  PlannerOptions unpolished;
+  unpolished.fps = 30.0;
+  unpolished.polishTries = 0;
+  PlannerOptions polished = unpolished;
+  polished.polishTries = PlannerOptions{}.polishTries;
+  const PlanResult a = plan(asset->character, clip, *mesh, unpolished), b = plan(asset->character, clip, *mesh, polished);
+  ASSERT_TRUE(a.collisionFree());
+  EXPECT_TRUE(b.collisionFree());
+  EXPECT_EQ(a.subkeyTimes, b.subkeyTimes);
+  const Skeleton& s = asset->character.skeleton;
+  const MotionFigures fa = motionFigures(s, a.clip, 30.0, 4, &clip), fb = motionFigures(s, b.clip, 30.0, 4, &clip);
+  EXPECT_LT(fb.effort, fa.effort * 5.0 / 6.0) << fa.effort << " -> " << fb.effort;
+  EXPECT_LE(fb.deviationMeanDeg, fa.deviationMeanDeg);
+  for (const Track& track : clip.tracks) {  // the animator's keys
+    const Track& out = b.clip.tracks[static_cast<size_t>(b.clip.findTrack(track.node, track.path))];
+    for (size_t k = 0; k < track.times.size(); ++k) {
+      const auto at = std::find(out.times.begin(), out.times.end(), track.times[k]);
+      ASSERT_NE(at, out.times.end());
+      const size_t i = static_cast<size_t>(at - out.times.begin()), w = track.values.size() / track.times.size();
+      for (size_t c = 0; c < w; ++c) EXPECT_EQ(out.values[i * w + c], track.values[k * w + c]);
+    }
+  }
 }
 
 // Issue 10's third failure class: a collision right after a key leaves one frame in reach. The

@@ -52,25 +52,34 @@ Quat sampleRotation(const Track& track, double t) {
 }  // namespace
 
 MotionFigures motionFigures(const Skeleton& skeleton, const Clip& clip, double fps, int substeps, const Clip* reference) {
-  MotionFigures f;
-  std::vector<const Track*> tracks;
   double t0 = std::numeric_limits<double>::infinity(), t1 = -t0;
-  std::set<long long> keys;
   for (const Track& track : clip.tracks) {
     if (track.path != TrackPath::Rotation || track.times.empty()) continue;
-    tracks.push_back(&track);
     t0 = std::min(t0, track.times.front());
     t1 = std::max(t1, track.times.back());
-    for (double t : track.times) keys.insert(std::llround(t * 1e6));
   }
-  f.keys = static_cast<int>(keys.size());
-  if (tracks.empty()) return f;
+  if (t0 > t1) return motionFiguresAt(skeleton, clip, {}, reference);
   const long long n = std::llround((t1 - t0) * fps * substeps);
   const double dt = n ? (t1 - t0) / static_cast<double>(n) : 1.0;
   std::vector<double> times(static_cast<size_t>(n + 1));
   for (long long j = 0; j <= n; ++j) times[static_cast<size_t>(j)] = t0 + static_cast<double>(j) * dt;
+  return motionFiguresAt(skeleton, clip, times, reference);
+}
+
+MotionFigures motionFiguresAt(const Skeleton& skeleton, const Clip& clip, std::span<const double> times, const Clip* reference) {
+  MotionFigures f;
+  std::vector<const Track*> tracks;
+  std::set<long long> keys;
+  for (const Track& track : clip.tracks) {
+    if (track.path != TrackPath::Rotation || track.times.empty()) continue;
+    tracks.push_back(&track);
+    for (double t : track.times) keys.insert(std::llround(t * 1e6));
+  }
+  f.keys = static_cast<int>(keys.size());
+  if (tracks.empty() || times.empty()) return f;
+  const double dt = times.size() > 1 ? times[1] - times[0] : 1.0;
   std::vector<Quat> q(times.size());
-  std::vector<Vec3> w(times.size() > 0 ? times.size() - 1 : 0);
+  std::vector<Vec3> w(times.size() - 1);
   for (const Track* track : tracks) {
     for (size_t j = 0; j < times.size(); ++j) q[j] = sampleRotation(*track, times[j]);
     for (size_t j = 0; j + 1 < q.size(); ++j) w[j] = logMap(glm::conjugate(q[j]) * q[j + 1]) / dt;

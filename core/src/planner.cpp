@@ -201,12 +201,21 @@ class Planner {
   void simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
   bool keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now);
   bool retime(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
+  void polish(const Clip& original, double t, std::vector<std::vector<LimbPair>>& now);
   // The effort (motion_quality.h) of the rotation tracks of `joints` alone: what a change to those
   // tracks changes of the clip's.
-  double effortOf(const std::vector<int>& joints) const {
-    Clip some;
-    for (const int node : joints) some.tracks.push_back(clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))]);
-    return motionFigures(s_, some, o_.fps, o_.substeps).effort;
+  double effortOf(const std::vector<int>& joints) const { return figuresOf(joints, nullptr).effort; }
+  // The figures of the rotation tracks of `joints` alone, with `original` their deviation from its.
+  // Over `times` only when given (evenly spaced: motionFiguresAt), else over the clip.
+  MotionFigures figuresOf(const std::vector<int>& joints, const Clip* original, std::span<const double> times = {}) const {
+    Clip some, reference;
+    for (const int node : joints) {
+      some.tracks.push_back(clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))]);
+      if (const int k = original ? original->findTrack(node, TrackPath::Rotation) : -1; k >= 0)
+        reference.tracks.push_back(original->tracks[static_cast<size_t>(k)]);
+    }
+    return times.empty() ? motionFigures(s_, some, o_.fps, o_.substeps, original ? &reference : nullptr)
+                         : motionFiguresAt(s_, some, times, original ? &reference : nullptr);
   }
   bool correctAt(Search& search, const LimbPair& pair, Correction& correction);
   const IntersectionPeriod* selectPeriod(const std::vector<IntersectionPeriod>& periods) const;
@@ -721,11 +730,183 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
       }
     }
   }
+  for (const double t : subkeys) polish(original, t, now);
   std::erase_if(subkeys, [&](double t) {  // every joint's key removed
     const bool gone = keyedJoints(clip_, t).empty();
     if (gone) retimed_.push_back({t, -1.0});
     return gone;
   });
+}
+
+// Beyond the paper, step (4) of simplify: a pattern search over one sub-keyframe's pose that
+// lowers the effort of its motion and its deviation from the plain interpolation, as an animator
+// nudges a breakdown until the motion flows (the candidates ordered by the effort they add, which
+// the paper leaves as future work). Its variables are the rotations at t of the joints keyed there
+// and of the other tracked joints on their chains (the elbow below a keyed shoulder). Each round
+// scores every move of size h: one joint toward what its track would hold without the key, one
+// joint turned about one of its axes, and such a turn with another joint moved toward its
+// neighbours (the forearm swung out while the upper arm comes back). It takes the best-scored move
+// under which every limb those joints move stays free between the keys around t, else halves h
+// (8° down to 0.5°). The score is the effort plus the mean deviation of those tracks, each relative
+// to its value at the start; the pose kept is the best-scored one whose deviation is no larger than
+// at the start. Only a motion that is free there is polished.
+void Planner::polish(const Clip& original, double t, std::vector<std::vector<LimbPair>>& now) {
+  std::vector<int> joints = keyedJoints(clip_, t);
+  const std::vector<int> keyed = joints;
+  for (int node = 0; node < s_.nodeCount(); ++node) {
+    if (s_.parent(node) < 0 || c_.limits[static_cast<size_t>(node)].dofCount() == 0 || clip_.findTrack(node, TrackPath::Rotation) < 0 ||
+        std::find(joints.begin(), joints.end(), node) != joints.end())
+      continue;
+    if (std::any_of(keyed.begin(), keyed.end(), [&](int k) { return s_.isAncestorOrSelf(k, node) || s_.isAncestorOrSelf(node, k); }))
+      joints.push_back(node);
+  }
+  if (keyed.empty()) return;
+  const Clip start = clip_;
+  Pose p;
+  samplePose(clip_, s_, t, p);
+  const Pose startPose = p;
+  std::vector<size_t> tracks;  // of `joints`, each given a key at t (the motion's own rotation where it had none)
+  std::vector<Quat> targets;   // what each would hold at t without its key there
+  for (const int node : joints) {
+    tracks.push_back(static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation)));
+    Track& track = clip_.tracks[tracks.back()];
+    Track without = track;
+    if (const int k = keyAt(without, t); k >= 0) eraseKey(without, k);
+    std::vector<double> v(4);
+    sampleTrack(without, t, v);
+    targets.push_back(glm::normalize(quatFromXyzw(v[0], v[1], v[2], v[3])));
+    if (keyAt(track, t) < 0) {
+      const Quat q = p.rotations[static_cast<size_t>(node)];
+      insertKey(track, t, std::vector<double>{static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z), static_cast<float>(q.w)});
+    }
+  }
+  const auto [first, last] = samplesAround(t, joints);
+  if (std::any_of(now.begin() + static_cast<std::ptrdiff_t>(first), now.begin() + static_cast<std::ptrdiff_t>(last), [](const auto& s) { return !s.empty(); })) {
+    clip_ = start;
+    return;
+  }
+  std::vector<int> moved;  // the limbs the joints move
+  for (const int limb : tree_.limbs())
+    if (std::any_of(joints.begin(), joints.end(), [&](int j) { return s_.isAncestorOrSelf(j, limb); })) moved.push_back(limb);
+  // The samples nearest t first, where a new contact shows first, and a sample that collided
+  // moved to the front: the next move likely collides there too.
+  std::vector<size_t> order;
+  for (size_t i = first; i < last; ++i) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return std::abs(times_[a] - t) < std::abs(times_[b] - t); });
+  auto isFree = [&] {
+    for (size_t o = 0; o < order.size(); ++o) {
+      samplePose(clip_, s_, times_[order[o]], p);
+      computeWorld(s_, p, world_);
+      bool hit = !worldFault(c_, world_, times_[order[o]]).empty();
+      if (!hit) {
+        backend_.setPose(world_, p);
+        hit = std::any_of(moved.begin(), moved.end(), [&](int limb) { return backend_.collides(limb); });
+      }
+      if (hit) {
+        std::rotate(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(o), order.begin() + static_cast<std::ptrdiff_t>(o) + 1);
+        return false;
+      }
+    }
+    return true;
+  };
+  Pose plain;
+  samplePose(original, s_, t, plain);
+  // A key at t changes the figures at the samples between the keys around it, and the turns of
+  // the motion one sample beyond.
+  const size_t from = first > 0 ? first - 1 : 0;
+  const std::span<const double> span = std::span<const double>(times_).subspan(from, std::min(last + 1, times_.size()) - from);
+  const MotionFigures was = figuresOf(joints, &original, span);
+  auto score = [&](const MotionFigures& f) {
+    return f.effort / std::max(was.effort, 1e-9) + f.deviationMeanDeg / std::max(was.deviationMeanDeg, 1e-9);
+  };
+  // Sets the keys at t: each joint moved `pulls[j]` radians toward its target, then turned by turns[j].
+  const size_t n = joints.size();
+  auto set = [&](const std::vector<double>& pulls, const std::vector<Quat>& turns) {
+    bool within = true;
+    for (size_t j = 0; j < n && within; ++j) {
+      const size_t node = static_cast<size_t>(joints[j]);
+      Track& track = clip_.tracks[tracks[j]];
+      const int k = keyAt(track, t);
+      Quat q = rotationKey(track, k);
+      const Quat target = glm::dot(q, targets[j]) < 0.0 ? -targets[j] : targets[j];
+      if (const double angle = angleBetween(q, target); pulls[j] > 0.0 && angle > 1e-9) q = glm::slerp(q, target, std::min(1.0, pulls[j] / angle));
+      q = glm::normalize(q * turns[j]);
+      if (const JointLimits& limits = c_.limits[node]; !limits.isFree()) {
+        const Quat offset = projectOntoAxes(limits, glm::conjugate(s_.node(joints[j]).rest.rotation) * q);
+        within = limits.contains(offset);
+        q = glm::normalize(s_.node(joints[j]).rest.rotation * offset);
+      } else {
+        within = angleBetween(q, plain.rotations[node]) <= o_.maxFreeTurn;
+      }
+      setRotationKey(track, k, q);
+    }
+    return within;
+  };
+  struct Move {
+    std::vector<double> pulls;
+    std::vector<Quat> turns;
+    double score = 0.0;
+  };
+  double current = score(was), best = current;
+  Clip kept = start;
+  int tries = 0;
+  for (double h = radians(8.0); h >= radians(0.5) && tries < o_.polishTries;) {
+    std::vector<Move> moves;
+    const Move still{std::vector<double>(n, 0.0), std::vector<Quat>(n, Quat(1, 0, 0, 0))};
+    for (size_t a = 0; a < n; ++a) {
+      moves.push_back(still);
+      moves.back().pulls[a] = h;
+      for (int axis = 0; axis < 6; ++axis) {
+        Vec3 v(0.0);
+        v[axis / 2] = axis % 2 ? -1.0 : 1.0;
+        Move turn = still;
+        turn.turns[a] = axisAngle(v, h);
+        moves.push_back(turn);
+        for (size_t b = 0; b < n; ++b)
+          if (b != a) {
+            moves.push_back(turn);
+            moves.back().pulls[b] = h;
+          }
+      }
+    }
+    const Clip before = clip_;
+    for (Move& m : moves) {
+      m.score = set(m.pulls, m.turns) ? score(figuresOf(joints, &original, span)) : std::numeric_limits<double>::infinity();
+      clip_ = before;
+    }
+    std::stable_sort(moves.begin(), moves.end(), [](const Move& x, const Move& y) { return x.score < y.score; });
+    bool stepped = false;
+    for (const Move& m : moves) {
+      if (m.score >= current || tries >= o_.polishTries) break;
+      ++tries;
+      set(m.pulls, m.turns);
+      if (isFree()) {
+        current = m.score;
+        stepped = true;
+        if (current < best && figuresOf(joints, &original, span).deviationMeanDeg <= was.deviationMeanDeg) best = current, kept = clip_;
+        break;
+      }
+      clip_ = before;
+    }
+    if (!stepped) h *= 0.5;
+  }
+  // Each key 2° back toward where the search began, and the pose kept only if that is free too
+  // (else the search's start): the search stops within 0.5° of a contact, and a player that
+  // interpolates a little differently (Blender plays linear keys along the normalized chord, not
+  // the arc) or a backend that detects a little differently should not meet it.
+  clip_ = kept;
+  if (best < score(was)) {
+    for (size_t j = 0; j < n; ++j) {
+      Track& track = clip_.tracks[tracks[j]];
+      const int k = keyAt(track, t);
+      const int k0 = keyAt(start.tracks[tracks[j]], t);
+      const Quat q = rotationKey(track, k);
+      Quat back = k0 >= 0 ? rotationKey(start.tracks[tracks[j]], k0) : startPose.rotations[static_cast<size_t>(joints[j])];
+      if (glm::dot(q, back) < 0.0) back = -back;
+      if (const double angle = angleBetween(q, back); angle > 1e-9) setRotationKey(track, k, glm::normalize(glm::slerp(q, back, std::min(1.0, radians(2.0) / angle))));
+    }
+    if (!isFree()) clip_ = start;
+  }
 }
 
 // Beyond the paper, step (1b) of simplify: a breakdown key costs the least effort halfway between

@@ -49,6 +49,10 @@ struct PlannerOptions {
   /// and move their poses toward their neighbours and the plain interpolation, each as far as the
   /// motion stays free (planner.cpp, Planner::simplify).
   bool simplify = true;
+  /// The simplification's last step, per sub-keyframe: at most this many small moves of its pose
+  /// that would lower the effort and deviation of its motion are checked for collisions, each
+  /// kept where the motion stays free (planner.cpp, Planner::polish; 0: none).
+  int polishTries = 150;
 };
 
 /// One correction (one sub-keyframe), as the report shows it.
