@@ -128,6 +128,7 @@ class CapsuleBackend final : public PairBackend {
   }
 
   std::string_view name() const override { return "capsule"; }
+  bool approximate() const override { return true; }
   void setPose(std::span<const Mat4> world, const Pose&) override {
     for (int limb : setup_->limbs()) {
       const Mat4& m = world[static_cast<size_t>(limb)];

@@ -63,7 +63,7 @@ int componentCount(TrackPath path, int morphTargets) {
   }
 }
 
-void sampleTrack(const Track& track, double t, std::span<double> out) {
+void sampleTrack(const Track& track, double t, std::span<double> out, RotationBlend blend) {
   assert(out.size() == static_cast<size_t>(track.components) && track.keyCount() > 0);
   const int n = track.keyCount();
   const size_t c = static_cast<size_t>(track.components);
@@ -83,7 +83,11 @@ void sampleTrack(const Track& track, double t, std::span<double> out) {
         double a[4], b[4];
         keyValue(track, k, a);
         keyValue(track, k + 1, b);
-        return slerp(a, b, s, out);
+        if (blend == RotationBlend::Slerp) return slerp(a, b, s, out);
+        const double sign = dot4(a, b) < 0.0 ? -1.0 : 1.0;
+        for (size_t i = 0; i < 4; ++i) out[i] = (1.0 - s) * a[i] + s * sign * b[i];
+        normalize4(out);
+        return;
       }
       const auto a = track.value(k), b = track.value(k + 1);
       for (size_t i = 0; i < c; ++i) out[i] = a[i] + s * (b[i] - a[i]);
@@ -218,7 +222,7 @@ int Clip::findTrack(int node, TrackPath path) const {
   return -1;
 }
 
-void samplePose(const Clip& clip, const Skeleton& skeleton, double t, Pose& pose) {
+void samplePose(const Clip& clip, const Skeleton& skeleton, double t, Pose& pose, RotationBlend blend) {
   if (pose.nodeCount() != skeleton.nodeCount()) pose = Pose::rest(skeleton);
   for (int i = 0; i < skeleton.nodeCount(); ++i) {
     const Transform& rest = skeleton.node(i).rest;
@@ -236,7 +240,7 @@ void samplePose(const Clip& clip, const Skeleton& skeleton, double t, Pose& pose
       sampleTrack(track, t, pose.weights[node]);
       continue;
     }
-    sampleTrack(track, t, std::span(v, static_cast<size_t>(track.components)));
+    sampleTrack(track, t, std::span(v, static_cast<size_t>(track.components)), blend);
     switch (track.path) {
       case TrackPath::Rotation: pose.rotations[node] = quatFromXyzw(v[0], v[1], v[2], v[3]); break;
       case TrackPath::Translation: pose.translations[node] = Vec3(v[0], v[1], v[2]); break;

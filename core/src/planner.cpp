@@ -201,7 +201,7 @@ class Planner {
   void simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
   bool keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now);
   bool retime(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
-  void polish(const Clip& original, double t, std::vector<std::vector<LimbPair>>& now);
+  void polish(const Clip& original, double t);
   // The effort (motion_quality.h) of the rotation tracks of `joints` alone: what a change to those
   // tracks changes of the clip's.
   double effortOf(const std::vector<int>& joints) const { return figuresOf(joints, nullptr).effort; }
@@ -730,7 +730,8 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
       }
     }
   }
-  for (const double t : subkeys) polish(original, t, now);
+  if (!backend_.approximate())
+    for (const double t : subkeys) polish(original, t);
   std::erase_if(subkeys, [&](double t) {  // every joint's key removed
     const bool gone = keyedJoints(clip_, t).empty();
     if (gone) retimed_.push_back({t, -1.0});
@@ -739,18 +740,21 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
 }
 
 // Beyond the paper, step (4) of simplify: a pattern search over one sub-keyframe's pose that
-// lowers the effort of its motion and its deviation from the plain interpolation, as an animator
-// nudges a breakdown until the motion flows (the candidates ordered by the effort they add, which
-// the paper leaves as future work). Its variables are the rotations at t of the joints keyed there
-// and of the other tracked joints on their chains (the elbow below a keyed shoulder). Each round
-// scores every move of size h: one joint toward what its track would hold without the key, one
-// joint turned about one of its axes, and such a turn with another joint moved toward its
-// neighbours (the forearm swung out while the upper arm comes back). It takes the best-scored move
-// under which every limb those joints move stays free between the keys around t, else halves h
-// (8° down to 0.5°). The score is the effort plus the mean deviation of those tracks, each relative
-// to its value at the start; the pose kept is the best-scored one whose deviation is no larger than
-// at the start. Only a motion that is free there is polished.
-void Planner::polish(const Clip& original, double t, std::vector<std::vector<LimbPair>>& now) {
+// lowers the effort of its motion, as an animator nudges a breakdown until the motion flows (the
+// candidates ordered by the effort they give, which the paper leaves as future work). Its
+// variables are the rotations at t of the joints keyed there and of the other tracked joints on
+// their chains (the elbow below a keyed shoulder). Each round scores, by the effort of those
+// tracks, every move of size h: one joint toward what its track would hold without the key, one
+// joint turned about one of its axes, such a turn with another joint moved toward its neighbours
+// (the forearm swung out while the upper arm comes back), 8 random turns of all of them (seeded by
+// t), and Hooke and Jeeves' pattern move (the last move kept, once and twice over). It takes the
+// least-effort move under which every limb those joints move stays free between the keys around
+// t, else halves h (8° down to 0.5°), within PlannerOptions::polishTries checks. The pose kept is
+// the last one on the way that strays no farther from the plain interpolation than the start and
+// is also free halfway between the samples and as players that lerp quaternions play it
+// (RotationBlend::Nlerp: Blender, ozz-animation): the search stops at the edge of a contact.
+// Only a motion that is free there is polished.
+void Planner::polish(const Clip& original, double t) {
   std::vector<int> joints = keyedJoints(clip_, t);
   const std::vector<int> keyed = joints;
   for (int node = 0; node < s_.nodeCount(); ++node) {
@@ -764,7 +768,6 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
   const Clip start = clip_;
   Pose p;
   samplePose(clip_, s_, t, p);
-  const Pose startPose = p;
   std::vector<size_t> tracks;  // of `joints`, each given a key at t (the motion's own rotation where it had none)
   std::vector<Quat> targets;   // what each would hold at t without its key there
   for (const int node : joints) {
@@ -780,47 +783,50 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
       insertKey(track, t, std::vector<double>{static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z), static_cast<float>(q.w)});
     }
   }
-  const auto [first, last] = samplesAround(t, joints);
-  if (std::any_of(now.begin() + static_cast<std::ptrdiff_t>(first), now.begin() + static_cast<std::ptrdiff_t>(last), [](const auto& s) { return !s.empty(); })) {
-    clip_ = start;
-    return;
-  }
+  const Clip keyedAtT = clip_;
+  const size_t n = joints.size();
   std::vector<int> moved;  // the limbs the joints move
   for (const int limb : tree_.limbs())
     if (std::any_of(joints.begin(), joints.end(), [&](int j) { return s_.isAncestorOrSelf(j, limb); })) moved.push_back(limb);
-  // The samples nearest t first, where a new contact shows first, and a sample that collided
-  // moved to the front: the next move likely collides there too.
-  std::vector<size_t> order;
-  for (size_t i = first; i < last; ++i) order.push_back(i);
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return std::abs(times_[a] - t) < std::abs(times_[b] - t); });
-  auto isFree = [&] {
-    for (size_t o = 0; o < order.size(); ++o) {
-      samplePose(clip_, s_, times_[order[o]], p);
+  // The samples between the keys around t, nearest t first, where a new contact shows first; a
+  // time that collided moves to the front, as the next move likely collides there too.
+  const auto [first, last] = samplesAround(t, joints);
+  std::vector<double> order, midpoints;
+  for (size_t i = first; i < last; ++i) {
+    order.push_back(times_[i]);
+    if (i + 1 < last) midpoints.push_back(0.5 * (times_[i] + times_[i + 1]));
+  }
+  for (std::vector<double>* times : {&order, &midpoints})
+    std::stable_sort(times->begin(), times->end(), [&](double a, double b) { return std::abs(a - t) < std::abs(b - t); });
+  auto isFree = [&](std::vector<double>& times, RotationBlend blend) {
+    for (size_t o = 0; o < times.size(); ++o) {
+      samplePose(clip_, s_, times[o], p, blend);
       computeWorld(s_, p, world_);
-      bool hit = !worldFault(c_, world_, times_[order[o]]).empty();
+      bool hit = !worldFault(c_, world_, times[o]).empty();
       if (!hit) {
         backend_.setPose(world_, p);
         hit = std::any_of(moved.begin(), moved.end(), [&](int limb) { return backend_.collides(limb); });
       }
       if (hit) {
-        std::rotate(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(o), order.begin() + static_cast<std::ptrdiff_t>(o) + 1);
+        std::rotate(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(o), times.begin() + static_cast<std::ptrdiff_t>(o) + 1);
         return false;
       }
     }
     return true;
   };
+  if (!isFree(order, RotationBlend::Slerp)) {
+    clip_ = start;
+    return;
+  }
   Pose plain;
   samplePose(original, s_, t, plain);
   // A key at t changes the figures at the samples between the keys around it, and the turns of
   // the motion one sample beyond.
   const size_t from = first > 0 ? first - 1 : 0;
   const std::span<const double> span = std::span<const double>(times_).subspan(from, std::min(last + 1, times_.size()) - from);
-  const MotionFigures was = figuresOf(joints, &original, span);
-  auto score = [&](const MotionFigures& f) {
-    return f.effort / std::max(was.effort, 1e-9) + f.deviationMeanDeg / std::max(was.deviationMeanDeg, 1e-9);
-  };
-  // Sets the keys at t: each joint moved `pulls[j]` radians toward its target, then turned by turns[j].
-  const size_t n = joints.size();
+  const double startDeviation = figuresOf(joints, &original, span).deviationMeanDeg;
+  // Sets the keys at t: each joint moved `pulls[j]` radians toward its target, then turned by
+  // turns[j]; false when a joint leaves its limits (free joints: maxFreeTurn from the plain pose).
   auto set = [&](const std::vector<double>& pulls, const std::vector<Quat>& turns) {
     bool within = true;
     for (size_t j = 0; j < n && within; ++j) {
@@ -842,17 +848,24 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
     }
     return within;
   };
+  auto keys = [&] {
+    std::vector<Quat> q(n);
+    for (size_t j = 0; j < n; ++j) q[j] = rotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t));
+    return q;
+  };
   struct Move {
     std::vector<double> pulls;
     std::vector<Quat> turns;
-    double score = 0.0;
+    double effort = 0.0;
   };
-  double current = score(was), best = current;
-  Clip kept = start;
+  const Move still{std::vector<double>(n, 0.0), std::vector<Quat>(n, Quat(1, 0, 0, 0))};
+  std::vector<std::vector<Quat>> path;  // the poses moved through that stray no farther than the start, each free
+  double effort = figuresOf(joints, nullptr, span).effort;
   int tries = 0;
+  std::optional<Move> kept;  // the last move kept
+  Random random(0x706f6c697368ull ^ static_cast<uint64_t>(std::llround(t * 1e6)));
   for (double h = radians(8.0); h >= radians(0.5) && tries < o_.polishTries;) {
     std::vector<Move> moves;
-    const Move still{std::vector<double>(n, 0.0), std::vector<Quat>(n, Quat(1, 0, 0, 0))};
     for (size_t a = 0; a < n; ++a) {
       moves.push_back(still);
       moves.back().pulls[a] = h;
@@ -869,44 +882,47 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
           }
       }
     }
+    for (int r = 0; r < 8; ++r) {
+      moves.push_back(still);
+      for (Quat& turn : moves.back().turns) {
+        Vec3 axis;
+        do axis = Vec3(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
+        while (glm::dot(axis, axis) > 1.0 || glm::dot(axis, axis) < 1e-6);
+        turn = axisAngle(glm::normalize(axis), h * random.uniform());
+      }
+    }
+    if (kept) {
+      moves.push_back(*kept);
+      for (size_t j = 0; j < n; ++j) kept->pulls[j] *= 2.0, kept->turns[j] = kept->turns[j] * kept->turns[j];
+      moves.push_back(*kept);
+    }
     const Clip before = clip_;
     for (Move& m : moves) {
-      m.score = set(m.pulls, m.turns) ? score(figuresOf(joints, &original, span)) : std::numeric_limits<double>::infinity();
+      m.effort = set(m.pulls, m.turns) ? figuresOf(joints, nullptr, span).effort : std::numeric_limits<double>::infinity();
       clip_ = before;
     }
-    std::stable_sort(moves.begin(), moves.end(), [](const Move& x, const Move& y) { return x.score < y.score; });
-    bool stepped = false;
+    std::stable_sort(moves.begin(), moves.end(), [](const Move& x, const Move& y) { return x.effort < y.effort; });
+    kept.reset();
     for (const Move& m : moves) {
-      if (m.score >= current || tries >= o_.polishTries) break;
+      if (m.effort >= effort || tries >= o_.polishTries) break;
       ++tries;
       set(m.pulls, m.turns);
-      if (isFree()) {
-        current = m.score;
-        stepped = true;
-        if (current < best && figuresOf(joints, &original, span).deviationMeanDeg <= was.deviationMeanDeg) best = current, kept = clip_;
+      if (isFree(order, RotationBlend::Slerp)) {
+        effort = m.effort;
+        if (figuresOf(joints, &original, span).deviationMeanDeg <= startDeviation) path.push_back(keys());
+        kept = m;
         break;
       }
       clip_ = before;
     }
-    if (!stepped) h *= 0.5;
+    if (!kept) h *= 0.5;
   }
-  // Each key 2° back toward where the search began, and the pose kept only if that is free too
-  // (else the search's start): the search stops within 0.5° of a contact, and a player that
-  // interpolates a little differently (Blender plays linear keys along the normalized chord, not
-  // the arc) or a backend that detects a little differently should not meet it.
-  clip_ = kept;
-  if (best < score(was)) {
-    for (size_t j = 0; j < n; ++j) {
-      Track& track = clip_.tracks[tracks[j]];
-      const int k = keyAt(track, t);
-      const int k0 = keyAt(start.tracks[tracks[j]], t);
-      const Quat q = rotationKey(track, k);
-      Quat back = k0 >= 0 ? rotationKey(start.tracks[tracks[j]], k0) : startPose.rotations[static_cast<size_t>(joints[j])];
-      if (glm::dot(q, back) < 0.0) back = -back;
-      if (const double angle = angleBetween(q, back); angle > 1e-9) setRotationKey(track, k, glm::normalize(glm::slerp(q, back, std::min(1.0, radians(2.0) / angle))));
-    }
-    if (!isFree()) clip_ = start;
+  for (size_t i = path.size(); i-- > 0;) {
+    clip_ = keyedAtT;
+    for (size_t j = 0; j < n; ++j) setRotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t), path[i][j]);
+    if (isFree(midpoints, RotationBlend::Slerp) && isFree(order, RotationBlend::Nlerp) && isFree(midpoints, RotationBlend::Nlerp)) return;
   }
+  clip_ = start;
 }
 
 // Beyond the paper, step (1b) of simplify: a breakdown key costs the least effort halfway between

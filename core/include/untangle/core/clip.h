@@ -42,7 +42,12 @@ struct Track {
 /// key with t_k ≤ t; LINEAR lerps (rotations: shortest-arc slerp of normalized keys);
 /// CUBICSPLINE evaluates the Hermite spline with tangents scaled by t_{k+1} − t_k. Rotation
 /// results are normalized.
-void sampleTrack(const Track& track, double t, std::span<double> out);
+///
+/// `blend` Nlerp plays LINEAR rotations as many players do instead (Blender's quaternion curves,
+/// ozz-animation): the shortest-arc lerp of the two keys, normalized. It passes through the same
+/// rotations as the slerp, but at other times, so two joints turning together take other poses.
+enum class RotationBlend { Slerp, Nlerp };
+void sampleTrack(const Track& track, double t, std::span<double> out, RotationBlend blend = RotationBlend::Slerp);
 
 /// Catmull-Rom tangent (per second) at key k for non-uniform key times:
 /// (v[k+1] − v[k−1]) / (t[k+1] − t[k−1]) inside, one-sided differences at the ends, zero for a
@@ -85,7 +90,7 @@ bool containsTime(std::span<const double> times, double t);
 
 /// The pose at time t: every node at its rest TRS, then each translation, rotation, scale and
 /// weights track applied to its node. `pose` is resized as needed.
-void samplePose(const Clip& clip, const Skeleton& skeleton, double t, Pose& pose);
+void samplePose(const Clip& clip, const Skeleton& skeleton, double t, Pose& pose, RotationBlend blend = RotationBlend::Slerp);
 
 /// Sample times t0 + i / (fps · substeps) for i = 0, 1, … computed from i (no accumulated drift),
 /// up to and including `end`; the exact end time is always the last sample (a grid time within

@@ -50,6 +50,10 @@ class CollisionBackend {
 
   /// "mesh", "capsule" or "reference".
   virtual std::string_view name() const = 0;
+  /// True when the limbs are stand-in shapes (capsules), not their triangles: a pose refined to
+  /// the edge of a contact is refined to the stand-in's edge, so the planner's last
+  /// simplification step (Planner::polish) leaves such a backend's poses alone.
+  virtual bool approximate() const { return false; }
 
   /// Poses every limb. `world` holds every node's world transform (computeWorld), `pose` the local
   /// pose it came from (for morph weights). Backends update only what changed since the last call.

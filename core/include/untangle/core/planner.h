@@ -51,8 +51,9 @@ struct PlannerOptions {
   bool simplify = true;
   /// The simplification's last step, per sub-keyframe: at most this many small moves of its pose
   /// that would lower the effort and deviation of its motion are checked for collisions, each
-  /// kept where the motion stays free (planner.cpp, Planner::polish; 0: none).
-  int polishTries = 150;
+  /// kept where the motion stays free (planner.cpp, Planner::polish; 0: none). Not on an
+  /// approximate backend (CollisionBackend::approximate: capsules).
+  int polishTries = 200;
 };
 
 /// One correction (one sub-keyframe), as the report shows it.
