@@ -51,12 +51,14 @@ TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
   }
 }
 
-// Issue 10's count and effort against the hand-made solutions (../shared/scenarios/solutions): over
-// the five scenarios, untangle adds no more keys than the hand solutions do and its motion costs no
-// more effort (motion_quality.h, as ../shared/tools/motion_quality.py measures it): 6 keys against
-// 8 and 23.5k against 38.5k, since the whole-span search looks first at the frame halfway between
-// the keys (PlannerOptions::spanCandidates; 8 with the simplification's retiming alone, 9 before).
-TEST(SolveScenarios, NoMoreKeysAndEffortThanTheHandSolutionsInAll) {
+// Issue 10's targets against the hand-made solutions (../shared/scenarios/solutions): over the
+// five scenarios, untangle adds no more keys than the hand solutions do and its motion costs no more
+// effort (motion_quality.h, as ../shared/tools/motion_quality.py measures it): 6 keys against 8 and
+// 13.8k against 38.5k; on each, no more than 1.5x the hand solution's effort (at most 1.28x:
+// figure_arms_fold_swap) and no larger mean deviation from the plain interpolation (since the
+// simplification's pattern search over the sub-keyframes' poses, Planner::polish; before it
+// cesium_arm_behind_back was 1.69x and 19.2 against 18.8 degrees, the lotus 1.50 against 1.04).
+TEST(SolveScenarios, NoMoreKeysAndEffortThanTheHandSolutions) {
   UNTANGLE_REQUIRE_SHARED();
   test::TempDir dir;
   const auto scenarios = test::sharedDir() / "scenarios";
@@ -64,16 +66,20 @@ TEST(SolveScenarios, NoMoreKeysAndEffortThanTheHandSolutionsInAll) {
   int handKeys = 0, ourKeys = 0;
   double handEffort = 0.0, ourEffort = 0.0;
   for (const auto& [name, e] : expected.items()) {
+    SCOPED_TRACE(name);
     const double fps = e["fps"].get<double>();
     const std::string in = (scenarios / (name + ".glb")).string(), out = (dir / (name + ".glb")).string();
-    ASSERT_EQ(test::untangle("solve '" + in + "' -o '" + out + "' --fps " + e["fps"].dump()).exitCode, 0) << name;
+    ASSERT_EQ(test::untangle("solve '" + in + "' -o '" + out + "' --fps " + e["fps"].dump()).exitCode, 0);
     auto plain = io::load(in), ours = io::load(out), hand = io::load(scenarios / "solutions" / (name + "_solution.glb"));
-    ASSERT_TRUE(plain.ok() && ours.ok() && hand.ok()) << name;
-    auto figures = [&](const io::Asset& a) { return motionFigures(a.character.skeleton, a.animations[0], fps, 4); };
+    ASSERT_TRUE(plain.ok() && ours.ok() && hand.ok());
+    auto figures = [&](const io::Asset& a) { return motionFigures(a.character.skeleton, a.animations[0], fps, 4, &plain->animations[0]); };
     const MotionFigures p = figures(*plain), o = figures(*ours), h = figures(*hand);
-    std::printf("%s: keys added %d (hand %d), effort %.0f (hand %.0f)\n", name.c_str(), o.keys - p.keys, h.keys - p.keys, o.effort, h.effort);
+    std::printf("%s: keys added %d (hand %d), effort %.0f (hand %.0f), mean deviation %.3f (hand %.3f)\n", name.c_str(), o.keys - p.keys,
+                h.keys - p.keys, o.effort, h.effort, o.deviationMeanDeg, h.deviationMeanDeg);
     ourKeys += o.keys - p.keys, handKeys += h.keys - p.keys;
     ourEffort += o.effort, handEffort += h.effort;
+    EXPECT_LE(o.effort, 1.5 * h.effort);
+    EXPECT_LE(o.deviationMeanDeg, h.deviationMeanDeg);
   }
   EXPECT_EQ(handKeys, 8) << "../shared/scenarios/solutions/README.md";
   EXPECT_LE(ourKeys, handKeys);
