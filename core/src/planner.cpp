@@ -805,7 +805,9 @@ void Planner::polish(const Clip& original, double t) {
       bool hit = !worldFault(c_, world_, times[o]).empty();
       if (!hit) {
         backend_.setPose(world_, p);
-        hit = std::any_of(moved.begin(), moved.end(), [&](int limb) { return backend_.collides(limb); });
+        const auto limb = std::find_if(moved.begin(), moved.end(), [&](int l) { return backend_.collides(l); });
+        if (limb != moved.end()) std::rotate(moved.begin(), limb, limb + 1);  // the limb that collided, first too
+        hit = limb != moved.end();
       }
       if (hit) {
         std::rotate(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(o), times.begin() + static_cast<std::ptrdiff_t>(o) + 1);

@@ -53,7 +53,7 @@ struct PlannerOptions {
   /// that would lower the effort and deviation of its motion are checked for collisions, each
   /// kept where the motion stays free (planner.cpp, Planner::polish; 0: none). Not on an
   /// approximate backend (CollisionBackend::approximate: capsules).
-  int polishTries = 200;
+  int polishTries = 150;
 };
 
 /// One correction (one sub-keyframe), as the report shows it.
