@@ -183,6 +183,27 @@ TEST(Planner, CandidateEndPointsLieOnTheSphereAndThePlanesNearestFirst) {
   EXPECT_TRUE(candidateEndPoints(b, b, e0, e1, o).empty());
 }
 
+// DESIGN.md step 6's order of the candidates, by hand: a hinge about z limited to [-1, 1] rad at
+// rest, now at 0.5 rad. Turns of 0.3 rad either way weigh (1 - cos 0.15) each (the turn: |q·q'| =
+// cos of half the angle between them), times 1 + (0.2)^4 at 0.2 rad and 1 + (0.8)^4 at 0.8 rad
+// (the discomfort: the fourth power of the distance from the middle of the range, in half ranges),
+// so the one toward the middle comes first; a turn of 0.1 rad toward the limit (0.6 rad) still
+// comes before both: the distance first. A free joint weighs by the turn alone.
+TEST(Planner, CandidatesAreOrderedByTheTurnThenTheComfortWithinTheLimits) {
+  const DofAxis hinge{Vec3(0, 0, 1), -1.0, 1.0};
+  const JointLimits limits = JointLimits::dofs(std::span(&hinge, 1));
+  const Quat rest(1, 0, 0, 0), now = axisAngle(Vec3(0, 0, 1), 0.5);
+  auto at = [](double angle) { return axisAngle(Vec3(0, 0, 1), angle); };
+  const double turn = 1.0 - std::cos(0.15);
+  EXPECT_NEAR(candidateWeight(limits, rest, now, at(0.2)), turn * (1.0 + std::pow(0.2, 4)), 1e-12);
+  EXPECT_NEAR(candidateWeight(limits, rest, now, at(0.8)), turn * (1.0 + std::pow(0.8, 4)), 1e-12);
+  EXPECT_LT(candidateWeight(limits, rest, now, at(0.2)), candidateWeight(limits, rest, now, at(0.8)));
+  EXPECT_NEAR(candidateWeight(limits, rest, now, at(0.6)), (1.0 - std::cos(0.05)) * (1.0 + std::pow(0.6, 4)), 1e-12);
+  EXPECT_LT(candidateWeight(limits, rest, now, at(0.6)), candidateWeight(limits, rest, now, at(0.2)));
+  EXPECT_NEAR(candidateWeight(JointLimits::free(), rest, now, at(0.8)), turn, 1e-12);
+  EXPECT_NEAR(candidateWeight(limits, rest, now, now), 0.0, 1e-15);
+}
+
 // Section 4.1 on the humanoid's scenarios, the member, starting limb and fixed limbs as the paper
 // derives them: two members move the one that moved most (the right arm: the head and the feet
 // stay), from the colliding limb, fixing the limbs they share; within one member (the right forearm

@@ -285,9 +285,9 @@ Planner::Choice Planner::choose(const Search& search, const LimbPair& pair, cons
 }
 
 // Section 4.2: positions of the limb's end point E on the sphere S(B, |BE|), on planes
-// perpendicular to E0E1 between the planes through E0 and E1 (the one through E first), ordered
-// by distance to E; as local joint rotations within the joint's limits (minimal swing; hinge and
-// 2-DOF joints projected onto their axes).
+// perpendicular to E0E1 between the planes through E0 and E1 (the one through E first); as local
+// joint rotations within the joint's limits (minimal swing; hinge and 2-DOF joints projected onto
+// their axes), ordered by candidateWeight: the turn, then the comfort within the limits.
 }  // namespace
 
 std::vector<Vec3> candidateEndPoints(const Vec3& b, const Vec3& e, const Vec3& e0, const Vec3& e1, const PlannerOptions& o) {
@@ -340,6 +340,21 @@ std::vector<Vec3> candidateEndPoints(const Vec3& b, const Vec3& e, const Vec3& e
   return points;
 }
 
+double candidateWeight(const JointLimits& limits, const Quat& rest, const Quat& current, const Quat& local) {
+  double discomfort = 0.0;
+  if (!limits.isFree()) {
+    const std::array<double, 3> angles = limits.angles(glm::conjugate(rest) * local);
+    for (size_t i = 0; i < limits.axes().size(); ++i) {
+      const DofAxis& axis = limits.axes()[i];
+      const double half = 0.5 * (axis.max - axis.min);
+      if (half <= 0.0) continue;
+      const double x = std::min(1.0, std::abs(angles[i] - 0.5 * (axis.max + axis.min)) / half);
+      discomfort = std::max(discomfort, x * x * x * x);
+    }
+  }
+  return (1.0 - std::abs(glm::dot(current, local))) * (1.0 + discomfort);
+}
+
 namespace {
 
 std::vector<Quat> Planner::candidates(const Search& search, const std::vector<int>& member, int position, int joint) {
@@ -374,7 +389,16 @@ std::vector<Quat> Planner::candidates(const Search& search, const std::vector<in
     if (std::any_of(out.begin(), out.end(), [&](const Quat& q) { return std::abs(glm::dot(q, local)) > same; })) continue;
     out.push_back(local);
   }
-  return out;
+  if (limits.isFree()) return out;  // the distance order is the turn order already (one joint, one radius)
+  std::vector<double> weights(out.size());
+  for (size_t i = 0; i < out.size(); ++i)
+    weights[i] = o_.comfort ? candidateWeight(limits, rest, current, out[i]) : candidateWeight(JointLimits::free(), rest, current, out[i]);
+  std::vector<size_t> order(out.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return weights[x] < weights[y]; });
+  std::vector<Quat> sorted(out.size());
+  for (size_t i = 0; i < order.size(); ++i) sorted[i] = out[order[i]];
+  return sorted;
 }
 
 // Fig. 2 of the paper: Move(fixed, start) on one member. Beyond the paper, a position of the whole

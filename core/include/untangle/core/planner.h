@@ -23,6 +23,10 @@ struct PlannerOptions {
   int maxSubkeys = 32;   ///< stop after this many sub-keyframes
   int planes = 7;        ///< candidate planes between the previous and next end points (4.2)
   int pointsPerCircle = 24;
+  /// Candidate rotations of a limited joint tried by candidateWeight (the turn, then the comfort
+  /// within the joint's limits: DESIGN.md step 6); false: by the turn alone. Free joints (glTF
+  /// files carry no limits) are tried by the turn either way.
+  bool comfort = true;
   int maxCandidates = 20000;  ///< candidate positions tried per member searched before giving up
   /// Candidates of a first search per sub-keyframe for a pose that keeps the moved member free from
   /// the key before the frame to the key after it, at the frame nearest the middle of those keys
@@ -105,6 +109,15 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
 /// options.coneRings rings around E out to maxFreeTurn. Sorted by distance to E (ties: in that
 /// order). Empty when B = E.
 std::vector<Vec3> candidateEndPoints(const Vec3& b, const Vec3& e, const Vec3& e0, const Vec3& e1, const PlannerOptions& options);
+
+/// The weight a candidate joint rotation `local` is tried by, lightest first (DESIGN.md step 6:
+/// distance first, then the joint-limit comfort; the paper leaves the choice among positions as
+/// future work): 1 − |current · local|, which grows as the square of the turn from the frame's
+/// rotation `current` (so with the effort the new key adds, and with E's distance for one joint),
+/// times 1 + the discomfort, the largest ((θ − middle) / half range)⁴ over the joint's degrees
+/// of freedom of the offset rest⁻¹ · local (0 at the middle of each range, 1 at a limit; 0 for
+/// a free joint).
+double candidateWeight(const JointLimits& limits, const Quat& rest, const Quat& current, const Quat& local);
 
 /// Section 4 on one frame, for callers that use the corrected pose their own way (repair layers it
 /// over a window of a baked clip). Holds the planner's per-character data, so build one and

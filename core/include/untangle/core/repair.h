@@ -56,12 +56,14 @@ struct RepairOptions {
   /// The search of step 2. Its maxFreeTurn bounds how far a joint without limits turns from the
   /// original clip at the corrected frame: 20° by default, so that repairs stay small; and the
   /// candidates tried per frame are fewer than the planner's (a small turn is found early or not
-  /// at all, and long members — 800-limb rigs — make every candidate costly).
+  /// at all, and long members — 800-limb rigs — make every candidate costly); and they are tried
+  /// nearest first, comfort aside: a repair wants the least turn off the clip.
   PlannerOptions planner = [] {
     PlannerOptions o;
     o.maxFreeTurn = radians(20.0);
     o.maxCandidates = 2000;
     o.partialSteps = 1;
+    o.comfort = false;
     return o;
   }();
 };
