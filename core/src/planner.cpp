@@ -202,6 +202,8 @@ class Planner {
   bool keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now);
   bool retime(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
   void polish(const Clip& original, double t);
+  std::vector<int> polishJoints(double t) const;
+  bool freeAt(std::vector<double>& times, std::vector<int>& limbs, RotationBlend blend);
   // The effort (motion_quality.h) of the rotation tracks of `joints` alone: what a change to those
   // tracks changes of the clip's.
   double effortOf(const std::vector<int>& joints) const { return figuresOf(joints, nullptr).effort; }
@@ -763,22 +765,57 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
   });
 }
 
-// Beyond the paper, step (4) of simplify: a pattern search over one sub-keyframe's pose that
-// lowers the effort of its motion, as an animator nudges a breakdown until the motion flows (the
-// candidates ordered by the effort they give, which the paper leaves as future work). Its
-// variables are the rotations at t of the joints keyed there and of the other tracked joints on
-// their chains (the elbow below a keyed shoulder). Each round scores, by the effort of those
-// tracks, every move of size h: one joint toward what its track would hold without the key, one
-// joint turned about one of its axes, such a turn with another joint moved toward its neighbours
-// (the forearm swung out while the upper arm comes back), 8 random turns of all of them (seeded by
-// t), and Hooke and Jeeves' pattern move (the last move kept, once and twice over). It takes the
-// least-effort move under which every limb those joints move stays free between the keys around
-// t, else halves h (8° down to 0.5°), within PlannerOptions::polishTries checks. The pose kept is
-// the last one on the way that strays no farther from the plain interpolation than the start and
-// is also free halfway between the samples and as players that lerp quaternions play it
-// (RotationBlend::Nlerp: Blender, ozz-animation): the search stops at the edge of a contact.
-// Only a motion that is free there is polished.
-void Planner::polish(const Clip& original, double t) {
+// Step (4)'s move: each joint turned `pulls[j]` radians toward what its track would hold without
+// the key, then by turns[j].
+struct PolishMove {
+  std::vector<double> pulls;
+  std::vector<Quat> turns;
+  double effort = 0.0;
+};
+
+// The moves of size h over n joints that step (4) scores: one joint toward its neighbours, one
+// joint about one of its axes (±x, ±y, ±z), such a turn with another joint toward its neighbours
+// (the forearm swung out while the upper arm comes back), 8 random turns of all of them, and
+// Hooke and Jeeves' pattern move (`kept`, the last move kept, again and twice over).
+std::vector<PolishMove> polishMoves(size_t n, double h, Random& random, const std::optional<PolishMove>& kept) {
+  const PolishMove still{std::vector<double>(n, 0.0), std::vector<Quat>(n, Quat(1, 0, 0, 0))};
+  std::vector<PolishMove> moves;
+  for (size_t a = 0; a < n; ++a) {
+    moves.push_back(still);
+    moves.back().pulls[a] = h;
+    for (int axis = 0; axis < 6; ++axis) {
+      Vec3 v(0.0);
+      v[axis / 2] = axis % 2 ? -1.0 : 1.0;
+      PolishMove turn = still;
+      turn.turns[a] = axisAngle(v, h);
+      moves.push_back(turn);
+      for (size_t b = 0; b < n; ++b)
+        if (b != a) {
+          moves.push_back(turn);
+          moves.back().pulls[b] = h;
+        }
+    }
+  }
+  for (int r = 0; r < 8; ++r) {
+    moves.push_back(still);
+    for (Quat& turn : moves.back().turns) {
+      Vec3 axis;
+      do axis = Vec3(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
+      while (glm::dot(axis, axis) > 1.0 || glm::dot(axis, axis) < 1e-6);
+      turn = axisAngle(glm::normalize(axis), h * random.uniform());
+    }
+  }
+  if (kept) {
+    moves.push_back(*kept);
+    moves.push_back(*kept);
+    for (size_t j = 0; j < n; ++j) moves.back().pulls[j] *= 2.0, moves.back().turns[j] = kept->turns[j] * kept->turns[j];
+  }
+  return moves;
+}
+
+// Step (4)'s variables at sub-key time t: the joints keyed there and the other tracked joints on
+// their chains (the elbow below a keyed shoulder), not the root, nor a joint fixed by its limits.
+std::vector<int> Planner::polishJoints(double t) const {
   std::vector<int> joints = keyedJoints(clip_, t);
   const std::vector<int> keyed = joints;
   for (int node = 0; node < s_.nodeCount(); ++node) {
@@ -788,9 +825,48 @@ void Planner::polish(const Clip& original, double t) {
     if (std::any_of(keyed.begin(), keyed.end(), [&](int k) { return s_.isAncestorOrSelf(k, node) || s_.isAncestorOrSelf(node, k); }))
       joints.push_back(node);
   }
-  if (keyed.empty()) return;
-  const Clip start = clip_;
+  return joints;
+}
+
+// True when none of `limbs` collides in the motion at any of `times`, played with `blend`. A time
+// and a limb that collide move to the front of their lists: the next try likely collides there.
+bool Planner::freeAt(std::vector<double>& times, std::vector<int>& limbs, RotationBlend blend) {
   Pose p;
+  for (size_t o = 0; o < times.size(); ++o) {
+    samplePose(clip_, s_, times[o], p, blend);
+    computeWorld(s_, p, world_);
+    bool hit = !worldFault(c_, world_, times[o]).empty();
+    if (!hit) {
+      backend_.setPose(world_, p);
+      const auto limb = std::find_if(limbs.begin(), limbs.end(), [&](int l) { return backend_.collides(l); });
+      if (limb != limbs.end()) std::rotate(limbs.begin(), limb, limb + 1);
+      hit = limb != limbs.end();
+    }
+    if (hit) {
+      std::rotate(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(o), times.begin() + static_cast<std::ptrdiff_t>(o) + 1);
+      return false;
+    }
+  }
+  return true;
+}
+
+// Beyond the paper, step (4) of simplify: a pattern search over one sub-keyframe's pose that
+// lowers the effort of its motion, as an animator nudges a breakdown until the motion flows (the
+// candidates ordered by the effort they give, which the paper leaves as future work). Its
+// variables are polishJoints' rotations at t. Each round scores polishMoves' moves of size h by
+// the effort of those tracks, takes the least-effort one under which every limb those joints move
+// stays free between the keys around t, else halves h (8° down to 0.5°), within
+// PlannerOptions::polishTries checks. The pose kept is the last one on the way that strays no
+// farther from the plain interpolation than the start and is also free halfway between the
+// samples and as players that lerp quaternions play it (RotationBlend::Nlerp: Blender,
+// ozz-animation): the search stops at the edge of a contact. Only a motion that is free there is
+// polished.
+void Planner::polish(const Clip& original, double t) {
+  const std::vector<int> joints = polishJoints(t);
+  if (keyedJoints(clip_, t).empty()) return;
+  const Clip start = clip_;
+  Pose plain, p;
+  samplePose(original, s_, t, plain);
   samplePose(clip_, s_, t, p);
   std::vector<size_t> tracks;  // of `joints`, each given a key at t (the motion's own rotation where it had none)
   std::vector<Quat> targets;   // what each would hold at t without its key there
@@ -812,48 +888,26 @@ void Planner::polish(const Clip& original, double t) {
   std::vector<int> moved;  // the limbs the joints move
   for (const int limb : tree_.limbs())
     if (std::any_of(joints.begin(), joints.end(), [&](int j) { return s_.isAncestorOrSelf(j, limb); })) moved.push_back(limb);
-  // The samples between the keys around t, nearest t first, where a new contact shows first; a
-  // time that collided moves to the front, as the next move likely collides there too.
+  // The samples between the keys around t, and halfway between them, nearest t first.
   const auto [first, last] = samplesAround(t, joints);
-  std::vector<double> order, midpoints;
+  std::vector<double> samples, midpoints;
   for (size_t i = first; i < last; ++i) {
-    order.push_back(times_[i]);
+    samples.push_back(times_[i]);
     if (i + 1 < last) midpoints.push_back(0.5 * (times_[i] + times_[i + 1]));
   }
-  for (std::vector<double>* times : {&order, &midpoints})
+  for (std::vector<double>* times : {&samples, &midpoints})
     std::stable_sort(times->begin(), times->end(), [&](double a, double b) { return std::abs(a - t) < std::abs(b - t); });
-  auto isFree = [&](std::vector<double>& times, RotationBlend blend) {
-    for (size_t o = 0; o < times.size(); ++o) {
-      samplePose(clip_, s_, times[o], p, blend);
-      computeWorld(s_, p, world_);
-      bool hit = !worldFault(c_, world_, times[o]).empty();
-      if (!hit) {
-        backend_.setPose(world_, p);
-        const auto limb = std::find_if(moved.begin(), moved.end(), [&](int l) { return backend_.collides(l); });
-        if (limb != moved.end()) std::rotate(moved.begin(), limb, limb + 1);  // the limb that collided, first too
-        hit = limb != moved.end();
-      }
-      if (hit) {
-        std::rotate(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(o), times.begin() + static_cast<std::ptrdiff_t>(o) + 1);
-        return false;
-      }
-    }
-    return true;
-  };
-  if (!isFree(order, RotationBlend::Slerp)) {
+  if (!freeAt(samples, moved, RotationBlend::Slerp)) {
     clip_ = start;
     return;
   }
-  Pose plain;
-  samplePose(original, s_, t, plain);
-  // A key at t changes the figures at the samples between the keys around it, and the turns of
-  // the motion one sample beyond.
+  // A key at t changes the figures at those samples, and the turns of the motion one beyond.
   const size_t from = first > 0 ? first - 1 : 0;
   const std::span<const double> span = std::span<const double>(times_).subspan(from, std::min(last + 1, times_.size()) - from);
   const double startDeviation = figuresOf(joints, &original, span).deviationMeanDeg;
-  // Sets the keys at t: each joint moved `pulls[j]` radians toward its target, then turned by
-  // turns[j]; false when a joint leaves its limits (free joints: maxFreeTurn from the plain pose).
-  auto set = [&](const std::vector<double>& pulls, const std::vector<Quat>& turns) {
+  // Applies a move to the keys at t; false when a joint leaves its limits (free joints: turns
+  // more than maxFreeTurn from the plain pose).
+  auto apply = [&](const PolishMove& m) {
     bool within = true;
     for (size_t j = 0; j < n && within; ++j) {
       const size_t node = static_cast<size_t>(joints[j]);
@@ -861,8 +915,8 @@ void Planner::polish(const Clip& original, double t) {
       const int k = keyAt(track, t);
       Quat q = rotationKey(track, k);
       const Quat target = glm::dot(q, targets[j]) < 0.0 ? -targets[j] : targets[j];
-      if (const double angle = angleBetween(q, target); pulls[j] > 0.0 && angle > 1e-9) q = glm::slerp(q, target, std::min(1.0, pulls[j] / angle));
-      q = glm::normalize(q * turns[j]);
+      if (const double angle = angleBetween(q, target); m.pulls[j] > 0.0 && angle > 1e-9) q = glm::slerp(q, target, std::min(1.0, m.pulls[j] / angle));
+      q = glm::normalize(q * m.turns[j]);
       if (const JointLimits& limits = c_.limits[node]; !limits.isFree()) {
         const Quat offset = projectOntoAxes(limits, glm::conjugate(s_.node(joints[j]).rest.rotation) * q);
         within = limits.contains(offset);
@@ -874,69 +928,30 @@ void Planner::polish(const Clip& original, double t) {
     }
     return within;
   };
-  auto keys = [&] {
-    std::vector<Quat> q(n);
-    for (size_t j = 0; j < n; ++j) q[j] = rotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t));
-    return q;
-  };
-  struct Move {
-    std::vector<double> pulls;
-    std::vector<Quat> turns;
-    double effort = 0.0;
-  };
-  const Move still{std::vector<double>(n, 0.0), std::vector<Quat>(n, Quat(1, 0, 0, 0))};
-  std::vector<std::vector<Quat>> path;  // the poses moved through that stray no farther than the start, each free
+  std::vector<std::vector<Quat>> path;  // the keys of the poses moved through that stray no farther than the start
   double effort = figuresOf(joints, nullptr, span).effort;
   int tries = 0;
-  std::optional<Move> kept;  // the last move kept
+  std::optional<PolishMove> kept;  // the last move kept
   Random random(0x706f6c697368ull ^ static_cast<uint64_t>(std::llround(t * 1e6)));
   for (double h = radians(8.0); h >= radians(0.5) && tries < o_.polishTries;) {
-    std::vector<Move> moves;
-    for (size_t a = 0; a < n; ++a) {
-      moves.push_back(still);
-      moves.back().pulls[a] = h;
-      for (int axis = 0; axis < 6; ++axis) {
-        Vec3 v(0.0);
-        v[axis / 2] = axis % 2 ? -1.0 : 1.0;
-        Move turn = still;
-        turn.turns[a] = axisAngle(v, h);
-        moves.push_back(turn);
-        for (size_t b = 0; b < n; ++b)
-          if (b != a) {
-            moves.push_back(turn);
-            moves.back().pulls[b] = h;
-          }
-      }
-    }
-    for (int r = 0; r < 8; ++r) {
-      moves.push_back(still);
-      for (Quat& turn : moves.back().turns) {
-        Vec3 axis;
-        do axis = Vec3(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
-        while (glm::dot(axis, axis) > 1.0 || glm::dot(axis, axis) < 1e-6);
-        turn = axisAngle(glm::normalize(axis), h * random.uniform());
-      }
-    }
-    if (kept) {
-      moves.push_back(*kept);
-      for (size_t j = 0; j < n; ++j) kept->pulls[j] *= 2.0, kept->turns[j] = kept->turns[j] * kept->turns[j];
-      moves.push_back(*kept);
-    }
+    std::vector<PolishMove> moves = polishMoves(n, h, random, kept);
     const Clip before = clip_;
-    for (Move& m : moves) {
-      m.effort = set(m.pulls, m.turns) ? figuresOf(joints, nullptr, span).effort : std::numeric_limits<double>::infinity();
+    for (PolishMove& m : moves) {
+      m.effort = apply(m) ? figuresOf(joints, nullptr, span).effort : std::numeric_limits<double>::infinity();
       clip_ = before;
     }
-    std::stable_sort(moves.begin(), moves.end(), [](const Move& x, const Move& y) { return x.effort < y.effort; });
+    std::stable_sort(moves.begin(), moves.end(), [](const PolishMove& x, const PolishMove& y) { return x.effort < y.effort; });
     kept.reset();
-    for (const Move& m : moves) {
-      if (m.effort >= effort || tries >= o_.polishTries) break;
-      ++tries;
-      set(m.pulls, m.turns);
-      if (isFree(order, RotationBlend::Slerp)) {
+    for (const PolishMove& m : moves) {
+      if (m.effort >= effort || tries++ >= o_.polishTries) break;
+      apply(m);
+      if (freeAt(samples, moved, RotationBlend::Slerp)) {
         effort = m.effort;
-        if (figuresOf(joints, &original, span).deviationMeanDeg <= startDeviation) path.push_back(keys());
         kept = m;
+        if (figuresOf(joints, &original, span).deviationMeanDeg <= startDeviation) {
+          path.emplace_back(n);
+          for (size_t j = 0; j < n; ++j) path.back()[j] = rotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t));
+        }
         break;
       }
       clip_ = before;
@@ -946,7 +961,7 @@ void Planner::polish(const Clip& original, double t) {
   for (size_t i = path.size(); i-- > 0;) {
     clip_ = keyedAtT;
     for (size_t j = 0; j < n; ++j) setRotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t), path[i][j]);
-    if (isFree(midpoints, RotationBlend::Slerp) && isFree(order, RotationBlend::Nlerp) && isFree(midpoints, RotationBlend::Nlerp)) return;
+    if (freeAt(midpoints, moved, RotationBlend::Slerp) && freeAt(samples, moved, RotationBlend::Nlerp) && freeAt(midpoints, moved, RotationBlend::Nlerp)) return;
   }
   clip_ = start;
 }
