@@ -66,6 +66,23 @@ TEST(Sampling, SlerpTakesTheShortestArcAcrossHemispheres) {
   expectValues(at(t, 1.0), {0, 0, std::sin(radians(22.5)), std::cos(radians(22.5))});
 }
 
+TEST(Sampling, NlerpLerpsTheShortestArcThenNormalizes) {
+  // Identity to 90° about Z stored with negative w, as above. At s = 0.25 the lerp of the short
+  // way's keys is (0, 0, 0.25 h, 0.75 + 0.25 h), normalized: its angle is 2·atan(0.25 h / (0.75 +
+  // 0.25 h)) = 2·atan(h / (3 + h)) ≈ 21.6° rather than the slerp's 22.5°; at s = 0.5 both give 45°.
+  const double h = std::sqrt(0.5);
+  const Track t = track(TrackPath::Rotation, Interpolation::Linear, {0, 2}, {0, 0, 0, 1, 0, 0, -h, -h});
+  std::vector<double> q(4);
+  sampleTrack(t, 0.5, q, RotationBlend::Nlerp);
+  const double a = std::atan(h / (3.0 + h));
+  expectValues(q, {0, 0, std::sin(a), std::cos(a)});
+  sampleTrack(t, 1.0, q, RotationBlend::Nlerp);
+  expectValues(q, at(t, 1.0));
+  const Track step = track(TrackPath::Rotation, Interpolation::Step, {0, 2}, {0, 0, 0, 1, 0, 0, -h, -h});
+  sampleTrack(step, 0.5, q, RotationBlend::Nlerp);  // only LINEAR rotations are blended otherwise
+  expectValues(q, {0, 0, 0, 1});
+}
+
 TEST(Sampling, RotationKeysAreNormalizedBeforeUse) {
   const double k = std::sqrt(1.0005);  // some files store |q|² = 1.0005
   const Track t = track(TrackPath::Rotation, Interpolation::Step, {0}, {0, 0, 0, k});
