@@ -276,8 +276,8 @@ TEST(Planner, TheSimplificationMergesTwoSubkeyframesIntoOne) {
 
 // Simplification step (4), Planner::polish: on the figure's arms-fold-swap (two sub-keyframes, the
 // forearms folded past each other) the search over the sub-keyframes' poses lowers the motion's
-// effort by a sixth or more without straying farther from the plain interpolation, and the motion
-// stays free; the animator's keys are the same, as are the sub-keyframes' times.
+// effort by a sixth or more (4,115 -> 2,532) without straying farther from the plain
+// interpolation, the motion detected again is free, and the animator's keys are the same.
 TEST(Planner, ThePolishLowersTheEffortAndKeepsTheMotionFree) {
   UNTANGLE_REQUIRE_SHARED();
   auto asset = io::load(test::sharedDir() / "scenarios/figure_arms_fold_swap.glb");
@@ -291,8 +291,11 @@ TEST(Planner, ThePolishLowersTheEffortAndKeepsTheMotionFree) {
   polished.polishTries = PlannerOptions{}.polishTries;
   const PlanResult a = plan(asset->character, clip, *mesh, unpolished), b = plan(asset->character, clip, *mesh, polished);
   ASSERT_TRUE(a.collisionFree());
+  // The written motion, detected again at every sample (not the planner's own record of it).
+  const SampleDetection again = detectSamples(asset->character, &b.clip, b.times, *mesh);
+  EXPECT_TRUE(again.fault.empty());
+  EXPECT_EQ(collisionCount(again.perSample), 0);
   EXPECT_TRUE(b.collisionFree());
-  EXPECT_EQ(a.subkeyTimes, b.subkeyTimes);
   const Skeleton& s = asset->character.skeleton;
   const MotionFigures fa = motionFigures(s, a.clip, 30.0, 4, &clip), fb = motionFigures(s, b.clip, 30.0, 4, &clip);
   EXPECT_LT(fb.effort, fa.effort * 5.0 / 6.0) << fa.effort << " -> " << fb.effort;

@@ -77,13 +77,15 @@ MotionFigures motionFiguresAt(const Skeleton& skeleton, const Clip& clip, std::s
   }
   f.keys = static_cast<int>(keys.size());
   if (tracks.empty() || times.empty()) return f;
-  const double dt = times.size() > 1 ? times[1] - times[0] : 1.0;
+  // Each interval's own length (a planner's samples end on the clip's end, off the grid), so the
+  // angular velocity over [t_j, t_j+1] and its change over the half intervals around t_j+1.
   std::vector<Quat> q(times.size());
   std::vector<Vec3> w(times.size() - 1);
   for (const Track* track : tracks) {
     for (size_t j = 0; j < times.size(); ++j) q[j] = sampleRotation(*track, times[j]);
-    for (size_t j = 0; j + 1 < q.size(); ++j) w[j] = logMap(glm::conjugate(q[j]) * q[j + 1]) / dt;
+    for (size_t j = 0; j + 1 < q.size(); ++j) w[j] = logMap(glm::conjugate(q[j]) * q[j + 1]) / std::max(times[j + 1] - times[j], 1e-12);
     for (size_t j = 0; j + 1 < w.size(); ++j) {
+      const double dt = std::max(0.5 * (times[j + 2] - times[j]), 1e-12);
       const double a = glm::length(w[j + 1] - w[j]) / dt;
       f.effort += a * a * dt;
       f.peakAccel = std::max(f.peakAccel, a);

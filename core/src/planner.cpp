@@ -201,12 +201,23 @@ class Planner {
   void simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
   bool keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now);
   bool retime(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
-  void polish(const Clip& original, double t);
+  void polish(const Clip& original, double t, std::vector<std::vector<LimbPair>>& now);
   std::vector<int> polishJoints(double t) const;
   bool freeAt(std::vector<double>& times, std::vector<int>& limbs, RotationBlend blend);
   // The effort (motion_quality.h) of the rotation tracks of `joints` alone: what a change to those
   // tracks changes of the clip's.
   double effortOf(const std::vector<int>& joints) const { return figuresOf(joints, nullptr).effort; }
+  static long long collisionsIn(const std::vector<std::vector<LimbPair>>& now, size_t first, size_t last) {
+    return collisionCount(std::span<const std::vector<LimbPair>>(now).subspan(first, last - first));
+  }
+  // What rotation track `index` would hold at t without its key there (its neighbours' blend).
+  Quat withoutKey(size_t index, double t) const {
+    Track without = clip_.tracks[index];
+    if (const int k = keyAt(without, t); k >= 0) eraseKey(without, k);
+    std::vector<double> v(4);
+    sampleTrack(without, t, v);
+    return quatFromXyzw(v[0], v[1], v[2], v[3]);
+  }
   // The figures of the rotation tracks of `joints` alone, with `original` their deviation from its.
   // Over `times` only when given (evenly spaced: motionFiguresAt), else over the clip.
   MotionFigures figuresOf(const std::vector<int>& joints, const Clip* original, std::span<const double> times = {}) const {
@@ -391,16 +402,12 @@ std::vector<Quat> Planner::candidates(const Search& search, const std::vector<in
     if (std::any_of(out.begin(), out.end(), [&](const Quat& q) { return std::abs(glm::dot(q, local)) > same; })) continue;
     out.push_back(local);
   }
-  if (limits.isFree()) return out;  // the distance order is the turn order already (one joint, one radius)
-  std::vector<double> weights(out.size());
-  for (size_t i = 0; i < out.size(); ++i)
-    weights[i] = o_.comfort ? candidateWeight(limits, rest, current, out[i]) : candidateWeight(JointLimits::free(), rest, current, out[i]);
-  std::vector<size_t> order(out.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return weights[x] < weights[y]; });
-  std::vector<Quat> sorted(out.size());
-  for (size_t i = 0; i < order.size(); ++i) sorted[i] = out[order[i]];
-  return sorted;
+  if (limits.isFree() || !o_.comfort) return out;  // a free joint's distance order is its turn order (one joint, one radius)
+  std::vector<std::pair<double, Quat>> weighed;
+  for (const Quat& q : out) weighed.push_back({candidateWeight(limits, rest, current, q), q});
+  std::stable_sort(weighed.begin(), weighed.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  for (size_t i = 0; i < out.size(); ++i) out[i] = weighed[i].second;
+  return out;
 }
 
 // Fig. 2 of the paper: Move(fixed, start) on one member. Beyond the paper, a position of the whole
@@ -709,21 +716,13 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
   }
   for (int pass = 0; pass < 3 && retime(original, subkeys, now); ++pass) {  // a move can make a merge possible
   }
-  // The value each keyed joint's track would have at t without its key there.
-  auto neighboursAt = [&](size_t index, int k, double t) {
-    Track without = clip_.tracks[index];
-    eraseKey(without, k);
-    std::vector<double> v(4);
-    sampleTrack(without, t, v);
-    return quatFromXyzw(v[0], v[1], v[2], v[3]);
-  };
   for (int pass = 0; pass < 3; ++pass) {
     for (const double t : subkeys) {
       const std::vector<int> joints = keyedJoints(clip_, t);
       std::vector<std::pair<size_t, Quat>> targets;
       for (const int node : joints) {
         const size_t index = static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation));
-        targets.push_back({index, neighboursAt(index, keyAt(clip_.tracks[index], t), t)});
+        targets.push_back({index, withoutKey(index, t)});
       }
       for (const double share : {0.5, 0.25, 0.125}) {
         const Clip before = clip_;
@@ -745,7 +744,7 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
       Clip before = clip_;
       eraseKey(clip_.tracks[index], k);
       if (keepIfNoWorse(t, {node}, before, now)) continue;
-      const Quat neighbours = neighboursAt(index, k, t);
+      const Quat neighbours = withoutKey(index, t);
       for (const Quat& target : {neighbours, plain.rotations[static_cast<size_t>(node)]}) {
         for (const double share : {0.5, 0.25}) {
           const Quat q = rotationKey(clip_.tracks[index], k);
@@ -757,7 +756,7 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
     }
   }
   if (!backend_.approximate())
-    for (const double t : subkeys) polish(original, t);
+    for (const double t : subkeys) polish(original, t, now);
   std::erase_if(subkeys, [&](double t) {  // every joint's key removed
     const bool gone = keyedJoints(clip_, t).empty();
     if (gone) retimed_.push_back({t, -1.0});
@@ -813,18 +812,30 @@ std::vector<PolishMove> polishMoves(size_t n, double h, Random& random, const st
   return moves;
 }
 
-// Step (4)'s variables at sub-key time t: the joints keyed there and the other tracked joints on
-// their chains (the elbow below a keyed shoulder), not the root, nor a joint fixed by its limits.
+// Step (4)'s variables at sub-key time t, at most 8: the joints keyed there, then the tracked
+// joints one and two below them (the elbow below a keyed shoulder, the ankle below a hip), then
+// the tracked ones above them that carry nothing else than their own limb and the chain (the
+// upper arm above a keyed elbow, not the chest that carries the other arm and the head); never
+// the root, nor a joint its limits fix.
 std::vector<int> Planner::polishJoints(double t) const {
   std::vector<int> joints = keyedJoints(clip_, t);
-  const std::vector<int> keyed = joints;
-  for (int node = 0; node < s_.nodeCount(); ++node) {
-    if (s_.parent(node) < 0 || c_.limits[static_cast<size_t>(node)].dofCount() == 0 || clip_.findTrack(node, TrackPath::Rotation) < 0 ||
-        std::find(joints.begin(), joints.end(), node) != joints.end())
-      continue;
-    if (std::any_of(keyed.begin(), keyed.end(), [&](int k) { return s_.isAncestorOrSelf(k, node) || s_.isAncestorOrSelf(node, k); }))
+  const size_t keyed = joints.size();
+  auto add = [&](int node) {
+    if (joints.size() < 8 && s_.parent(node) >= 0 && c_.limits[static_cast<size_t>(node)].dofCount() > 0 &&
+        clip_.findTrack(node, TrackPath::Rotation) >= 0 && std::find(joints.begin(), joints.end(), node) == joints.end())
       joints.push_back(node);
-  }
+  };
+  for (int depth = 1; depth <= 2; ++depth)
+    for (size_t i = 0; i < keyed; ++i)
+      for (int node = 0; node < s_.nodeCount(); ++node) {
+        int up = node;
+        for (int d = 0; d < depth && up >= 0; ++d) up = s_.parent(up);
+        if (up == joints[i]) add(node);
+      }
+  for (size_t i = 0; i < keyed; ++i)  // up while a joint adds at most its own limb to the chain below it
+    for (int below = joints[i], up = s_.parent(below);
+         up >= 0 && subtreeLimbs_[static_cast<size_t>(up)] - subtreeLimbs_[static_cast<size_t>(below)] <= 1; below = up, up = s_.parent(up))
+      add(up);
   return joints;
 }
 
@@ -861,26 +872,24 @@ bool Planner::freeAt(std::vector<double>& times, std::vector<int>& limbs, Rotati
 // samples and as players that lerp quaternions play it (RotationBlend::Nlerp: Blender,
 // ozz-animation): the search stops at the edge of a contact. Only a motion that is free there is
 // polished.
-void Planner::polish(const Clip& original, double t) {
+void Planner::polish(const Clip& original, double t, std::vector<std::vector<LimbPair>>& now) {
   const std::vector<int> joints = polishJoints(t);
   if (keyedJoints(clip_, t).empty()) return;
   const Clip start = clip_;
-  Pose plain, p;
+  Pose plain;
   samplePose(original, s_, t, plain);
-  samplePose(clip_, s_, t, p);
-  std::vector<size_t> tracks;  // of `joints`, each given a key at t (the motion's own rotation where it had none)
+  std::vector<size_t> tracks;  // of `joints`, each given a key at t (on the curve as it plays, where it had none)
   std::vector<Quat> targets;   // what each would hold at t without its key there
+  std::vector<bool> inserted;
   for (const int node : joints) {
     tracks.push_back(static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation)));
+    targets.push_back(glm::normalize(withoutKey(tracks.back(), t)));
     Track& track = clip_.tracks[tracks.back()];
-    Track without = track;
-    if (const int k = keyAt(without, t); k >= 0) eraseKey(without, k);
-    std::vector<double> v(4);
-    sampleTrack(without, t, v);
-    targets.push_back(glm::normalize(quatFromXyzw(v[0], v[1], v[2], v[3])));
-    if (keyAt(track, t) < 0) {
-      const Quat q = p.rotations[static_cast<size_t>(node)];
-      insertKey(track, t, std::vector<double>{static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z), static_cast<float>(q.w)});
+    inserted.push_back(keyAt(track, t) < 0);
+    if (inserted.back()) {
+      splitTrack(track, t);
+      const int k = keyAt(track, t);
+      setRotationKey(track, k, rotationKey(track, k));  // as the file stores it
     }
   }
   const Clip keyedAtT = clip_;
@@ -901,19 +910,23 @@ void Planner::polish(const Clip& original, double t) {
     clip_ = start;
     return;
   }
-  // A key at t changes the figures at those samples, and the turns of the motion one beyond.
-  const size_t from = first > 0 ? first - 1 : 0;
-  const std::span<const double> span = std::span<const double>(times_).subspan(from, std::min(last + 1, times_.size()) - from);
+  const long long collisionsBefore = collisionsIn(now, first, last);
+  // A key at t changes the figures at those samples, and the turns of the motion two beyond (the
+  // keys around t may lie between samples).
+  const size_t from = first > 2 ? first - 2 : 0;
+  const std::span<const double> span = std::span<const double>(times_).subspan(from, std::min(last + 2, times_.size()) - from);
   const double startDeviation = figuresOf(joints, &original, span).deviationMeanDeg;
   // Applies a move to the keys at t; false when a joint leaves its limits (free joints: turns
   // more than maxFreeTurn from the plain pose).
   auto apply = [&](const PolishMove& m) {
     bool within = true;
     for (size_t j = 0; j < n && within; ++j) {
+      if (m.pulls[j] == 0.0 && m.turns[j] == Quat(1, 0, 0, 0)) continue;
       const size_t node = static_cast<size_t>(joints[j]);
       Track& track = clip_.tracks[tracks[j]];
       const int k = keyAt(track, t);
-      Quat q = rotationKey(track, k);
+      const Quat was = rotationKey(track, k);
+      Quat q = was;
       const Quat target = glm::dot(q, targets[j]) < 0.0 ? -targets[j] : targets[j];
       if (const double angle = angleBetween(q, target); m.pulls[j] > 0.0 && angle > 1e-9) q = glm::slerp(q, target, std::min(1.0, m.pulls[j] / angle));
       q = glm::normalize(q * m.turns[j]);
@@ -924,7 +937,7 @@ void Planner::polish(const Clip& original, double t) {
       } else {
         within = angleBetween(q, plain.rotations[node]) <= o_.maxFreeTurn;
       }
-      setRotationKey(track, k, q);
+      setRotationKey(track, k, glm::dot(q, was) < 0.0 ? -q : q);  // on the key's own hemisphere, its tangents' too
     }
     return within;
   };
@@ -944,8 +957,7 @@ void Planner::polish(const Clip& original, double t) {
     kept.reset();
     for (const PolishMove& m : moves) {
       if (m.effort >= effort || tries++ >= o_.polishTries) break;
-      apply(m);
-      if (freeAt(samples, moved, RotationBlend::Slerp)) {
+      if (apply(m) && freeAt(samples, moved, RotationBlend::Slerp)) {
         effort = m.effort;
         kept = m;
         if (figuresOf(joints, &original, span).deviationMeanDeg <= startDeviation) {
@@ -958,12 +970,21 @@ void Planner::polish(const Clip& original, double t) {
     }
     if (!kept) h *= 0.5;
   }
-  for (size_t i = path.size(); i-- > 0;) {
+  // The last 8 poses of the way, newest first; a joint the pose kept did not move loses the key
+  // it was given.
+  for (size_t i = path.size(); i-- > 0 && i + 8 >= path.size();) {
     clip_ = keyedAtT;
     for (size_t j = 0; j < n; ++j) setRotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t), path[i][j]);
-    if (freeAt(midpoints, moved, RotationBlend::Slerp) && freeAt(samples, moved, RotationBlend::Nlerp) && freeAt(midpoints, moved, RotationBlend::Nlerp)) return;
+    if (!freeAt(midpoints, moved, RotationBlend::Slerp) || !freeAt(samples, moved, RotationBlend::Nlerp) ||
+        !freeAt(midpoints, moved, RotationBlend::Nlerp))
+      continue;
+    for (size_t j = 0; j < n; ++j)
+      if (inserted[j] && angleBetween(path[i][j], targets[j]) < 1e-6) eraseKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t));
+    if (redetect(now, t, joints).empty() && collisionsIn(now, first, last) <= collisionsBefore) return;
+    break;  // not as free as it was, as the planner counts (a key erased above): keep the start
   }
   clip_ = start;
+  redetect(now, t, joints);
 }
 
 // Beyond the paper, step (1b) of simplify: a breakdown key costs the least effort halfway between

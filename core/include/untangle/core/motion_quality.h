@@ -31,8 +31,9 @@ struct MotionFigures {
 /// The figures of `clip`; with `reference` (the plain interpolation, or the clip before a repair)
 /// also the deviation from it, joints without a channel holding their rest rotation.
 MotionFigures motionFigures(const Skeleton& skeleton, const Clip& clip, double fps, int substeps, const Clip* reference = nullptr);
-/// The same figures at `times` (evenly spaced, ascending) only: effort and peak acceleration of
-/// the motion sampled there, deviation over those samples. motionFigures samples the clip's span.
+/// The same figures at `times` (ascending) only: effort and peak acceleration of the motion
+/// sampled there (each interval with its own length), deviation over those samples.
+/// motionFigures samples the clip's span evenly.
 MotionFigures motionFiguresAt(const Skeleton& skeleton, const Clip& clip, std::span<const double> times, const Clip* reference = nullptr);
 
 }  // namespace untangle
