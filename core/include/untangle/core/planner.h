@@ -54,9 +54,10 @@ struct PlannerOptions {
   /// motion stays free (planner.cpp, Planner::simplify).
   bool simplify = true;
   /// The simplification's last step, per sub-keyframe: at most this many small moves of its pose
-  /// that would lower the effort and deviation of its motion are checked for collisions, each
-  /// kept where the motion stays free (planner.cpp, Planner::polish; 0: none). Not on an
-  /// approximate backend (CollisionBackend::approximate: capsules).
+  /// that would lower the effort of its motion are checked for collisions, each kept where the
+  /// motion stays free; then at most 8 of the poses kept are checked again, halfway between the
+  /// samples and as players that lerp quaternions play them (planner.cpp, Planner::polish; 0:
+  /// none). Not on an approximate backend (CollisionBackend::approximate: capsules).
   int polishTries = 150;
 };
 
