@@ -54,7 +54,7 @@ TEST(SolveScenarios, EveryScenarioEndsFreeWithTheAnimatorsKeysKept) {
 // Issue 10's targets against the hand-made solutions (../shared/scenarios/solutions): over the
 // five scenarios, untangle adds no more keys than the hand solutions do and its motion costs no more
 // effort (motion_quality.h, as ../shared/tools/motion_quality.py measures it): 6 keys against 8 and
-// 13.8k against 38.5k; on each, no more than 1.5x the hand solution's effort (at most 1.28x:
+// 14.5k against 38.5k; on each, no more than 1.5x the hand solution's effort (at most 1.28x:
 // figure_arms_fold_swap) and no larger mean deviation from the plain interpolation (since the
 // simplification's pattern search over the sub-keyframes' poses, Planner::polish; before it
 // cesium_arm_behind_back was 1.69x and 19.2 against 18.8 degrees, the lotus 1.50 against 1.04).
