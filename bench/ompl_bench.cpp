@@ -4,6 +4,8 @@
 // effort and the mean deviation from the plain interpolation (core/motion_quality.h, the figures
 // of ../shared/tools/motion_quality.py). OMPL stays a benchmark peer, not a dependency of the
 // tool. See bench/README.md ("Planner peer").
+#include <chrono>
+#include <limits>
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -154,6 +156,15 @@ void report(benchmark::State& state, const Case& c, const Clip& result, Collisio
   state.counters["keys_added"] = added;
   state.counters["effort"] = f.effort;
   state.counters["deviation_mean_deg"] = f.deviationMeanDeg;
+  // The detection of the plain clip alone (the fastest of 3), which both planners begin with: a
+  // floor under either one's time.
+  double fastest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 3; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(detectSamples(*c.character, &c.clip, times, backend));
+    fastest = std::min(fastest, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  }
+  state.counters["plain_detection_ms"] = fastest;
 }
 
 void untangleBench(benchmark::State& state, const Case& c) {
