@@ -874,7 +874,7 @@ bool Planner::freeAt(std::vector<double>& times, std::vector<int>& limbs, Rotati
 // polished.
 void Planner::polish(const Clip& original, double t, std::vector<std::vector<LimbPair>>& now) {
   const std::vector<int> joints = polishJoints(t);
-  if (keyedJoints(clip_, t).empty()) return;
+  if (joints.empty()) return;  // no joint keyed at t
   const Clip start = clip_;
   Pose plain;
   samplePose(original, s_, t, plain);
@@ -892,7 +892,6 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
       setRotationKey(track, k, rotationKey(track, k));  // as the file stores it
     }
   }
-  const Clip keyedAtT = clip_;
   const size_t n = joints.size();
   std::vector<int> moved;  // the limbs the joints move
   for (const int limb : tree_.limbs())
@@ -941,6 +940,15 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
     }
     return within;
   };
+  // The keys at t of `joints`, and setting them back (the values are the file's floats already).
+  auto keys = [&] {
+    std::vector<Quat> q(n);
+    for (size_t j = 0; j < n; ++j) q[j] = rotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t));
+    return q;
+  };
+  auto setKeys = [&](const std::vector<Quat>& q) {
+    for (size_t j = 0; j < n; ++j) setRotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t), q[j]);
+  };
   std::vector<std::vector<Quat>> path;  // the keys of the poses moved through that stray no farther than the start
   double effort = figuresOf(joints, nullptr, span).effort;
   int tries = 0;
@@ -948,10 +956,10 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
   Random random(0x706f6c697368ull ^ static_cast<uint64_t>(std::llround(t * 1e6)));
   for (double h = radians(8.0); h >= radians(0.5) && tries < o_.polishTries;) {
     std::vector<PolishMove> moves = polishMoves(n, h, random, kept);
-    const Clip before = clip_;
+    const std::vector<Quat> before = keys();
     for (PolishMove& m : moves) {
       m.effort = apply(m) ? figuresOf(joints, nullptr, span).effort : std::numeric_limits<double>::infinity();
-      clip_ = before;
+      setKeys(before);
     }
     std::stable_sort(moves.begin(), moves.end(), [](const PolishMove& x, const PolishMove& y) { return x.effort < y.effort; });
     kept.reset();
@@ -960,21 +968,17 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
       if (apply(m) && freeAt(samples, moved, RotationBlend::Slerp)) {
         effort = m.effort;
         kept = m;
-        if (figuresOf(joints, &original, span).deviationMeanDeg <= startDeviation) {
-          path.emplace_back(n);
-          for (size_t j = 0; j < n; ++j) path.back()[j] = rotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t));
-        }
+        if (figuresOf(joints, &original, span).deviationMeanDeg <= startDeviation) path.push_back(keys());
         break;
       }
-      clip_ = before;
+      setKeys(before);
     }
     if (!kept) h *= 0.5;
   }
   // The last 8 poses of the way, newest first; a joint the pose kept did not move loses the key
   // it was given.
   for (size_t i = path.size(); i-- > 0 && i + 8 >= path.size();) {
-    clip_ = keyedAtT;
-    for (size_t j = 0; j < n; ++j) setRotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t), path[i][j]);
+    setKeys(path[i]);
     if (!freeAt(midpoints, moved, RotationBlend::Slerp) || !freeAt(samples, moved, RotationBlend::Nlerp) ||
         !freeAt(midpoints, moved, RotationBlend::Nlerp))
       continue;
