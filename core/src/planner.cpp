@@ -196,7 +196,9 @@ class Planner {
   bool move(Search& search, const std::vector<int>& member, int fixed, int start);
   bool reduceOverlap(Search& search, const LimbPair& pair, const std::vector<LimbPair>& colliding);
   bool aroundIsFree(const Search& search, const std::vector<int>& member);
-  std::vector<Quat> candidates(const Search& search, const std::vector<int>& member, int position, int joint);
+  // The `nearest` first of them only (by distance, then ordered by candidateWeight).
+  std::vector<Quat> candidates(const Search& search, const std::vector<int>& member, int position, int joint,
+                               size_t nearest = std::numeric_limits<size_t>::max());
   void addSubkey(double t, Correction& correction);
   void simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now);
   bool keepIfNoWorse(double t, const std::vector<int>& joints, const Clip& before, std::vector<std::vector<LimbPair>>& now);
@@ -370,7 +372,7 @@ double candidateWeight(const JointLimits& limits, const Quat& rest, const Quat& 
 
 namespace {
 
-std::vector<Quat> Planner::candidates(const Search& search, const std::vector<int>& member, int position, int joint) {
+std::vector<Quat> Planner::candidates(const Search& search, const std::vector<int>& member, int position, int joint, size_t nearest) {
   const size_t p = static_cast<size_t>(position);
   const Vec3 b = Vec3(world_[static_cast<size_t>(joint)][3]);
   const Vec3 e = endPoint(member, p, world_);
@@ -386,6 +388,7 @@ std::vector<Quat> Planner::candidates(const Search& search, const std::vector<in
   if (limits.dofCount() == 0) return out;  // fixed: the clip's own rotation stays, even off rest
   const Vec3 from = (e - b) / radius;
   for (const Vec3& point : points) {
+    if (out.size() >= nearest) break;
     const Quat swing = swingBetween(from, glm::normalize(point - b));
     Quat local = glm::normalize(glm::conjugate(parentRotation) * swing * parentRotation * current);
     if (!limits.isFree()) {
@@ -425,9 +428,9 @@ std::vector<std::pair<int, Quat>> Planner::positionsOf(const Search& search, con
     // Only a joint that carries no other limb than this one's subtree (a neck, not a chest that
     // also carries the arms): turning a branch point would move limbs this search never checks.
     if (subtreeLimbs_[static_cast<size_t>(joint)] != subtreeLimbs_[static_cast<size_t>(limb)]) break;
-    std::vector<Quat> turns = candidates(search, member, start, joint);
     // Below a limb that just moved, only the nearest positions: a far one undoes what the parent did.
-    if (search.depth > 0 && turns.size() > static_cast<size_t>(o_.childCandidates)) turns.resize(static_cast<size_t>(o_.childCandidates));
+    const std::vector<Quat> turns =
+        candidates(search, member, start, joint, search.depth > 0 ? static_cast<size_t>(o_.childCandidates) : std::numeric_limits<size_t>::max());
     for (const Quat& q : turns) positions.push_back({joint, q});
     if (above < 0) break;  // a member's root limb turns about its own joint only
   }
