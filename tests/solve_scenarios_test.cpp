@@ -86,9 +86,11 @@ TEST(SolveScenarios, NoMoreKeysAndEffortThanTheHandSolutions) {
   EXPECT_LE(ourEffort, handEffort);
 }
 
-// The README's figures, asserted: capsules fitted to each limb's surface (median radius) with the
-// rest-pose rule on their own shapes see 0.57-2.01x the mesh backend's collisions on the shared
-// scenarios (before: 11-44x, enclosing capsules overlapping at every joint), and of the five
+// The README's figures, asserted: capsules fitted to each limb's surface (the median distance of
+// its vertices from the capsule's core) with the rest-pose rule on their own shapes see
+// 0.79-1.77x the mesh backend's collisions on the shared scenarios (issue 11's target: at most 2x;
+// 0.57-2.01x measured from the axis line alone; before that, 11-44x, enclosing capsules
+// overlapping at every joint), and of the five
 // solutions found with the capsule backend, 4 are free when the mesh backend re-checks them at 4
 // substeps (issue 11's target: at least 4 of 5; before: 0). A change fails here and must be carried
 // to the README.
@@ -109,8 +111,8 @@ TEST(SolveScenarios, CapsuleSolutionsRecheckedWithTheMeshBackend) {
     const long long mesh = collisions(test::untangle("check '" + in + "'" + at)), capsule = collisions(test::untangle("check '" + in + "'" + at + " --backend capsule"));
     ASSERT_GT(mesh, 0);
     std::printf("%s: capsule %lld collisions, mesh %lld (%.2fx)\n", name.c_str(), capsule, mesh, static_cast<double>(capsule) / static_cast<double>(mesh));
-    EXPECT_GE(capsule, mesh / 2);
-    EXPECT_LE(static_cast<double>(capsule), 2.02 * static_cast<double>(mesh)) << "README: at most 2.01x";
+    EXPECT_GE(static_cast<double>(capsule), 0.75 * static_cast<double>(mesh)) << "README: at least 0.79x";
+    EXPECT_LE(static_cast<double>(capsule), 1.8 * static_cast<double>(mesh)) << "README: at most 1.77x";
     const auto solved = test::untangle("solve '" + in + "' -o '" + out + "' --fps " + e["fps"].dump() + " --backend capsule");
     ASSERT_TRUE(solved.exitCode == 0 || solved.exitCode == 1) << solved.out << solved.err;
     ASSERT_TRUE(std::filesystem::is_regular_file(out)) << "solve writes its output even when collisions remain";

@@ -4,9 +4,13 @@
 // The fit, in the limb node's frame at rest (all nodes at rest TRS, skinned triangles skinned by
 // the rest transforms): the axis is the principal direction of the limb's triangle vertices
 // (largest eigenvector of their covariance); the radius is the median distance of a vertex from
-// that axis line — the limb's own thickness, not the largest distance, which a shoulder flange or
-// a hip skirt of skinned vertices drives far out; the ends are the vertices' extremes along the
-// axis, pulled in by the radius (so the caps end where the surface ends). About half the surface
+// the capsule's core — the limb's own thickness, not the largest distance, which a shoulder flange
+// or a hip skirt of skinned vertices drives far out; the ends are the vertices' extremes along the
+// axis, pulled in by the radius (so the caps end where the surface ends). The core is the axis
+// between those ends as the median distance from the whole axis line sets them; measured to it,
+// a vertex past an end counts its distance to that end, as the cap's surface does, not only to the
+// line (on the shared scenarios: 0.79–1.77× the mesh backend's collisions, against 0.57–2.01× from
+// the line alone). About half the surface
 // lies outside its capsule: contacts are missed where two limbs only graze, and found where they
 // pass into each other. The skin offset D shrinks every radius by D.
 //
@@ -78,19 +82,30 @@ Capsule fit(const std::vector<Vec3>& points) {
   for (const Vec3& p : points) mean += p;
   mean /= static_cast<double>(points.size());
   const Vec3 axis = principalAxis(points, mean);
-  std::vector<double> distance;
   double lo = 1e300, hi = -1e300;  // the extremes along the axis
   for (const Vec3& p : points) {
     const double t = glm::dot(p - mean, axis);
-    distance.push_back(glm::length((p - mean) - t * axis));
     lo = std::min(lo, t);
     hi = std::max(hi, t);
   }
-  std::nth_element(distance.begin(), distance.begin() + static_cast<std::ptrdiff_t>(distance.size() / 2), distance.end());
-  const double radius = distance[distance.size() / 2];
-  lo += radius, hi -= radius;
-  if (lo > hi) lo = hi = 0.5 * (lo + hi);
-  return {mean + lo * axis, mean + hi * axis, radius};
+  // The median distance of a vertex from the axis between `from` and `to` (each point measured
+  // to the nearest point of that segment), and the segment it leaves: the extremes pulled in by it.
+  std::vector<double> distance(points.size());
+  auto radiusFrom = [&](double from, double to, double& a, double& b) {
+    for (size_t i = 0; i < points.size(); ++i) {
+      const double t = std::clamp(glm::dot(points[i] - mean, axis), from, to);
+      distance[i] = glm::length((points[i] - mean) - t * axis);
+    }
+    std::nth_element(distance.begin(), distance.begin() + static_cast<std::ptrdiff_t>(distance.size() / 2), distance.end());
+    const double r = distance[distance.size() / 2];
+    a = lo + r, b = hi - r;
+    if (a > b) a = b = 0.5 * (a + b);
+    return r;
+  };
+  double a = 0.0, b = 0.0;
+  radiusFrom(-1e300, 1e300, a, b);               // from the axis line: the segment
+  const double radius = radiusFrom(a, b, a, b);  // from that segment: the radius and the segment kept
+  return {mean + a * axis, mean + b * axis, radius};
 }
 
 class CapsuleBackend final : public PairBackend {
