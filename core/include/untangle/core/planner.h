@@ -71,6 +71,8 @@ struct Correction {
   int member = -1;              ///< index into LimbTree::members()
   int startLimb = -1;           ///< node
   std::vector<int> fixedLimbs;  ///< nodes, root first
+  /// The joints the pose found changed, when it was found; the simplification may key fewer or
+  /// more of them there afterwards (PlanResult::clip holds the keys the file gets).
   std::vector<int> changedJoints;
   int candidatesTried = 0;
   bool success = false;
