@@ -141,6 +141,18 @@ bool RepairResult::collisionFree() const {
 
 namespace {
 
+// The options of the repair's searches (FrameCorrector). Two searches: the paper's candidate
+// planes first, then `coneRings` rings around the limb's own end point (PlannerOptions::coneRings),
+// which hold the small turns a baked pose often needs.
+PlannerOptions plannerOptions(const RepairOptions& o, int coneRings) {
+  PlannerOptions p = o.planner;
+  p.maxFreeTurn -= radians(0.001);  // inside the bound: withinTurn checks the layered clip against it
+  p.fps = o.fps;
+  p.substeps = o.substeps;
+  p.coneRings = coneRings;
+  return p;
+}
+
 // Steps 2–4 of repair.h for one clip.
 class Repairer {
  public:
@@ -154,16 +166,6 @@ class Repairer {
   void wholePoses() { onePairFirst_ = false; }
 
  private:
-  // Two searches: the paper's candidate planes first, then rings around the limb's own end point
-  // (PlannerOptions::coneRings), which hold the small turns a baked pose often needs.
-  static PlannerOptions plannerOptions(const RepairOptions& o, int coneRings) {
-    PlannerOptions p = o.planner;
-    p.maxFreeTurn -= radians(0.001);  // inside the bound: withinTurn checks the layered clip against it
-    p.fps = o.fps;
-    p.substeps = o.substeps;
-    p.coneRings = coneRings;
-    return p;
-  }
   // The frame at or before (up: after) t, in the clip's key range; on a looping clip a time past
   // an end is one on the frames of the other end, a loop away (the loop need not be whole frames).
   double onFrame(double t, bool up) const {
@@ -630,11 +632,8 @@ void diagnose(const Character& c, const Clip& clip, CollisionBackend& backend, c
     if (u.reason.empty()) u.reason = "the repair stopped at its limit of " + std::to_string(o.maxCorrections) + " layers before this period";
     for (size_t i = 0; i < bounds.size() && u.freedWithinDeg == 0.0 && index < kDiagnosed; ++i) {
       if (!correctors[i]) {
-        PlannerOptions p = o.planner;
-        p.maxFreeTurn = radians(bounds[i]) - (i == 0 ? radians(0.001) : 0.0);  // the repair's own search keeps inside its bound
-        p.fps = o.fps;
-        p.substeps = o.substeps;
-        p.coneRings = o.coneRings;
+        PlannerOptions p = plannerOptions(o, o.coneRings);  // the repair's own bound, kept inside as its search keeps it
+        if (i > 0) p.maxFreeTurn = radians(bounds[i]);
         correctors[i] = std::make_unique<FrameCorrector>(c, backend, p);
       }
       Pose pose;
