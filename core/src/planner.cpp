@@ -55,7 +55,12 @@ std::vector<int> keyedJoints(const Clip& clip, double t) {
   return joints;
 }
 
-// Sets key k of a rotation track to q, as the file will store it (float), like every sub-key.
+// q as the file will store it (x, y, z, w in float), like every sub-key.
+std::vector<double> storedValue(const Quat& q) {
+  return {static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z), static_cast<float>(q.w)};
+}
+
+// Sets key k of a rotation track to q, as the file will store it (storedValue), in place.
 void setRotationKey(Track& track, int k, const Quat& q) {
   const size_t at = 4 * static_cast<size_t>(k);
   track.values[at] = static_cast<float>(q.x), track.values[at + 1] = static_cast<float>(q.y);
@@ -221,7 +226,7 @@ class Planner {
     return quatFromXyzw(v[0], v[1], v[2], v[3]);
   }
   // The figures of the rotation tracks of `joints` alone, with `original` their deviation from its.
-  // Over `times` only when given (evenly spaced: motionFiguresAt), else over the clip.
+  // Over `times` only when given (motionFiguresAt), else over the clip.
   MotionFigures figuresOf(const std::vector<int>& joints, const Clip* original, std::span<const double> times = {}) const {
     Clip some, reference;
     for (const int node : joints) {
@@ -518,7 +523,6 @@ void Planner::addSubkey(double t, Correction& correction) {
   for (int node = 0; node < s_.nodeCount(); ++node) {
     const Quat q = pose_.rotations[static_cast<size_t>(node)];
     if (angleBetween(q, interpolated.rotations[static_cast<size_t>(node)]) < 1e-9) continue;
-    const std::vector<double> value = {static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z), static_cast<float>(q.w)};
     int index = clip_.findTrack(node, TrackPath::Rotation);
     if (index < 0) {  // a joint without a track held its rest rotation all along: keep it so
       Track track;
@@ -540,7 +544,7 @@ void Planner::addSubkey(double t, Correction& correction) {
       const bool flip = k > 0 && glm::dot(q, rotationKey(track, k - 1)) < 0.0;  // the hemisphere insertKey would give it
       setRotationKey(track, k, flip ? -q : q);
     } else {
-      insertKey(track, t, value);
+      insertKey(track, t, storedValue(q));
     }
     correction.changedJoints.push_back(node);
   }
@@ -702,9 +706,10 @@ bool Planner::keepIfNoWorse(double t, const std::vector<int>& joints, const Clip
 // the keys of each one left, all its joints together, are moved half, a quarter or an eighth of
 // the way toward what their tracks would be without them (their neighbours), as OMPL's smoothing
 // moves a path's vertices toward the midpoint of theirs; (3) each joint's key is removed, or moved half or a quarter of
-// the way toward its neighbours, then toward the plain interpolation. Every step is kept only as
-// far as the motion stays as free. Fewer keys and keys nearer their neighbours are less effort;
-// nearer the plain interpolation, less deviation from what the animator keyed.
+// the way toward its neighbours, then toward the plain interpolation; (4) a pattern search over
+// each one's pose lowers its effort (polish; not on an approximate backend). Every step is kept
+// only as far as the motion stays as free. Fewer keys and keys nearer their neighbours are less
+// effort; nearer the plain interpolation, less deviation from what the animator keyed.
 void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now) {
   for (size_t i = subkeys.size(); i-- > 0;) {
     const double t = subkeys[i];
@@ -1013,8 +1018,7 @@ bool Planner::retime(const Clip& original, std::vector<double>& subkeys, std::ve
         if (const int k = track.path == TrackPath::Rotation ? keyAt(track, f) : -1; k >= 0) eraseKey(track, k);
     for (const int node : joints) {
       const Quat q = pose.rotations[static_cast<size_t>(node)];
-      insertKey(clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))], t,
-                std::vector<double>{static_cast<float>(q.x), static_cast<float>(q.y), static_cast<float>(q.z), static_cast<float>(q.w)});
+      insertKey(clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))], t, storedValue(q));
     }
   };
   std::sort(subkeys.begin(), subkeys.end());
