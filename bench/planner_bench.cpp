@@ -28,6 +28,7 @@ void solve(benchmark::State& state, Case c, const std::string& backendName) {
   PlannerOptions options;
   options.fps = c.fps;
   PlanResult result;
+  const CollisionStats start = backend->stats();
   for (auto _ : state) {
     result = plan(*c.character, c.clip, *backend, options);
     benchmark::DoNotOptimize(result.subkeyTimes.data());
@@ -37,6 +38,9 @@ void solve(benchmark::State& state, Case c, const std::string& backendName) {
   state.counters["collisions_before"] = static_cast<double>(before);
   state.counters["collisions_after"] = static_cast<double>(after);
   state.counters["subkeys"] = static_cast<double>(result.subkeyTimes.size());
+  const double runs = static_cast<double>(state.iterations());
+  state.counters["poses"] = static_cast<double>(backend->stats().poses - start.poses) / runs;
+  state.counters["pair_queries"] = static_cast<double>(backend->stats().pairQueries - start.pairQueries) / runs;
 }
 
 // A 17-frame contact sheet of the 20k-triangle humanoid (the lotus), 1,600 px wide.

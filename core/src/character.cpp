@@ -1,6 +1,7 @@
 #include "untangle/core/character.h"
 
 #include <algorithm>
+#include <map>
 
 namespace untangle {
 
@@ -42,23 +43,38 @@ int Character::triangleCount() const {
   return n;
 }
 
+namespace {
+// limbName(node), given the limbs' flags and how many limbs bear each node name.
+std::string limbNameGiven(const Character& c, int node, const std::vector<bool>& flags, const std::map<std::string, int>& limbsNamed) {
+  const int index = c.sourceIndex.empty() ? node : c.sourceIndex[static_cast<size_t>(node)];
+  const std::string& nodeName = c.skeleton.node(node).name;
+  const std::string suffix = "#" + std::to_string(index);
+  if (nodeName.empty()) return suffix;
+  const auto named = limbsNamed.find(nodeName);
+  const int others = (named == limbsNamed.end() ? 0 : named->second) - (flags[static_cast<size_t>(node)] ? 1 : 0);
+  return others > 0 ? nodeName + suffix : nodeName;
+}
+
+std::map<std::string, int> limbsByName(const Character& c, const std::vector<bool>& flags) {
+  std::map<std::string, int> count;
+  for (int node = 0; node < c.skeleton.nodeCount(); ++node)
+    if (flags[static_cast<size_t>(node)]) ++count[c.skeleton.node(node).name];
+  return count;
+}
+}  // namespace
+
 std::vector<std::string> Character::limbNames() const {
+  const std::vector<bool> flags = limbFlags();
+  const std::map<std::string, int> named = limbsByName(*this, flags);
   std::vector<std::string> names(static_cast<size_t>(skeleton.nodeCount()));
-  const LimbTree tree = limbTree();  // kept: limbs() views into it
-  for (int limb : tree.limbs()) names[static_cast<size_t>(limb)] = limbName(limb);
+  for (int node = 0; node < skeleton.nodeCount(); ++node)
+    if (flags[static_cast<size_t>(node)]) names[static_cast<size_t>(node)] = limbNameGiven(*this, node, flags, named);
   return names;
 }
 
 std::string Character::limbName(int node) const {
-  const int index = sourceIndex.empty() ? node : sourceIndex[static_cast<size_t>(node)];
-  const std::string& nodeName = skeleton.node(node).name;
-  const std::string suffix = "#" + std::to_string(index);
-  if (nodeName.empty()) return suffix;
   const std::vector<bool> flags = limbFlags();
-  for (int other = 0; other < skeleton.nodeCount(); ++other)
-    if (other != node && flags[static_cast<size_t>(other)] && skeleton.node(other).name == nodeName)
-      return nodeName + suffix;
-  return nodeName;
+  return limbNameGiven(*this, node, flags, limbsByName(*this, flags));
 }
 
 Pose randomPose(const Character& c, Random& random, double freeAmplitude) {

@@ -18,15 +18,16 @@ std::vector<Vec3> leafTips(const Character& c) {
   std::vector<Mat4> rest(static_cast<size_t>(c.skeleton.nodeCount()));
   computeWorld(c.skeleton, Pose::rest(c.skeleton), rest);
   std::vector<Vec3> tip(rest.size(), Vec3(0.0));
-  std::vector<double> best(rest.size(), -1.0);
+  std::vector<double> best(rest.size(), -1.0);  // squared distances
+  std::vector<Mat4> toLimb(rest.size());
+  for (size_t n = 0; n < rest.size(); ++n) toLimb[n] = glm::inverse(rest[n]);
   for (const MeshInstance& m : c.meshes) {
     const std::vector<Vec3> posed = posedPositions(m, rest);  // stored positions: morph weights not applied
     for (size_t t = 0; t < m.triangleLimb.size(); ++t) {
       const size_t limb = static_cast<size_t>(m.triangleLimb[t]);
-      const Mat4 toLimb = glm::inverse(rest[limb]);
       for (size_t k = 0; k < 3; ++k) {
-        const Vec3 local = transformPoint(toLimb, posed[m.mesh.indices[3 * t + k]]);
-        if (glm::length(local) > best[limb]) best[limb] = glm::length(local), tip[limb] = local;
+        const Vec3 local = transformPoint(toLimb[limb], posed[m.mesh.indices[3 * t + k]]);
+        if (glm::dot(local, local) > best[limb]) best[limb] = glm::dot(local, local), tip[limb] = local;
       }
     }
   }
@@ -74,10 +75,10 @@ Quat rotationKey(const Track& track, int k) {
 
 // Per node, how many limbs (nodes with triangles) lie at or below it.
 std::vector<int> subtreeLimbCounts(const Character& c) {
-  const std::vector<std::string> names = c.limbNames();
+  const std::vector<bool> limbs = c.limbFlags();
   std::vector<int> count(static_cast<size_t>(c.skeleton.nodeCount()), 0);
   for (int node = 0; node < c.skeleton.nodeCount(); ++node)
-    if (!names[static_cast<size_t>(node)].empty())
+    if (limbs[static_cast<size_t>(node)])
       for (int n = node; n >= 0; n = c.skeleton.parent(n)) ++count[static_cast<size_t>(n)];
   return count;
 }
