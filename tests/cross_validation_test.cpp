@@ -21,6 +21,10 @@ void crossValidate(const Character& c, const char* label, uint64_t seed, double 
   options.skin = skin;
   const auto setup = CollisionSetup::create(c, options);
   auto mesh = makeMeshBackend(setup), reference = makeReferenceBackend(setup), capsule = makeCapsuleBackend(setup);
+  // Asked about two limbs per pose only, as the planner asks: a skinned part is skinned only when
+  // its bounds meet another's, so this one holds vertices of many earlier poses.
+  auto probe = makeMeshBackend(setup);
+  Random pick(seed ^ 0x70726f6265ull);
   Random random(seed);
   std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
   std::vector<LimbPair> m, r, k;
@@ -34,6 +38,12 @@ void crossValidate(const Character& c, const char* label, uint64_t seed, double 
     reference->collidingPairs(r);
     capsule->collidingPairs(k);
     ASSERT_EQ(m, r) << label << ": pose " << i;
+    probe->setPose(world, pose);
+    for (int asked = 0; asked < 2; ++asked) {
+      const int limb = setup->limbs()[pick.next() % setup->limbs().size()];
+      const bool any = std::any_of(r.begin(), r.end(), [&](const LimbPair& p) { return p.a == limb || p.b == limb; });
+      ASSERT_EQ(probe->collides(limb), any) << label << ": pose " << i << " limb " << limb << ", asked alone";
+    }
     colliding += !r.empty();
     for (const LimbPair& p : setup->checkedPairs()) {
       const bool inR = std::binary_search(r.begin(), r.end(), p), inK = std::binary_search(k.begin(), k.end(), p);

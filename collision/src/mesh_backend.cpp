@@ -112,12 +112,16 @@ struct Part {
   long long builtVersion = -1;
   bool stale = true;  // a world-space tree whose instance moved since it was fitted
   std::vector<uint32_t> joints;  // skinned: the skin joints its vertices depend on
+  std::vector<Box> jointBoxes;   // and, for each, the box of the stored positions it moves
+  bool hull = false;             // skinned, weights ≥ 0: the part lies in its joints' boxes' hull
+  double weightSlack = 0.0;      // the most a vertex's weights' sum strays from 1
+  long long hullStamp = -1;      // pose at which frameBox came from that hull, not the vertices
   std::vector<Node> nodes;       // empty until built
   std::vector<uint32_t> order;   // primitives, leaf by leaf
   std::vector<uint32_t> corners; // their vertices (3 per entry of `order`), contiguous for refits
-  Box frameBox;                  // the root's box, unwidened
+  Box frameBox;                  // the root's box
   long long boundsStamp = -1;    // pose at which worldObb/worldBox below were computed
-  long long looseStamp = -1;     // pose at which frameBox came from `vertices`, the tree not refitted
+  long long looseStamp = -1;     // pose at which frameBox came from `vertices` or the hull, the tree not refitted
   std::vector<uint32_t> vertices;  // world-space parts: the vertices of its triangles, each once
   Obb worldObb;
   Box worldBox;
@@ -259,28 +263,63 @@ class MeshBackend final : public PairBackend {
   size_t partsCollide(Part& a, Part& b, size_t stopAt) {
     prepareBounds(a);
     prepareBounds(b);
-    const Obb& oa = worldBounds(a);
-    const Obb& ob = worldBounds(b);
-    if (!a.worldBox.overlaps(b.worldBox) || !overlaps(oa, ob)) return 0;
+    if (!boundsOverlap(a, b)) return 0;
+    // A hull's box only rules a pair out: the vertices' boxes are tested before any tree is refitted.
+    if ((tighten(a) | tighten(b)) && !boundsOverlap(a, b)) return 0;
     ++stats_.boundsOverlaps;
     ensureBuilt(a);
     ensureBuilt(b);
     return treesCollide(a, b, stopAt);
   }
-  // part.frameBox up to date for this pose: a world-space part whose tree is stale gets the box of
-  // its vertices (the root box its refit would give), without the refit.
+  bool boundsOverlap(Part& a, Part& b) {
+    const Obb& oa = worldBounds(a);
+    const Obb& ob = worldBounds(b);
+    return a.worldBox.overlaps(b.worldBox) && overlaps(oa, ob);
+  }
+  // part.frameBox up to date for this pose: a world-space part whose tree is stale gets, without
+  // the refit, the box of its joints' boxes moved by their skinning matrices where it may (hullBox,
+  // nothing skinned), else the box of its vertices (the root box its refit would give).
   void prepareBounds(Part& part) {
     if (part.nodes.empty() || part.local || posed_.similarity(part.instance) || !part.stale) {
       ensureBuilt(part);
       return;
     }
     if (part.looseStamp == poseStamp_) return;
-    const auto points = posed_.positions(part.instance);
-    Box box;
-    for (uint32_t v : part.vertices) box.add(points[v]);
-    part.frameBox = widened(box);
+    const bool hull = part.hull && posed_.plainSkin(part.instance);
+    part.frameBox = widened(hull ? hullBox(part) : vertexBox(part));
+    part.hullStamp = hull ? poseStamp_ : -1;
     part.looseStamp = poseStamp_;
     part.boundsStamp = -1;
+  }
+  // The part's frameBox from its vertices where it came from the hull; false when it did not.
+  bool tighten(Part& part) {
+    if (part.hullStamp != poseStamp_) return false;
+    part.frameBox = widened(vertexBox(part));
+    part.hullStamp = -1;
+    part.boundsStamp = -1;
+    return true;
+  }
+  Box vertexBox(const Part& part) {
+    const auto points = posed_.positions(part.instance, part.vertices);
+    Box box;
+    for (uint32_t v : part.vertices) box.add(points[v]);
+    return box;
+  }
+  // Linear blend skinning puts a vertex at Σ wᵢ·Mᵢ·p, in the hull of its joints' Mᵢ·p when the
+  // weights are ≥ 0 and sum to 1: so within the box of every joint's box of stored positions moved
+  // by its matrix (8 corners each). A sum off 1 by s moves the point by at most s times its
+  // coordinates: the box is widened by that.
+  Box hullBox(const Part& part) {
+    Box box;
+    for (size_t i = 0; i < part.joints.size(); ++i) {
+      const Mat4& m = posed_.skinMatrix(part.instance, part.joints[i]);
+      const Box& b = part.jointBoxes[i];
+      for (int c = 0; c < 8; ++c) box.add(transformPoint(m, Vec3(c & 1 ? b.hi.x : b.lo.x, c & 2 ? b.hi.y : b.lo.y, c & 4 ? b.hi.z : b.lo.z)));
+    }
+    const Vec3 pad = part.weightSlack * glm::max(glm::abs(box.lo), glm::abs(box.hi));
+    box.lo -= pad;
+    box.hi += pad;
+    return box;
   }
   // The part's tree-frame box in world space.
   Obb worldObb(const Part& part) {
@@ -306,7 +345,7 @@ class MeshBackend final : public PairBackend {
   size_t treesCollide(const Part& a, const Part& b, size_t stopAt);
   size_t leavesCollide(const Part& a, const Node& na, const Part& b, const Node& nb, size_t stopAt);
   Vec3 worldVertex(const Part& part, uint32_t v) {
-    return part.local ? posed_.rigidVertex(part.instance, v) : posed_.positions(part.instance)[v];
+    return part.local ? posed_.rigidVertex(part.instance, v) : part.points[v];  // ensureBuilt made the part's current
   }
 
   std::vector<std::pair<uint32_t, uint32_t>> stack_;  // the traversal's node pairs still to visit
@@ -345,6 +384,19 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBack
       }
     for (uint32_t j = 0; j < uses.size(); ++j)
       if (uses[j]) part.joints.push_back(j);
+    part.jointBoxes.resize(part.joints.size());
+    part.hull = true;
+    for (uint32_t v : part.vertices) {
+      double sum = 0.0;
+      for (uint32_t i = mesh.influenceStart[v]; i < mesh.influenceStart[v + 1]; ++i) {
+        const double w = mesh.influenceWeight[i];
+        part.hull = part.hull && w >= 0.0;
+        sum += w;
+        const size_t at = static_cast<size_t>(std::lower_bound(part.joints.begin(), part.joints.end(), mesh.influenceJoint[i]) - part.joints.begin());
+        part.jointBoxes[at].add(Vec3(mesh.mesh.positions[v]));
+      }
+      part.weightSlack = std::max(part.weightSlack, std::abs(sum - 1.0));
+    }
   }
 }
 
@@ -355,7 +407,7 @@ void MeshBackend::ensureBuilt(Part& part) {
     if (!part.nodes.empty() && part.local && part.builtVersion == posed_.localVersion(part.instance)) return;
   } else {
     if (!part.nodes.empty() && !part.local && !part.stale) return;
-    part.points = posed_.positions(part.instance);
+    part.points = posed_.positions(part.instance, part.vertices);
   }
   // A new frame (or a rigid part's geometry changed: morph weights): a new topology; else a refit.
   if (part.nodes.empty() || local || part.local) buildTree(part);
@@ -365,6 +417,7 @@ void MeshBackend::ensureBuilt(Part& part) {
   part.builtVersion = local ? posed_.localVersion(part.instance) : -1;
   part.stale = false;
   part.boundsStamp = -1;
+  part.hullStamp = -1;
 }
 
 // The topology, by Embree's SAH builder over the triangles' boxes in the part's frame.

@@ -45,15 +45,17 @@ void PosedMeshes::setPose(std::span<const Mat4> world, const Pose* pose) {
     if (m.skinned()) {
       // A morph or mode change moves every vertex; else only those of the joints that moved.
       const bool all = moved || s.joints.size() != m.joints.size();
-      if (all) s.allStale = true;
       s.joints.resize(m.joints.size());
       s.jointMoved.assign(m.joints.size(), all);
-      s.jointStale.resize(m.joints.size(), true);
+      s.jointChangedAt.resize(m.joints.size(), 0);
+      const long long next = s.version + 1;
+      if (all) s.allChangedAt = next;
       for (size_t j = 0; j < m.joints.size(); ++j) {
         const Mat4 jm = skinningMatrix(m, world, j);
         if (jm != s.joints[j]) moved = true, s.joints[j] = jm, s.jointMoved[j] = true;
-        if (s.jointMoved[j]) s.jointStale[j] = true;
+        if (s.jointMoved[j]) s.jointChangedAt[j] = next;
       }
+      if (moved) s.version = next;
     } else {
       const Mat4& mm = world[static_cast<size_t>(m.node)];
       if (mm != s.matrix) moved = true, s.matrix = mm, s.sigma = similarityScale(mm);
@@ -74,7 +76,7 @@ void PosedMeshes::setBindPose() {
   for (size_t i = 0; i < state_.size(); ++i) skinningMatrices(setup_.character().meshes[i], rest, restJoints_[i]);
   for (State& s : state_) {
     s.bind = true;
-    s.allStale = true;
+    s.allChangedAt = ++s.version;
     s.moved = true;
     s.worldValid = false;
     s.localValid = false;
@@ -110,23 +112,27 @@ Vec3 PosedMeshes::rigidVertex(int instance, uint32_t v) {
   return transformPoint(s.matrix, s.local[v]);
 }
 
-void PosedMeshes::computeSkinned(int instance) {
+void PosedMeshes::computeSkinned(int instance, std::span<const uint32_t> only) {
   State& s = state_[static_cast<size_t>(instance)];
   const MeshInstance& m = setup_.character().meshes[static_cast<size_t>(instance)];
-  // Without a skin offset a vertex depends on its own joints only: re-skin just the vertices of
-  // the joints that moved since the last computation (the offset needs the neighbours too).
-  const bool all = s.allStale || skin_ > 0.0 || s.world.size() != m.mesh.positions.size();
-  s.world.resize(m.mesh.positions.size());
-  for (size_t v = 0; v < s.world.size(); ++v) {
-    if (!all) {
-      bool stale = false;
-      for (uint32_t i = m.influenceStart[v]; i < m.influenceStart[v + 1] && !stale; ++i) stale = s.jointStale[m.influenceJoint[i]];
-      if (!stale) continue;
-    }
-    s.world[v] = skinVertex(m, s.joints, v, morphedPosition(m, s.weights, v));
+  if (s.world.size() != m.mesh.positions.size()) {
+    s.world.resize(m.mesh.positions.size());
+    s.skinnedAt.assign(s.world.size(), -1);
   }
-  s.allStale = false;
-  std::fill(s.jointStale.begin(), s.jointStale.end(), false);
+  // Without a skin offset a vertex depends on its own joints only: skin again just the vertices
+  // asked for (all when `only` is empty) whose joints changed since they were skinned. The offset
+  // needs the neighbours too: then every vertex.
+  const bool all = skin_ > 0.0 || only.empty();
+  const size_t count = all ? s.world.size() : only.size();
+  for (size_t i = 0; i < count; ++i) {
+    const size_t v = all ? i : only[i];
+    const long long at = s.skinnedAt[v];
+    bool stale = skin_ > 0.0 || at < s.allChangedAt;
+    for (uint32_t k = m.influenceStart[v]; k < m.influenceStart[v + 1] && !stale; ++k) stale = s.jointChangedAt[m.influenceJoint[k]] > at;
+    if (!stale) continue;
+    s.world[v] = skinVertex(m, s.joints, v, morphedPosition(m, s.weights, v));
+    s.skinnedAt[v] = s.version;
+  }
   if (skin_ > 0.0) {
     const double d = skin_;
     offsetAlongNormals(m, setup_.weld(instance), s.world, std::span(&d, 1));
@@ -147,6 +153,14 @@ void PosedMeshes::computeBind(int instance) {
       distance[v] /= volumeScale(Mat3(blendedSkinningMatrix(m, restJoints_[static_cast<size_t>(instance)], v)));
   }
   offsetAlongNormals(m, setup_.weld(instance), s.world, distance);
+}
+
+std::span<const Vec3> PosedMeshes::positions(int instance, std::span<const uint32_t> vertices) {
+  State& s = state_[static_cast<size_t>(instance)];
+  if (s.worldValid || s.bind || skin_ > 0.0 || vertices.empty() || !setup_.character().meshes[static_cast<size_t>(instance)].skinned())
+    return positions(instance);
+  computeSkinned(instance, vertices);
+  return s.world;
 }
 
 std::span<const Vec3> PosedMeshes::positions(int instance) {

@@ -3,6 +3,7 @@
 // Computed lazily per instance, and only again when what it depends on changed.
 #pragma once
 
+#include <algorithm>
 #include <span>
 #include <vector>
 
@@ -22,6 +23,18 @@ class PosedMeshes {
 
   /// World positions of `instance` (computed on first use after a change).
   std::span<const Vec3> positions(int instance);
+  /// The same span, current at least at `vertices` (the others may hold an earlier pose's): a
+  /// skinned instance without a skin offset skins only those (all of them otherwise).
+  std::span<const Vec3> positions(int instance, std::span<const uint32_t> vertices);
+  /// A skinned instance's skinning matrix world(joint) · inverseBind of its skin joint `j`.
+  const Mat4& skinMatrix(int instance, size_t j) const { return state_[static_cast<size_t>(instance)].joints[j]; }
+  /// Whether the instance's vertices are the stored ones blended by their joints alone: skinned,
+  /// posed (not the bind pose), no morph weight in use, no skin offset.
+  bool plainSkin(int instance) const {
+    const State& s = state_[static_cast<size_t>(instance)];
+    return setup_.character().meshes[static_cast<size_t>(instance)].skinned() && !s.bind && skin_ == 0.0 &&
+           std::all_of(s.weights.begin(), s.weights.end(), [](double w) { return w == 0.0; });
+  }
   /// One vertex of a rigid instance without posing the others (same arithmetic as positions()).
   Vec3 rigidVertex(int instance, uint32_t v);
   /// Whether `instance` may have moved since the previous setPose.
@@ -49,8 +62,10 @@ class PosedMeshes {
     Mat4 matrix{0.0};                 // rigid: world(node); skinned: unused
     std::vector<Mat4> joints;         // skinned: world(joint) · inverseBind
     std::vector<bool> jointMoved;     // skinned: changed at the last setPose
-    std::vector<bool> jointStale;     // skinned: changed since `world` was computed
-    bool allStale = true;             // skinned: every vertex must be skinned again
+    long long version = 0;            // skinned: counts the poses that moved it
+    std::vector<long long> jointChangedAt;  // skinned: the version each joint last changed at
+    long long allChangedAt = 1;       // skinned: the version every vertex last changed at
+    std::vector<long long> skinnedAt; // skinned: the version each vertex of `world` was skinned at
     std::vector<double> weights;      // morph weights in use
     std::vector<Vec3> local;          // rigid: stored + morph − (D/σ)·normal, in the node's frame
     double localSigma = -1.0;         // σ that `local` was offset for
@@ -63,7 +78,7 @@ class PosedMeshes {
     long long localVersion = 0;
   };
   void updateLocal(int instance, double sigma);
-  void computeSkinned(int instance);
+  void computeSkinned(int instance, std::span<const uint32_t> only = {});
   void computeBind(int instance);
 
   const CollisionSetup& setup_;
