@@ -159,21 +159,18 @@ struct Frame {
   Mat3 r, absR;
   Vec3 t;
   double sigma = 1.0;
+  double slack = 0.0;  // a relative 1e-12 of the coordinates and extents any node pair's test sees
 };
 
 // Whether node box `b` (its frame) mapped by `f` may overlap node box `a` (the target frame): the
-// three axes of each, widened by a relative 1e-12 against the rounding of the test itself.
+// three axes of each, widened by f.slack against the rounding of the test itself.
 bool overlaps(const Node& a, const Node& b, const Frame& f) {
   const Vec3 &ha = a.half, &hb = b.half;
   const Vec3 d = f.r * b.centre + f.t - a.centre;
-  const double slack = 1e-12 * (glm::length(a.centre) + glm::length(d) + ha.x + ha.y + ha.z + f.sigma * (hb.x + hb.y + hb.z));
   for (int k = 0; k < 3; ++k)
-    if (std::abs(d[k]) > ha[k] + f.absR[0][k] * hb.x + f.absR[1][k] * hb.y + f.absR[2][k] * hb.z + slack) return false;
-  for (int j = 0; j < 3; ++j) {  // b's axes: the columns of r, of length sigma
-    const Vec3& u = f.r[j];
-    const double radiusA = std::abs(u.x) * ha.x + std::abs(u.y) * ha.y + std::abs(u.z) * ha.z;
-    if (std::abs(glm::dot(u, d)) > radiusA + f.sigma * f.sigma * hb[j] + slack * f.sigma) return false;
-  }
+    if (std::abs(d[k]) > ha[k] + f.absR[0][k] * hb.x + f.absR[1][k] * hb.y + f.absR[2][k] * hb.z + f.slack) return false;
+  for (int j = 0; j < 3; ++j)  // b's axes: the columns of r, of length sigma
+    if (std::abs(glm::dot(f.r[j], d)) > glm::dot(f.absR[j], ha) + f.sigma * f.sigma * hb[j] + f.slack * f.sigma) return false;
   return true;
 }
 
@@ -504,6 +501,14 @@ size_t MeshBackend::treesCollide(const Part& a, const Part& b, size_t stopAt) {
   for (int j = 0; j < 3; ++j)
     for (int k = 0; k < 3; ++k) f.absR[j][k] = std::abs(f.r[j][k]);
   f.sigma = std::cbrt(std::abs(glm::determinant(f.r)));
+  // The slack against the test's rounding: 1e-12·(|centre a| + |d| + Σ half a + σ·Σ half b) for
+  // the pair's nodes, bounded once for all pairs: every node lies in its tree's root box, so its
+  // centre within reach = |c| + Σh of the origin, its half extents at most the root's, and
+  // |d| ≤ σ·reach b + |t| + reach a.
+  const Node &ra = a.nodes[0], &rb = b.nodes[0];
+  const double reachA = glm::length(ra.centre) + ra.half.x + ra.half.y + ra.half.z;
+  const double reachB = glm::length(rb.centre) + rb.half.x + rb.half.y + rb.half.z;
+  f.slack = 1e-12 * (3.0 * reachA + glm::length(f.t) + 2.0 * f.sigma * reachB);
   stack_.assign(1, {0u, 0u});
   size_t count = 0;
   while (!stack_.empty()) {
