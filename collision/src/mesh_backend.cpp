@@ -11,10 +11,13 @@
 // the farthest corner's L1 norm, plus 1e-6) — far more than the rounding of mapping one frame into
 // the other (a similarity in double: about 1e-16 of the coordinates and the translation, so while
 // translations stay below about 1e9 times a part's size); the parts' own boxes are widened alike.
-// Two boxes are discarded only when an axis separates them (the three axes of each box,
-// conservative for parallel axes), so every triangle pair that intersects is reached, and decided
-// by trianglesIntersect(), exact for the double inputs (coplanar and degenerate cases included) on
-// the same world positions the reference backend uses. The backend therefore gives the reference
+// Trees in a node's frame also keep an oriented box per node (fitOrientedBoxes: every vertex below
+// it projected on near-principal axes, orthonormal to 1e-16, widened by the same pad), tested after
+// the axis-aligned one. Two boxes are discarded only when an axis separates them (the three axes
+// of each box; for two oriented boxes also the nine edge axes; conservative for parallel axes and
+// by a slack of 1e-12 of the coordinates for the test's own rounding), so every triangle pair that
+// intersects is reached, and decided by trianglesIntersect(), exact for the double inputs
+// (coplanar and degenerate cases included) on the same world positions the reference backend uses. The backend therefore gives the reference
 // backend's answer on every pose, skinned or rigid; tests/cross_validation_test.cpp checks it.
 //
 // A limb entirely inside another without any surface crossing is not a collision
@@ -102,6 +105,13 @@ struct Node {
   uint32_t first = 0, count = 0, second = 0;
 };
 
+// A node's oriented box (trees in their node's frame only: fitOrientedBoxes), along the principal
+// axes of the vertices below it: far thinner than the axis-aligned box over a small tilted patch.
+struct OrientedBox {
+  Mat3 axes{1.0};  // orthonormal columns
+  Vec3 centre{0.0}, half{0.0};
+};
+
 // One limb part: its triangles and the tree over them.
 struct Part {
   int instance = -1;
@@ -117,6 +127,7 @@ struct Part {
   double weightSlack = 0.0;      // the most a vertex's weights' sum strays from 1
   long long hullStamp = -1;      // pose at which frameBox came from that hull, not the vertices
   std::vector<Node> nodes;       // empty until built
+  std::vector<OrientedBox> oriented;  // per node, for a tree in the node's frame (else empty)
   std::vector<uint32_t> order;   // primitives, leaf by leaf
   std::vector<uint32_t> corners; // their vertices (3 per entry of `order`), contiguous for refits
   Box frameBox;                  // the root's box
@@ -171,6 +182,67 @@ bool overlaps(const Node& a, const Node& b, const Frame& f) {
     if (std::abs(d[k]) > ha[k] + f.absR[0][k] * hb.x + f.absR[1][k] * hb.y + f.absR[2][k] * hb.z + f.slack) return false;
   for (int j = 0; j < 3; ++j)  // b's axes: the columns of r, of length sigma
     if (std::abs(glm::dot(f.r[j], d)) > glm::dot(f.absR[j], ha) + f.sigma * f.sigma * hb[j] + f.slack * f.sigma) return false;
+  return true;
+}
+
+// The eigenvectors of a symmetric 3×3 matrix, nearly (cyclic Jacobi, Numerical Recipes 11.1), as
+// orthonormal columns of a right-handed frame.
+Mat3 eigenvectors(Mat3 a) {
+  Mat3 v(1.0);  // v[p][r]: row r of eigenvector p
+  // Near enough: any orthonormal axes bound the node, the eigenvectors only bound it tightest.
+  for (int sweep = 0; sweep < 4; ++sweep) {
+    const double off = std::abs(a[0][1]) + std::abs(a[0][2]) + std::abs(a[1][2]);
+    if (off <= 1e-6 * (std::abs(a[0][0]) + std::abs(a[1][1]) + std::abs(a[2][2]))) break;
+    for (int p = 0; p < 2; ++p)
+      for (int q = p + 1; q < 3; ++q) {
+        const double apq = a[p][q];
+        if (apq == 0.0) continue;
+        const double theta = (a[q][q] - a[p][p]) / (2.0 * apq);
+        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1.0));
+        const double c = 1.0 / std::sqrt(t * t + 1.0), sn = t * c, tau = sn / (1.0 + c);
+        a[p][p] -= t * apq;
+        a[q][q] += t * apq;
+        a[p][q] = a[q][p] = 0.0;
+        const int r = 3 - p - q;
+        const double arp = a[r][p], arq = a[r][q];
+        a[r][p] = a[p][r] = arp - sn * (arq + tau * arp);
+        a[r][q] = a[q][r] = arq + sn * (arp - tau * arq);
+        for (int k = 0; k < 3; ++k) {
+          const double vp = v[p][k], vq = v[q][k];
+          v[p][k] = vp - sn * (vq + tau * vp);
+          v[q][k] = vq + sn * (vp - tau * vq);
+        }
+      }
+  }
+  v[0] = glm::normalize(v[0]);
+  v[1] = glm::normalize(v[1] - glm::dot(v[1], v[0]) * v[0]);
+  v[2] = glm::cross(v[0], v[1]);
+  return v;
+}
+
+// The same for the nodes' oriented boxes (trees in their nodes' frames): the 15 axes of Ericson,
+// 4.4.1, with b's axes mapped by f (length σ, so each test is σ times the unit one), |entries|
+// raised by 1e-9·σ for near-parallel edges, and f.slack for the rounding of the offsets.
+bool overlaps(const OrientedBox& a, const OrientedBox& b, const Frame& f) {
+  const Mat3 toA = glm::transpose(a.axes);
+  const Mat3 m = toA * (f.r * b.axes);  // b's axes in a's box frame, σ long
+  const Vec3 t = toA * (f.r * b.centre + f.t - a.centre);
+  const Vec3 &ha = a.half, &hb = b.half;
+  const double s = f.sigma, eps = 1e-9 * s;
+  Mat3 am;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) am[i][j] = std::abs(m[i][j]) + eps;  // am[j][i]: component i of b's axis j
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(t[i]) > ha[i] + am[0][i] * hb.x + am[1][i] * hb.y + am[2][i] * hb.z + f.slack) return false;
+  for (int j = 0; j < 3; ++j)
+    if (std::abs(glm::dot(m[j], t)) > glm::dot(am[j], ha) + s * s * hb[j] + f.slack * 2.0 * s) return false;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {  // a's axis i × b's axis j
+      const int i1 = (i + 1) % 3, i2 = (i + 2) % 3, j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+      const double ra = ha[i1] * am[j][i2] + ha[i2] * am[j][i1];
+      const double rb = s * (hb[j1] * am[j2][i] + hb[j2] * am[j1][i]);
+      if (std::abs(t[i2] * m[j][i1] - t[i1] * m[j][i2]) > ra + rb + f.slack * 4.0 * s) return false;
+    }
   return true;
 }
 
@@ -339,6 +411,7 @@ class MeshBackend final : public PairBackend {
   void ensureBuilt(Part& part);
   void buildTree(Part& part);
   void refit(Part& part);
+  void fitOrientedBoxes(Part& part);
   size_t treesCollide(const Part& a, const Part& b, size_t stopAt);
   size_t leavesCollide(const Part& a, const Node& na, const Part& b, const Node& nb, size_t stopAt);
   Vec3 worldVertex(const Part& part, uint32_t v) {
@@ -409,6 +482,10 @@ void MeshBackend::ensureBuilt(Part& part) {
   // A new frame (or a rigid part's geometry changed: morph weights): a new topology; else a refit.
   if (part.nodes.empty() || local || part.local) buildTree(part);
   refit(part);
+  if (local)
+    fitOrientedBoxes(part);
+  else
+    part.oriented.clear();
   ++stats_.bvhUpdates;
   part.local = local;
   part.builtVersion = local ? posed_.localVersion(part.instance) : -1;
@@ -490,6 +567,58 @@ void MeshBackend::refit(Part& part) {
   part.frameBox = part.nodes.empty() ? Box() : boxes_[0];
 }
 
+// Every node's oriented box, for a tree in its node's frame (built once per part): the axes from
+// the covariance of the corners below it (summed bottom up), the extents from projecting them all
+// (a subtree's primitives are contiguous in Part::order: depth-first), widened as the axis-aligned
+// boxes are. The exactness argument holds as for those: every corner lies inside (the axes are
+// orthonormal to rounding, 1e-16, far below the margin).
+void MeshBackend::fitOrientedBoxes(Part& part) {
+  const size_t n = part.nodes.size();
+  part.oriented.assign(n, {});
+  std::vector<uint32_t> begin(n), end(n);  // the node's primitives in Part::order
+  struct Moments {
+    Vec3 sum{0.0};
+    Mat3 outer{0.0};
+    double count = 0.0;
+  };
+  std::vector<Moments> m(n);
+  std::vector<uint32_t> seen(part.points.size(), 0);  // the node (index + 1) that last projected each vertex
+  for (size_t i = n; i-- > 0;) {  // children before parents
+    const Node& node = part.nodes[i];
+    if (node.count > 0) {
+      begin[i] = node.first, end[i] = node.first + node.count;
+      for (uint32_t c = 3 * begin[i]; c < 3 * end[i]; ++c) {
+        const Vec3& p = part.points[part.corners[c]];
+        m[i].sum += p;
+        m[i].outer += glm::outerProduct(p, p);
+        m[i].count += 1.0;
+      }
+    } else {
+      begin[i] = begin[i + 1], end[i] = end[node.second];
+      m[i].sum = m[i + 1].sum + m[node.second].sum;
+      m[i].outer = m[i + 1].outer + m[node.second].outer;
+      m[i].count = m[i + 1].count + m[node.second].count;
+    }
+    OrientedBox& box = part.oriented[i];
+    const Vec3 mean = m[i].sum / m[i].count;
+    box.axes = eigenvectors(m[i].outer / m[i].count - glm::outerProduct(mean, mean));
+    // Every vertex below the node projected, once each (a vertex is the corner of about six
+    // triangles). The children's boxes' corners instead would be looser: twice the node pairs at
+    // 2M triangles.
+    const Mat3 toAxes = glm::transpose(box.axes);
+    Box extent;
+    for (uint32_t c = 3 * begin[i]; c < 3 * end[i]; ++c) {
+      const uint32_t v = part.corners[c];
+      if (seen[v] == i + 1) continue;
+      seen[v] = static_cast<uint32_t>(i + 1);
+      extent.add(toAxes * part.points[v]);
+    }
+    const Vec3 far = glm::max(glm::abs(node.centre - node.half), glm::abs(node.centre + node.half));
+    box.centre = box.axes * (0.5 * (extent.lo + extent.hi));
+    box.half = 0.5 * (extent.hi - extent.lo) + Vec3(kMargin * (1.0 + far.x + far.y + far.z));  // as widened()
+  }
+}
+
 // The two trees against each other, in a's frame; the larger box of a pair is split first. The
 // intersecting triangle pairs, counted up to stopAt.
 size_t MeshBackend::treesCollide(const Part& a, const Part& b, size_t stopAt) {
@@ -509,6 +638,7 @@ size_t MeshBackend::treesCollide(const Part& a, const Part& b, size_t stopAt) {
   const double reachA = glm::length(ra.centre) + ra.half.x + ra.half.y + ra.half.z;
   const double reachB = glm::length(rb.centre) + rb.half.x + rb.half.y + rb.half.z;
   f.slack = 1e-12 * (3.0 * reachA + glm::length(f.t) + 2.0 * f.sigma * reachB);
+  const bool oriented = !a.oriented.empty() && !b.oriented.empty();
   stack_.assign(1, {0u, 0u});
   size_t count = 0;
   while (!stack_.empty()) {
@@ -516,7 +646,7 @@ size_t MeshBackend::treesCollide(const Part& a, const Part& b, size_t stopAt) {
     stack_.pop_back();
     const Node &na = a.nodes[ia], &nb = b.nodes[ib];
     ++stats_.nodePairs;
-    if (!overlaps(na, nb, f)) continue;
+    if (!overlaps(na, nb, f) || (oriented && !overlaps(a.oriented[ia], b.oriented[ib], f))) continue;
     if (na.count > 0 && nb.count > 0) {
       count += leavesCollide(a, na, b, nb, stopAt - count);
       if (count >= stopAt) return count;
