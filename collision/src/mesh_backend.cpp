@@ -13,11 +13,11 @@
 // translations stay below about 1e9 times a part's size); the parts' own boxes are widened alike.
 // Trees in a node's frame also keep an oriented box per node (fitOrientedBoxes: every vertex below
 // it projected on near-principal axes, orthonormal to 1e-16, widened by the same pad), tested after
-// the axis-aligned one. Two boxes are discarded only when an axis separates them (the three axes
-// of each box; for two oriented boxes also the nine edge axes; conservative for parallel axes and
-// by a slack of 1e-12 of the coordinates for the test's own rounding), so every triangle pair that
-// intersects is reached, and decided by trianglesIntersect(), exact for the double inputs
-// (coplanar and degenerate cases included) on the same world positions the reference backend uses. The backend therefore gives the reference
+// the axis-aligned one. Two boxes are discarded only when an axis separates them (the three face
+// axes of each box, conservative for parallel axes and by a slack of 1e-12 of the coordinates for
+// the test's own rounding), so every triangle pair that intersects is reached, and decided by
+// trianglesIntersect(), exact for the double inputs (coplanar and degenerate cases included) on
+// the same world positions the reference backend uses. The backend therefore gives the reference
 // backend's answer on every pose, skinned or rigid; tests/cross_validation_test.cpp checks it.
 //
 // A limb entirely inside another without any surface crossing is not a collision
@@ -220,29 +220,19 @@ Mat3 eigenvectors(Mat3 a) {
   return v;
 }
 
-// The same for the nodes' oriented boxes (trees in their nodes' frames): the 15 axes of Ericson,
-// 4.4.1, with b's axes mapped by f (length σ, so each test is σ times the unit one), |entries|
-// raised by 1e-9·σ for near-parallel edges, and f.slack for the rounding of the offsets.
+// The same for two nodes' oriented boxes (trees in their nodes' frames): the face axes of each
+// (the 9 edge axes cost more than the node pairs they save), b's axes mapped by f (length σ, so
+// b's tests are σ times the unit ones), widened by f.slack against the rounding.
 bool overlaps(const OrientedBox& a, const OrientedBox& b, const Frame& f) {
   const Mat3 toA = glm::transpose(a.axes);
-  const Mat3 m = toA * (f.r * b.axes);  // b's axes in a's box frame, σ long
+  const Mat3 m = toA * (f.r * b.axes);  // m[j][i]: component i of b's axis j in a's box frame
   const Vec3 t = toA * (f.r * b.centre + f.t - a.centre);
   const Vec3 &ha = a.half, &hb = b.half;
-  const double s = f.sigma, eps = 1e-9 * s;
-  Mat3 am;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) am[i][j] = std::abs(m[i][j]) + eps;  // am[j][i]: component i of b's axis j
+  const Mat3 am(glm::abs(m[0]), glm::abs(m[1]), glm::abs(m[2]));
   for (int i = 0; i < 3; ++i)
     if (std::abs(t[i]) > ha[i] + am[0][i] * hb.x + am[1][i] * hb.y + am[2][i] * hb.z + f.slack) return false;
   for (int j = 0; j < 3; ++j)
-    if (std::abs(glm::dot(m[j], t)) > glm::dot(am[j], ha) + s * s * hb[j] + f.slack * 2.0 * s) return false;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {  // a's axis i × b's axis j
-      const int i1 = (i + 1) % 3, i2 = (i + 2) % 3, j1 = (j + 1) % 3, j2 = (j + 2) % 3;
-      const double ra = ha[i1] * am[j][i2] + ha[i2] * am[j][i1];
-      const double rb = s * (hb[j1] * am[j2][i] + hb[j2] * am[j1][i]);
-      if (std::abs(t[i2] * m[j][i1] - t[i1] * m[j][i2]) > ra + rb + f.slack * 4.0 * s) return false;
-    }
+    if (std::abs(glm::dot(m[j], t)) > glm::dot(am[j], ha) + f.sigma * f.sigma * hb[j] + 2.0 * f.slack * f.sigma) return false;
   return true;
 }
 
