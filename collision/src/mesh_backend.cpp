@@ -192,7 +192,7 @@ Mat3 eigenvectors(Mat3 a) {
   // Near enough: any orthonormal axes bound the node, the eigenvectors only bound it tightest.
   for (int sweep = 0; sweep < 4; ++sweep) {
     const double off = std::abs(a[0][1]) + std::abs(a[0][2]) + std::abs(a[1][2]);
-    if (off <= 1e-6 * (std::abs(a[0][0]) + std::abs(a[1][1]) + std::abs(a[2][2]))) break;
+    if (off <= 1e-3 * (std::abs(a[0][0]) + std::abs(a[1][1]) + std::abs(a[2][2]))) break;
     for (int p = 0; p < 2; ++p)
       for (int q = p + 1; q < 3; ++q) {
         const double apq = a[p][q];
