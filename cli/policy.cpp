@@ -74,8 +74,9 @@ io::PolicyFile policyFile(const LearnedPolicy& policy, const std::string& file, 
   out.clips = policy.options.clips;
   out.keyPoses = policy.keyPoses;
   out.checkedByDefault = policy.checkedByDefault;
+  const std::vector<std::string> names = character.limbNames();
   for (const PolicyPair& p : policy.disabled) {
-    std::string a = character.limbName(p.pair.a), b = character.limbName(p.pair.b);
+    std::string a = names[static_cast<size_t>(p.pair.a)], b = names[static_cast<size_t>(p.pair.b)];
     if (b < a) std::swap(a, b);
     out.disabled.push_back({a, b, std::string(policyReasonName(p.reason)), p.fraction, p.samples});
   }

@@ -3,12 +3,15 @@
 // how often the triangle test's orientation predicates needed their exact stage. Then grazing
 // contact built by hand: exact for rigid and skinned parts alike (mesh_backend.cpp: the trees'
 // boxes are conservative, the exact test decides; docs/COLLISION_POLICY.md rule 7).
+#include <algorithm>
 #include <cstdio>
 
 #include "support.h"
 #include "untangle/collision/backends.h"
+#include "untangle/collision/posed_meshes.h"
 #include "untangle/collision/triangle_test.h"
 #include "untangle/core/humanoid.h"
+#include "untangle/core/posed_geometry.h"
 #include "untangle/io/gltf.h"
 
 namespace untangle {
@@ -90,6 +93,54 @@ void crossValidate(const Character& c, const char* label, uint64_t seed, double 
 TEST(CrossValidation, RigidHumanoid) { crossValidate(makeHumanoid(16), "humanoid rigid 4k", 11); }
 TEST(CrossValidation, SkinnedHumanoid) { crossValidate(makeSkinnedHumanoid(16), "humanoid skinned 4k", 12); }
 TEST(CrossValidation, RigidHumanoidWithSkinOffset) { crossValidate(makeHumanoid(16), "humanoid rigid 4k, skin 5 mm", 13, 0.005); }
+
+// The skinned humanoid with its weights scaled so that they sum to 0.9 or 1.1 (the mesh backend
+// widens the box of a part's joints' images by that), or with a quarter of the vertices of two or
+// more influences given a last weight of -0.05, the sum kept at 1 (no such box then: the part's
+// vertices are skinned for its bounds).
+Character withWeights(Character c, double scale, bool negative) {
+  for (MeshInstance& m : c.meshes)
+    for (size_t v = 0; v + 1 < m.influenceStart.size(); ++v) {
+      const uint32_t first = m.influenceStart[v], last = m.influenceStart[v + 1] - 1;
+      for (uint32_t i = first; i <= last; ++i) m.influenceWeight[i] = static_cast<float>(m.influenceWeight[i] * scale);
+      if (negative && last > first && v % 4 == 0) m.influenceWeight[first] += m.influenceWeight[last] + 0.05f, m.influenceWeight[last] = -0.05f;
+    }
+  return c;
+}
+TEST(CrossValidation, SkinnedHumanoidWeightsSummingTo0_9) { crossValidate(withWeights(makeSkinnedHumanoid(16), 0.9, false), "humanoid skinned 4k, weights × 0.9", 14); }
+TEST(CrossValidation, SkinnedHumanoidWeightsSummingTo1_1) { crossValidate(withWeights(makeSkinnedHumanoid(16), 1.1, false), "humanoid skinned 4k, weights × 1.1", 15); }
+TEST(CrossValidation, SkinnedHumanoidWithNegativeWeights) {
+  const Character c = withWeights(makeSkinnedHumanoid(16), 1.0, true);
+  long long negative = 0;
+  for (const MeshInstance& m : c.meshes) negative += std::count_if(m.influenceWeight.begin(), m.influenceWeight.end(), [](float w) { return w < 0.0f; });
+  EXPECT_GT(negative, 0) << "some weights should be negative";
+  std::printf("%lld negative weights\n", negative);
+  crossValidate(c, "humanoid skinned 4k, negative weights", 16);
+}
+
+// Posing after the bind pose (as setup.cpp's rest-pose rule does, then any pose): every vertex is
+// skinned again, asked for all at once or a few at a time.
+TEST(CrossValidation, PosedMeshesPoseAfterTheBindPose) {
+  const Character c = makeSkinnedHumanoid(16);
+  const auto setup = CollisionSetup::create(c, {});
+  Random random(17);
+  std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
+  for (const bool some : {false, true}) {
+    PosedMeshes posed(*setup);
+    posed.setBindPose();
+    (void)posed.positions(0);
+    for (int i = 0; i < 3; ++i) {
+      const Pose pose = randomPose(c, random, 1.0);
+      computeWorld(c.skeleton, pose, world);
+      posed.setPose(world, &pose);
+      const std::vector<Vec3> expected = posedPositions(c.meshes[0], world);
+      std::vector<uint32_t> vertices;
+      for (uint32_t v = static_cast<uint32_t>(i); v < expected.size(); v += 3) vertices.push_back(v);
+      const auto got = some ? posed.positions(0, vertices) : posed.positions(0);
+      for (const uint32_t v : vertices) ASSERT_EQ(got[v], expected[v]) << (some ? "some" : "all") << ", pose " << i << ", vertex " << v;
+    }
+  }
+}
 
 void crossValidateFile(const char* file, uint64_t seed, double skin = 0.0, double amplitude = 1.0) {
   auto asset = io::load(test::sharedDir() / "models" / file);

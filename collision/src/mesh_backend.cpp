@@ -27,7 +27,10 @@
 // into that frame. Skinned parts (and rigid ones under non-uniform scale) keep theirs in world
 // space: the topology built at the first pose, the boxes refitted when a joint they depend on
 // moved (with a skin offset: when anything of their instance moved), and only once a pair's part
-// boxes overlap.
+// boxes overlap. Such a part's box comes first, without skinning, from its joints' boxes of stored
+// positions moved by their skinning matrices (hullBox: exact by convexity when the weights are
+// ≥ 0, widened by how far their sum strays from 1; not with morph weights in use, a skin offset or
+// the bind pose); its vertices are skinned, and boxed, only for a pair whose hulls meet.
 #include <embree3/rtcore.h>
 
 #include <algorithm>
@@ -46,7 +49,8 @@
 namespace untangle {
 namespace {
 
-// An oriented box: centre, unit axes (columns), half extents.
+// An oriented box: centre, unit axes (columns), half extents. A part's bounds in world space; the
+// nodes' own oriented boxes (OrientedBox, below) are tested in a part's frame instead.
 struct Obb {
   Vec3 centre;
   Mat3 axes;
@@ -324,7 +328,8 @@ class MeshBackend final : public PairBackend {
     prepareBounds(b);
     if (!boundsOverlap(a, b)) return 0;
     // A hull's box only rules a pair out: the vertices' boxes are tested before any tree is refitted.
-    if ((tighten(a) | tighten(b)) && !boundsOverlap(a, b)) return 0;
+    const bool tightenedA = tighten(a), tightenedB = tighten(b);
+    if ((tightenedA || tightenedB) && !boundsOverlap(a, b)) return 0;
     ++stats_.boundsOverlaps;
     ensureBuilt(a);
     ensureBuilt(b);
@@ -445,8 +450,9 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBack
     for (uint32_t j = 0; j < uses.size(); ++j)
       if (uses[j]) part.joints.push_back(j);
     part.jointBoxes.resize(part.joints.size());
-    part.hull = true;
+    part.hull = !part.joints.empty();
     for (uint32_t v : part.vertices) {
+      part.hull = part.hull && mesh.influenceStart[v + 1] > mesh.influenceStart[v];
       double sum = 0.0;
       for (uint32_t i = mesh.influenceStart[v]; i < mesh.influenceStart[v + 1]; ++i) {
         const double w = mesh.influenceWeight[i];
@@ -557,8 +563,9 @@ void MeshBackend::refit(Part& part) {
   part.frameBox = part.nodes.empty() ? Box() : boxes_[0];
 }
 
-// Every node's oriented box, for a tree in its node's frame (built once per part): the axes from
-// the covariance of the corners below it (summed bottom up), the extents from projecting them all
+// Every node's oriented box, for a tree in its node's frame (whenever such a tree is built): the
+// axes from the covariance of the corners below it (moments about the root box's centre, summed
+// bottom up), the extents from projecting them all
 // (a subtree's primitives are contiguous in Part::order: depth-first), widened as the axis-aligned
 // boxes are. The exactness argument holds as for those: every corner lies inside (the axes are
 // orthonormal to rounding, 1e-16, far below the margin).
@@ -572,13 +579,14 @@ void MeshBackend::fitOrientedBoxes(Part& part) {
     double count = 0.0;
   };
   std::vector<Moments> m(n);
+  const Vec3 origin = part.nodes[0].centre;  // near every corner: the covariance loses no digits
   std::vector<uint32_t> seen(part.points.size(), 0);  // the node (index + 1) that last projected each vertex
   for (size_t i = n; i-- > 0;) {  // children before parents
     const Node& node = part.nodes[i];
     if (node.count > 0) {
       begin[i] = node.first, end[i] = node.first + node.count;
       for (uint32_t c = 3 * begin[i]; c < 3 * end[i]; ++c) {
-        const Vec3& p = part.points[part.corners[c]];
+        const Vec3 p = part.points[part.corners[c]] - origin;
         m[i].sum += p;
         m[i].outer += glm::outerProduct(p, p);
         m[i].count += 1.0;
@@ -623,7 +631,8 @@ size_t MeshBackend::treesCollide(const Part& a, const Part& b, size_t stopAt) {
   // The slack against the test's rounding: 1e-12·(|centre a| + |d| + Σ half a + σ·Σ half b) for
   // the pair's nodes, bounded once for all pairs: every node lies in its tree's root box, so its
   // centre within reach = |c| + Σh of the origin, its half extents at most the root's, and
-  // |d| ≤ σ·reach b + |t| + reach a.
+  // |d| ≤ σ·reach b + |t| + reach a. The oriented boxes' test uses it too: their centres lie within
+  // √3·reach, and their rounding is some 1e-16 of that, far below 1e-12.
   const Node &ra = a.nodes[0], &rb = b.nodes[0];
   const double reachA = glm::length(ra.centre) + ra.half.x + ra.half.y + ra.half.z;
   const double reachB = glm::length(rb.centre) + rb.half.x + rb.half.y + rb.half.z;

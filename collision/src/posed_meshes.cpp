@@ -115,7 +115,7 @@ Vec3 PosedMeshes::rigidVertex(int instance, uint32_t v) {
 void PosedMeshes::computeSkinned(int instance, std::span<const uint32_t> only) {
   State& s = state_[static_cast<size_t>(instance)];
   const MeshInstance& m = setup_.character().meshes[static_cast<size_t>(instance)];
-  if (s.world.size() != m.mesh.positions.size()) {
+  if (s.skinnedAt.size() != m.mesh.positions.size()) {  // computeBind may have sized `world` alone
     s.world.resize(m.mesh.positions.size());
     s.skinnedAt.assign(s.world.size(), -1);
   }

@@ -21,10 +21,13 @@ class PosedMeshes {
   /// The meshes as stored (the bind pose of rule 5b), each vertex offset by D/σ.
   void setBindPose();
 
-  /// World positions of `instance` (computed on first use after a change).
+  /// World positions of `instance` (computed on first use after a change). The span stays valid
+  /// for the object's lifetime: its storage is sized once, and a vertex is written only when it is
+  /// computed for a later pose.
   std::span<const Vec3> positions(int instance);
   /// The same span, current at least at `vertices` (the others may hold an earlier pose's): a
-  /// skinned instance without a skin offset skins only those (all of them otherwise).
+  /// skinned instance without a skin offset skins only those (every vertex otherwise, and when
+  /// `vertices` is empty).
   std::span<const Vec3> positions(int instance, std::span<const uint32_t> vertices);
   /// A skinned instance's skinning matrix world(joint) · inverseBind of its skin joint `j`.
   const Mat4& skinMatrix(int instance, size_t j) const { return state_[static_cast<size_t>(instance)].joints[j]; }
@@ -62,7 +65,7 @@ class PosedMeshes {
     Mat4 matrix{0.0};                 // rigid: world(node); skinned: unused
     std::vector<Mat4> joints;         // skinned: world(joint) · inverseBind
     std::vector<bool> jointMoved;     // skinned: changed at the last setPose
-    long long version = 0;            // skinned: counts the poses that moved it
+    long long version = 0;            // skinned: counts the poses that moved it, and setBindPose calls
     std::vector<long long> jointChangedAt;  // skinned: the version each joint last changed at
     long long allChangedAt = 1;       // skinned: the version every vertex last changed at
     std::vector<long long> skinnedAt; // skinned: the version each vertex of `world` was skinned at
