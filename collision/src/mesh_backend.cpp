@@ -565,10 +565,10 @@ void MeshBackend::refit(Part& part) {
 
 // Every node's oriented box, for a tree in its node's frame (whenever such a tree is built): the
 // axes from the covariance of the corners below it (moments about the root box's centre, summed
-// bottom up), the extents from projecting them all
-// (a subtree's primitives are contiguous in Part::order: depth-first), widened as the axis-aligned
-// boxes are. The exactness argument holds as for those: every corner lies inside (the axes are
-// orthonormal to rounding, 1e-16, far below the margin).
+// bottom up), the extents from projecting them all (a subtree's primitives are contiguous in
+// Part::order: depth-first), widened as the axis-aligned boxes are. The exactness argument holds
+// as for those: every corner lies inside (the axes are orthonormal to rounding, 1e-16, far below
+// the margin).
 void MeshBackend::fitOrientedBoxes(Part& part) {
   const size_t n = part.nodes.size();
   part.oriented.assign(n, {});
@@ -579,7 +579,7 @@ void MeshBackend::fitOrientedBoxes(Part& part) {
     double count = 0.0;
   };
   std::vector<Moments> m(n);
-  const Vec3 origin = part.nodes[0].centre;  // near every corner: the covariance loses no digits
+  const Vec3 origin = part.nodes[0].centre;  // near every corner: fewer digits lost to cancellation
   std::vector<uint32_t> seen(part.points.size(), 0);  // the node (index + 1) that last projected each vertex
   for (size_t i = n; i-- > 0;) {  // children before parents
     const Node& node = part.nodes[i];
@@ -631,8 +631,8 @@ size_t MeshBackend::treesCollide(const Part& a, const Part& b, size_t stopAt) {
   // The slack against the test's rounding: 1e-12·(|centre a| + |d| + Σ half a + σ·Σ half b) for
   // the pair's nodes, bounded once for all pairs: every node lies in its tree's root box, so its
   // centre within reach = |c| + Σh of the origin, its half extents at most the root's, and
-  // |d| ≤ σ·reach b + |t| + reach a. The oriented boxes' test uses it too: their centres lie within
-  // √3·reach, and their rounding is some 1e-16 of that, far below 1e-12.
+  // |d| ≤ σ·reach b + |t| + reach a. The oriented boxes' test uses it too: their centres and
+  // extents are within a few reach of the origin, and its rounding some 1e-16 of that.
   const Node &ra = a.nodes[0], &rb = b.nodes[0];
   const double reachA = glm::length(ra.centre) + ra.half.x + ra.half.y + ra.half.z;
   const double reachB = glm::length(rb.centre) + rb.half.x + rb.half.y + rb.half.z;
