@@ -64,7 +64,8 @@ void printSummary(const SolveArgs& args, const Skeleton& skeleton, const Clip& c
     std::set<double> frames;
     for (size_t s = 0; s < result.after.size(); ++s)
       if (!result.after[s].empty()) frames.insert(result.times[s]);
-    std::cout << "  still colliding from t=" << *frames.begin() << " to t=" << *frames.rbegin() << ": add a key there (see the report)\n";
+    std::cout << "  still colliding from t=" << *frames.begin() << " to t=" << *frames.rbegin() << ": " << result.unsolved
+              << (result.subkeyLimitReached ? " (--max-subkeys raises it)" : "") << " (see the report)\n";
   }
   std::printf("  time: %.1f ms (planning %.1f ms)\n  wrote", totalMs, planMs);
   for (const auto& p : outputPaths(args)) std::cout << " " << p.string();

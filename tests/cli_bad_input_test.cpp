@@ -166,6 +166,19 @@ TEST(CliBadInput, AFailedCorrectionWithoutAFrameNamesThePeriodAndTheReason) {
   EXPECT_EQ(last["period"]["limbs"].size(), 2u);
 }
 
+// A long clip that needs more sub-keyframes than allowed: the summary and the report say the
+// limit stopped it, and which option raises it.
+TEST(CliBadInput, ASolveStoppedByTheSubkeyLimitSaysSo) {
+  test::TempDir dir;
+  const test::RunResult r = test::untangle("solve " + q(scenarios()) + " --animation long-sequence --max-subkeys 1 -o " + q(dir / "out.glb") +
+                                           " --report " + q(dir / "r.json"));
+  ASSERT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_NE(r.out.find("the sub-keyframe limit (1) was reached (--max-subkeys raises it)"), std::string::npos) << r.out;
+  const json report = json::parse(test::readText(dir / "r.json"));
+  EXPECT_EQ(report["unsolved"], "the sub-keyframe limit (1) was reached");
+  EXPECT_FALSE(report["collision_free"].get<bool>());
+}
+
 TEST(CliBadInput, SheetTakesTheDetectionOptionsOfCheck) {
   test::TempDir dir;
   const std::string in = q(scenarios()) + " --animation lotus";

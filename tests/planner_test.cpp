@@ -332,5 +332,32 @@ TEST(Planner, ASubkeyframeGoesOnTheOnlyFrameAfterAKey) {
   ASSERT_EQ(r.subkeyTimes.size(), 1u);
   EXPECT_NEAR(r.subkeyTimes[0], 0.1, 1e-9);
 }
+
+// A plan that leaves collisions says why: the sub-keyframe limit (long-sequence needs 3, allowed
+// 1), or the reason of the correction that found no frame (no-frame-between); a free plan says
+// nothing.
+TEST(Planner, APlanThatLeavesCollisionsSaysWhy) {
+  const Character humanoid = makeHumanoid(34);
+  auto mesh = makeMeshBackend(CollisionSetup::create(humanoid, {}));
+  for (const HumanoidScenario& s : humanoidScenarios()) {
+    if (s.name != "long-sequence" && s.name != "no-frame-between") continue;
+    SCOPED_TRACE(s.name);
+    PlannerOptions o;
+    o.fps = s.fps;
+    const Clip clip = scenarioClip(humanoid, s);
+    const PlanResult free = plan(humanoid, clip, *mesh, o);
+    if (s.name == "long-sequence") {
+      EXPECT_TRUE(free.collisionFree());
+      EXPECT_TRUE(free.unsolved.empty()) << free.unsolved;
+      EXPECT_FALSE(free.subkeyLimitReached);
+      o.maxSubkeys = 1;
+    }
+    const PlanResult r = plan(humanoid, clip, *mesh, o);
+    ASSERT_FALSE(r.collisionFree());
+    EXPECT_EQ(r.subkeyLimitReached, s.name == "long-sequence");
+    EXPECT_NE(r.unsolved.find(s.name == "long-sequence" ? "the sub-keyframe limit (1) was reached" : "no frame"), std::string::npos)
+        << r.unsolved;
+  }
+}
 }  // namespace
 }  // namespace untangle

@@ -1220,6 +1220,8 @@ PlanResult Planner::run(const Clip& clip) {
     result.fault = redetect(now, correction.time, correction.changedJoints);
     if (!result.fault.empty()) break;
   }
+  result.subkeyLimitReached = result.fault.empty() && static_cast<int>(result.subkeyTimes.size()) >= o_.maxSubkeys &&
+                              !intersectionPeriods(now).empty();
   if (o_.simplify && result.fault.empty()) {
     simplify(clip, result.subkeyTimes, now);
     for (Correction& k : result.corrections) {
@@ -1239,6 +1241,10 @@ PlanResult Planner::run(const Clip& clip) {
   std::sort(result.subkeyTimes.begin(), result.subkeyTimes.end());
   result.after = now;
   result.clip = clip_;
+  if (result.fault.empty() && !result.collisionFree())
+    result.unsolved = result.subkeyLimitReached ? "the sub-keyframe limit (" + std::to_string(o_.maxSubkeys) + ") was reached"
+                      : !result.corrections.empty() && !result.corrections.back().inReach ? result.corrections.back().reason
+                                                                                           : "no correction freed the period";
   return result;
 }
 

@@ -117,6 +117,7 @@ std::string solveReport(const Character& c, const Clip& plain, const PlanResult&
       {"subkeyframes", subkeys},
       {"after", collisionsJson(c, r.times, r.after, info.detection.substeps)},
       {"collision_free", r.collisionFree()},
+      {"unsolved", r.unsolved.empty() ? json() : json(r.unsolved)},
       {"motion", motion},
       {"timings", {{"plan_ms", info.planMs}, {"total_ms", info.totalMs}}}};
   return text(report);

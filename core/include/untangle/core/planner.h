@@ -97,6 +97,10 @@ struct PlanResult {
   /// not given to the backend. Then `before` (fault at the first detection) or `after` (fault
   /// while re-detecting after a sub-keyframe) holds only the samples before the faulty one.
   std::string fault;
+  /// When collisions remain (and no fault): why planning left them — the sub-keyframe limit
+  /// (then `subkeyLimitReached`), or the reason of the last correction, which found no frame.
+  std::string unsolved;
+  bool subkeyLimitReached = false;  ///< the loop stopped at PlannerOptions::maxSubkeys with periods left
   /// No collision at any sample after planning (false when `fault` is set).
   bool collisionFree() const;
 };
