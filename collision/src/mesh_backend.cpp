@@ -90,11 +90,16 @@ bool overlaps(const Obb& a, const Obb& b) {
 
 constexpr double kMargin = 1e-6;  // relative widening of node boxes (double rounding is 1e-16)
 
-// `b` widened by kMargin·(1 + the L1 norm of its farthest corner, at least that corner's distance
-// from the origin): the pad every box of the trees, and the parts' own boxes, get.
+// The pad every box of the trees, and the parts' own boxes, get: kMargin·(1 + the L1 norm of the
+// box's farthest corner from the origin, at least that corner's distance).
+double padOf(const Vec3& lo, const Vec3& hi) {
+  const Vec3 far = glm::max(glm::abs(lo), glm::abs(hi));
+  return kMargin * (1.0 + far.x + far.y + far.z);
+}
+
+// `b` widened by padOf.
 Box widened(Box b) {
-  const Vec3 far = glm::max(glm::abs(b.lo), glm::abs(b.hi));
-  const double pad = kMargin * (1.0 + far.x + far.y + far.z);
+  const double pad = padOf(b.lo, b.hi);
   b.lo -= Vec3(pad);
   b.hi += Vec3(pad);
   return b;
@@ -611,9 +616,8 @@ void MeshBackend::fitOrientedBoxes(Part& part) {
       seen[v] = static_cast<uint32_t>(i + 1);
       extent.add(toAxes * part.points[v]);
     }
-    const Vec3 far = glm::max(glm::abs(node.centre - node.half), glm::abs(node.centre + node.half));
     box.centre = box.axes * (0.5 * (extent.lo + extent.hi));
-    box.half = 0.5 * (extent.hi - extent.lo) + Vec3(kMargin * (1.0 + far.x + far.y + far.z));  // as widened()
+    box.half = 0.5 * (extent.hi - extent.lo) + Vec3(padOf(node.centre - node.half, node.centre + node.half));
   }
 }
 
