@@ -156,6 +156,52 @@ TEST_F(PlannerOnFoxRun, PartialStepsFreeWithBothMembersWhatNeitherFreesAlone) {
   EXPECT_GE(onlyTogether, 1);
 }
 
+// RobotExpressive's right arm hangs from its Body through Hips, Abdomen and Torso, none with
+// triangles, that also carry the head and the left arm. Every other joint fixed by its limits:
+// Move from the colliding forearm finds nothing, so the search widens to those joints, nearest
+// first, and a turn of one of them frees the forearm from the thigh in the Sitting clip (baked;
+// they collide from 0.30 s to 0.42 s) without a new contact for the limbs it carries.
+TEST(Planner, MoveWidensToTheJointsWithoutTrianglesThatCarryOtherLimbsToo) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "models/RobotExpressive/RobotExpressive.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  Character c = asset->character;
+  const Clip* sitting = nullptr;
+  for (const Clip& clip : asset->animations)
+    if (clip.name == "Sitting") sitting = &clip;
+  ASSERT_NE(sitting, nullptr);
+  const int forearm = nodeNamed(c, "LowerArm.R"), thigh = nodeNamed(c, "UpperLeg.R"), body = nodeNamed(c, "Body"), head = nodeNamed(c, "Head");
+  ASSERT_GE(std::min({forearm, thigh, body, head}), 0);
+  const std::vector<bool> isLimb = c.limbFlags();
+  std::vector<int> widened;  // the arm's joints below the Body that carry the head too: Torso, Abdomen, Hips
+  for (int n = c.skeleton.parent(forearm); n != body; n = c.skeleton.parent(n))
+    if (!isLimb[static_cast<size_t>(n)] && c.skeleton.isAncestorOrSelf(n, head)) widened.push_back(n);
+  ASSERT_EQ(widened.size(), 3u);
+  for (int n = 0; n < c.skeleton.nodeCount(); ++n)
+    if (std::find(widened.begin(), widened.end(), n) == widened.end()) c.limits[static_cast<size_t>(n)] = JointLimits::fixed();
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, test::learnedPolicyOptions(c, asset->animations)));
+  const LimbPair pair{std::min(forearm, thigh), std::max(forearm, thigh)};
+  const double t = 0.36;
+  Pose original;
+  samplePose(*sitting, c.skeleton, t, original);
+  const std::vector<LimbPair> before = collidingAt(c, *mesh, original);
+  ASSERT_NE(std::find(before.begin(), before.end(), pair), before.end()) << "the forearm and the thigh collide at 0.36 s";
+
+  FrameCorrector corrector(c, *mesh, PlannerOptions{});
+  Pose corrected;
+  Correction correction;
+  ASSERT_TRUE(corrector.correct(*sitting, t, pair, corrected, correction)) << correction.reason << " tried " << correction.candidatesTried;
+  const std::vector<std::pair<int, Quat>> turns = turnsBetween(original, corrected);
+  ASSERT_FALSE(turns.empty());
+  for (const auto& [node, turn] : turns)
+    EXPECT_NE(std::find(widened.begin(), widened.end(), node), widened.end()) << c.skeleton.node(node).name << " is fixed";
+  const std::vector<LimbPair> after = collidingAt(c, *mesh, corrected);
+  EXPECT_EQ(std::find(after.begin(), after.end(), pair), after.end());
+  for (const LimbPair& p : after) EXPECT_NE(std::find(before.begin(), before.end(), p), before.end()) << "a new contact " << p.a << "-" << p.b;
+  std::printf("Sitting at %.2f s: freed by turning %s (%d positions tried)\n", t, c.skeleton.node(turns[0].first).name.c_str(),
+              correction.candidatesTried);
+}
+
 // Section 4.2 with B at the origin, E = (1, 0, 0) moving from E0 = (1, -0.5, 0) to E1 = (1, 0.5, 0):
 // the planes are y = const for y in {0 (through E), -0.5, -1/3, ..., 0.5} (7 spread from E0 to
 // E1), 24 points on each circle of the unit sphere, so 8 × 24 points, each at |p| = 1 on one of

@@ -87,7 +87,11 @@ class Planner {
  public:
   Planner(const Character& c, CollisionBackend& backend, const PlannerOptions& o)
       : c_(c), s_(c.skeleton), tree_(c.limbTree()), backend_(backend), o_(o), tips_(leafTips(c)),
-        subtreeLimbs_(subtreeLimbCounts(c)), world_(static_cast<size_t>(s_.nodeCount())) {}
+        subtreeLimbs_(subtreeLimbCounts(c)), world_(static_cast<size_t>(s_.nodeCount())) {
+    const std::vector<bool> flags = c.limbFlags();
+    for (size_t n = 0; n < flags.size(); ++n)
+      if (flags[n]) limbs_.push_back(static_cast<int>(n));
+  }
 
   PlanResult run(const Clip& clip);
   /// Section 4 at one sample of `clip`: leaves the corrected pose in pose_ when it returns true.
@@ -126,6 +130,12 @@ class Planner {
     int budget = 0;                   // where the current member's search stops
     int depth = 0;                    // Fig. 2's inner Move: limbs moved below the starting one
     int steps = 0;                    // partial steps taken (at most PlannerOptions::partialSteps)
+    // Beyond the paper: Move widened to the joints without triangles that carry other limbs too
+    // (positionsOf), below `lowest`, the pair's lowest common ancestor; `carried`, the limbs outside
+    // the member that the widened turn being tried moves, checked with it.
+    bool widened = false;
+    int lowest = -1;
+    std::vector<int> carried;
     std::optional<std::vector<Quat>> fallback;  // the first pose free at the frame but not around it
   };
 
@@ -190,6 +200,18 @@ class Planner {
       if (LimbTree::positionInMember(members[m], limb) >= 0) return static_cast<int>(m);
     return -1;
   }
+  int lowestCommonAncestor(const LimbPair& pair) const {
+    int node = pair.a;
+    while (node >= 0 && !s_.isAncestorOrSelf(node, pair.b)) node = s_.parent(node);
+    return node;
+  }
+  // The limbs at or below `joint` that are not in `member`: what a widened turn of it moves besides.
+  std::vector<int> limbsCarried(int joint, const std::vector<int>& member) const {
+    std::vector<int> out;
+    for (const int limb : limbs_)
+      if (s_.isAncestorOrSelf(joint, limb) && LimbTree::positionInMember(member, limb) < 0) out.push_back(limb);
+    return out;
+  }
   bool oneMember(const LimbPair& pair) const { return s_.isAncestorOrSelf(pair.a, pair.b) || s_.isAncestorOrSelf(pair.b, pair.a); }
   static int sharedPrefix(const std::vector<int>& a, const std::vector<int>& b) {
     int n = 0;
@@ -251,6 +273,7 @@ class Planner {
   const PlannerOptions& o_;
   std::vector<Vec3> tips_;
   std::vector<int> subtreeLimbs_;  // per node, the limbs at or below it
+  std::vector<int> limbs_;         // the nodes with triangles
   std::vector<double> times_;
   Clip clip_;
   // What simplify did to sub-keyframes, in order: (from, to) a move or a merge, (from, −1) a removal.
@@ -425,19 +448,27 @@ std::vector<Quat> Planner::candidates(const Search& search, const std::vector<in
 // first free position is remembered as the fallback when no position passes that test.
 // The positions of the limb at `start` in `member`: rotations of its own joint, then (beyond the
 // paper) of the joints without triangles between it and the limb above it in the member (a neck
-// between a torso and a head), nearest first: each turns the limb about another point.
+// between a torso and a head), nearest first: each turns the limb about another point. Widened
+// (search.widened, the member's own chain only): instead the joints without triangles there that
+// carry other limbs too (a robot's torso and abdomen between its body and a shoulder, carrying the
+// head and the other arm), below the pair's lowest common ancestor: one at or above it moves both
+// limbs of the pair alike.
 std::vector<std::pair<int, Quat>> Planner::positionsOf(const Search& search, const std::vector<int>& member, int start) {
   const int limb = member[static_cast<size_t>(start)];
   std::vector<std::pair<int, Quat>> positions;
   const int above = start > 0 ? member[static_cast<size_t>(start) - 1] : -1;
+  const bool widened = search.widened && search.depth == 0;
   for (int joint = limb; joint >= 0 && joint != above; joint = s_.parent(joint)) {
-    // Only a joint that carries no other limb than this one's subtree (a neck, not a chest that
-    // also carries the arms): turning a branch point would move limbs this search never checks.
-    if (subtreeLimbs_[static_cast<size_t>(joint)] != subtreeLimbs_[static_cast<size_t>(limb)]) break;
-    // Below a limb that just moved, only the nearest positions: a far one undoes what the parent did.
-    const std::vector<Quat> turns =
-        candidates(search, member, start, joint, search.depth > 0 ? static_cast<size_t>(o_.childCandidates) : std::numeric_limits<size_t>::max());
-    for (const Quat& q : turns) positions.push_back({joint, q});
+    // A joint that carries other limbs than this one's subtree (a chest that also carries the arms)
+    // moves limbs the paper's search never checks: only the widened search turns it.
+    const bool branch = subtreeLimbs_[static_cast<size_t>(joint)] != subtreeLimbs_[static_cast<size_t>(limb)];
+    if (branch && (!widened || s_.isAncestorOrSelf(joint, search.lowest))) break;
+    if (branch == widened) {
+      // Below a limb that just moved, only the nearest positions: a far one undoes what the parent did.
+      const std::vector<Quat> turns =
+          candidates(search, member, start, joint, search.depth > 0 ? static_cast<size_t>(o_.childCandidates) : std::numeric_limits<size_t>::max());
+      for (const Quat& q : turns) positions.push_back({joint, q});
+    }
     if (above < 0) break;  // a member's root limb turns about its own joint only
   }
   return positions;
@@ -453,6 +484,7 @@ bool Planner::move(Search& search, const std::vector<int>& member, int fixed, in
     pose_.rotations[static_cast<size_t>(joint)] = q;
     apply();
     if (collides(search, limb)) continue;
+    if (search.depth == 0) search.carried = search.widened ? limbsCarried(joint, member) : std::vector<int>{};
     bool free = true;
     for (size_t i = static_cast<size_t>(start) + 1; i < member.size() && free; ++i) {
       if (!collides(search, member[i])) continue;
@@ -461,6 +493,7 @@ bool Planner::move(Search& search, const std::vector<int>& member, int fixed, in
       --search.depth;
       apply();  // a moved child changed the pose
     }
+    for (size_t i = 0; i < search.carried.size() && free && search.depth == 0; ++i) free = !collides(search, search.carried[i]);
     if (free && search.depth == 0 && !aroundIsFree(search, member)) {
       if (!search.fallback) search.fallback = pose_.rotations;
       free = false;
@@ -507,6 +540,7 @@ bool Planner::aroundIsFree(const Search& search, const std::vector<int>& member)
       computeWorld(s_, p, world_);
       backend_.setPose(world_, p);
       for (size_t m = 0; m < member.size() && free; ++m) free = !collides(search, member[m]);
+      for (size_t m = 0; m < search.carried.size() && free; ++m) free = !collides(search, search.carried[m]);
     }
   if (keep) clip_ = std::move(*keep);
   apply();
@@ -605,6 +639,18 @@ bool Planner::correctAt(Search& search, const LimbPair& period, Correction& corr
       search.budget = search.tried + budget;
       moved = move(search, members[static_cast<size_t>(other.member)], other.fixed, other.start);
       if (moved) record(other);
+    }
+    if (!moved && !search.fallback) {  // beyond the paper: Move widened (positionsOf), each member again with its own budget
+      search.widened = true;
+      search.lowest = lowestCommonAncestor(pair);
+      for (const Choice& c : oneMember(pair) ? std::vector<Choice>{choice} : std::vector<Choice>{choice, choose(search, pair, colliding, choice.member)}) {
+        search.budget = search.tried + budget;
+        moved = move(search, members[static_cast<size_t>(c.member)], c.fixed, c.start);
+        if (moved) record(c);
+        if (moved || search.fallback) break;
+      }
+      search.widened = false;
+      search.carried.clear();
     }
     if (!moved && !search.fallback && !betweenFrames && !search.wholeSpan && search.steps < o_.partialSteps &&
         reduceOverlap(search, pair, colliding)) {
