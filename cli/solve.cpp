@@ -129,7 +129,7 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   if (!args.report.empty()) {
     io::SolveReportInfo info{args.input, args.output, args.interpolation, args.limits,
                              {std::string(backend->name()), args.fps, args.substeps, setup->skin(), args.collision.ignore, args.collision.policy},
-                             args.maxSubkeys, degrees(options.maxFreeTurn), planMs, totalMs};
+                             result.subkeyLimit, degrees(options.maxFreeTurn), planMs, totalMs};
     const std::string report = io::solveReport(c, clip, result, info);
     files.push_back({args.report, {report.begin(), report.end()}});
   }
@@ -196,7 +196,7 @@ int solveBatch(const SolveArgs& args) {
       const double totalMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
       io::SolveReportInfo info{input.path, outputs->perInput[job.file].string(), args.interpolation, args.limits,
                                {std::string(backend.name()), args.fps, args.substeps, input.setup->skin(), args.collision.ignore, args.collision.policy},
-                               args.maxSubkeys, degrees(options.maxFreeTurn), planMs, totalMs};
+                               result.subkeyLimit, degrees(options.maxFreeTurn), planMs, totalMs};
       r.report = io::solveReport(c, clip, result, info);
     }
     r.changed = std::move(result.clip);
@@ -229,7 +229,7 @@ void addSolve(CLI::App& app, int& exitCode) {
   cmd->add_option("--substeps", args->substeps, "detection samples per frame")->check(CLI::Range(1, 1000));
   cmd->add_option("--interpolation", args->interpolation, "keep the file's, or linear (slerp), or cubic (Catmull-Rom CUBICSPLINE)")
       ->check(CLI::IsMember({"keep", "linear", "cubic"}));
-  cmd->add_option("--max-subkeys", args->maxSubkeys, "at most this many sub-keyframes")->check(CLI::Range(0, 10000));
+  cmd->add_option("--max-subkeys", args->maxSubkeys, "at most this many sub-keyframes (0: two per span between the clip's keys, at least 32)")->check(CLI::Range(0, 10000));
   cmd->add_option("--report", args->report, "write the report (JSON) to this file (several clips: one file, {\"runs\": [a report per clip]})")
       ->check(kPath);
   cmd->add_option("--limits", args->limits, "joint limits JSON: {joint name: \"free\" | \"fixed\" | [{axis, min, max}...]}");

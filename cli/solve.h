@@ -18,7 +18,7 @@ struct SolveArgs {
   BatchArgs batch;
   double fps = 30.0;
   int substeps = 4;
-  int maxSubkeys = 32;
+  int maxSubkeys = 0;  // PlannerOptions::maxSubkeys: 0 automatic
   bool inPlace = false;
   InputArgs inputOptions;
   CollisionArgs collision;

@@ -405,5 +405,35 @@ TEST(Planner, APlanThatLeavesCollisionsSaysWhy) {
         << r.unsolved;
   }
 }
+// The sub-keyframe limit grows with the clip: arm-behind-back's two keys swung back and forth 35
+// times need a breakdown in each of the 34 swings, more than the 32 a short clip is allowed; the
+// automatic limit (two per span) lets the plan finish, and a limit set by hand stays the limit.
+TEST(Planner, TheSubkeyLimitGrowsWithTheClipsKeys) {
+  const Character humanoid = makeHumanoid(34);
+  auto mesh = makeMeshBackend(CollisionSetup::create(humanoid, {}));
+  HumanoidScenario swings;
+  for (const HumanoidScenario& s : humanoidScenarios())
+    if (s.name == "arm-behind-back") swings = s;
+  ASSERT_EQ(swings.keys.size(), 2u);
+  const std::vector<ScenarioKey> two = swings.keys;
+  const double span = two[1].time - two[0].time;
+  swings.keys.clear();
+  for (int k = 0; k < 35; ++k) {
+    swings.keys.push_back(two[static_cast<size_t>(k % 2)]);
+    swings.keys.back().time = k * span;
+  }
+  PlannerOptions o;
+  o.fps = swings.fps;
+  const Clip clip = scenarioClip(humanoid, swings);
+  const PlanResult r = plan(humanoid, clip, *mesh, o);
+  EXPECT_EQ(r.subkeyLimit, 68);
+  EXPECT_GT(r.subkeyTimes.size(), 32u);
+  EXPECT_TRUE(r.collisionFree()) << r.unsolved;
+  o.maxSubkeys = 32;
+  const PlanResult limited = plan(humanoid, clip, *mesh, o);
+  EXPECT_EQ(limited.subkeyLimit, 32);
+  EXPECT_TRUE(limited.subkeyLimitReached);
+  EXPECT_FALSE(limited.collisionFree());
+}
 }  // namespace
 }  // namespace untangle

@@ -1237,7 +1237,9 @@ PlanResult Planner::run(const Clip& clip) {
   }
   std::vector<std::vector<LimbPair>> now = std::move(detected.perSample);
   std::vector<int> excluded;  // frames (sample indices) where a correction failed or changed nothing
-  while (static_cast<int>(result.subkeyTimes.size()) < o_.maxSubkeys) {
+  const int spans = std::max(0, static_cast<int>(clip_.keyTimes().size()) - 1);
+  result.subkeyLimit = o_.maxSubkeys > 0 ? o_.maxSubkeys : std::max(32, 2 * spans);
+  while (static_cast<int>(result.subkeyTimes.size()) < result.subkeyLimit) {
     const auto periods = intersectionPeriods(now);
     if (periods.empty()) break;
     const IntersectionPeriod* longest = selectPeriod(periods);
@@ -1266,7 +1268,7 @@ PlanResult Planner::run(const Clip& clip) {
     result.fault = redetect(now, correction.time, correction.changedJoints);
     if (!result.fault.empty()) break;
   }
-  result.subkeyLimitReached = result.fault.empty() && static_cast<int>(result.subkeyTimes.size()) >= o_.maxSubkeys &&
+  result.subkeyLimitReached = result.fault.empty() && static_cast<int>(result.subkeyTimes.size()) >= result.subkeyLimit &&
                               !intersectionPeriods(now).empty();
   if (o_.simplify && result.fault.empty()) {
     simplify(clip, result.subkeyTimes, now);
@@ -1288,7 +1290,7 @@ PlanResult Planner::run(const Clip& clip) {
   result.after = now;
   result.clip = clip_;
   if (result.fault.empty() && !result.collisionFree())
-    result.unsolved = result.subkeyLimitReached ? "the sub-keyframe limit (" + std::to_string(o_.maxSubkeys) + ") was reached"
+    result.unsolved = result.subkeyLimitReached ? "the sub-keyframe limit (" + std::to_string(result.subkeyLimit) + ") was reached"
                       : !result.corrections.empty() && !result.corrections.back().inReach ? result.corrections.back().reason
                                                                                            : "no correction freed the period";
   return result;

@@ -20,7 +20,9 @@ namespace untangle {
 struct PlannerOptions {
   double fps = 30.0;     ///< frame rate: sub-keyframes are placed only at frame times t0 + k/fps
   int substeps = 4;      ///< detection samples per frame
-  int maxSubkeys = 32;   ///< stop after this many sub-keyframes
+  /// Stop after this many sub-keyframes; 0: automatic, two per span between the clip's keys and at
+  /// least 32 (a clip of 40 keys may need a breakdown in each of its 39 swings).
+  int maxSubkeys = 0;
   int planes = 7;        ///< candidate planes between the previous and next end points (4.2)
   int pointsPerCircle = 24;
   /// Candidate rotations of a limited joint tried by candidateWeight (the turn, then the comfort
@@ -100,7 +102,8 @@ struct PlanResult {
   /// When collisions remain (and no fault): why planning left them — the sub-keyframe limit
   /// (then `subkeyLimitReached`), or the reason of the last correction, which found no frame.
   std::string unsolved;
-  bool subkeyLimitReached = false;  ///< the loop stopped at PlannerOptions::maxSubkeys with periods left
+  bool subkeyLimitReached = false;  ///< the loop stopped at `subkeyLimit` with periods left
+  int subkeyLimit = 0;              ///< the sub-keyframe limit used (PlannerOptions::maxSubkeys, or the automatic one)
   /// No collision at any sample after planning (false when `fault` is set).
   bool collisionFree() const;
 };
