@@ -46,14 +46,14 @@ void PosedMeshes::setPose(std::span<const Mat4> world, const Pose* pose) {
       // A morph or mode change moves every vertex; else only those of the joints that moved.
       const bool all = moved || s.joints.size() != m.joints.size();
       s.joints.resize(m.joints.size());
-      s.jointMoved.assign(m.joints.size(), all);
       s.jointChangedAt.resize(m.joints.size(), 0);
       const long long next = s.version + 1;
       if (all) s.allChangedAt = next;
       for (size_t j = 0; j < m.joints.size(); ++j) {
         const Mat4 jm = skinningMatrix(m, world, j);
-        if (jm != s.joints[j]) moved = true, s.joints[j] = jm, s.jointMoved[j] = true;
-        if (s.jointMoved[j]) s.jointChangedAt[j] = next;
+        const bool changed = jm != s.joints[j];
+        if (changed) moved = true, s.joints[j] = jm;
+        if (changed || all) s.jointChangedAt[j] = next;
       }
       if (moved) s.version = next;
     } else {

@@ -44,7 +44,10 @@ class PosedMeshes {
   bool moved(int instance) const { return state_[static_cast<size_t>(instance)].moved; }
   /// For a skinned instance: whether skin joint `j` moved at the previous setPose (all true after
   /// a morph-weight change or a change of mode).
-  bool jointMoved(int instance, size_t j) const { return state_[static_cast<size_t>(instance)].jointMoved[j]; }
+  bool jointMoved(int instance, size_t j) const {
+    const State& s = state_[static_cast<size_t>(instance)];
+    return s.moved && s.jointChangedAt[j] == s.version;
+  }
   /// True for a rigid instance whose node's world transform is a rotation and uniform scale (then
   /// `rigidLocal` holds its geometry in the node's frame, the same at every such pose).
   bool similarity(int instance) const {
@@ -64,7 +67,6 @@ class PosedMeshes {
   struct State {
     Mat4 matrix{0.0};                 // rigid: world(node); skinned: unused
     std::vector<Mat4> joints;         // skinned: world(joint) · inverseBind
-    std::vector<bool> jointMoved;     // skinned: changed at the last setPose
     long long version = 0;            // skinned: counts the poses that moved it, and setBindPose calls
     std::vector<long long> jointChangedAt;  // skinned: the version each joint last changed at
     long long allChangedAt = 1;       // skinned: the version every vertex last changed at
