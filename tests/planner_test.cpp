@@ -357,6 +357,28 @@ TEST(Planner, ThePolishLowersTheEffortAndKeepsTheMotionFree) {
   }
 }
 
+// The polish keeps the newest pose of its way that passes the checks between the samples and as
+// players lerp it, looking back past the last 8 when those all fail: on the haymaker, 400 tries
+// walk farther than the default 150, the last 8 poses of that way all fail those checks, and an
+// older one is kept (looking at the last 8 only, the polish kept nothing: effort 10,067).
+TEST(Planner, ThePolishLooksBackAlongItsWayForAPoseThatPassesItsChecks) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "scenarios/robot_haymaker.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  auto mesh = makeMeshBackend(CollisionSetup::create(asset->character, {}));
+  const Clip& clip = asset->animations[0];
+  PlannerOptions o;
+  o.fps = 30.0;
+  const PlanResult usual = plan(asset->character, clip, *mesh, o);
+  o.polishTries = 400;
+  const PlanResult longer = plan(asset->character, clip, *mesh, o);
+  ASSERT_TRUE(usual.collisionFree());
+  EXPECT_TRUE(longer.collisionFree());
+  const Skeleton& s = asset->character.skeleton;
+  const double a = motionFigures(s, usual.clip, 30.0, 4, &clip).effort, b = motionFigures(s, longer.clip, 30.0, 4, &clip).effort;
+  EXPECT_LT(b, a) << "150 tries: " << a << ", 400 tries: " << b;
+}
+
 // Issue 10's third failure class: a collision right after a key leaves one frame in reach. The
 // hand from in front of the belly to behind the back over two frames (no-frame-between's keys,
 // the second a frame later): only the first frame after the key lies between them, and the

@@ -1030,17 +1030,38 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
     }
     if (!kept) h *= 0.5;
   }
-  // The last 8 poses of the way, newest first; a joint the pose kept did not move loses the key
-  // it was given.
-  for (size_t i = path.size(); i-- > 0 && i + 8 >= path.size();) {
+  // The newest pose of the way that is also free halfway between the samples and as players that
+  // lerp quaternions play it: of the last 8, newest first; beyond them, galloping back (16, 32, ...
+  // poses back), then halving the gap to the newest one that failed, so a long way costs a few
+  // checks. A joint the pose kept did not move loses the key it was given.
+  auto passes = [&](size_t i) {
     setKeys(path[i]);
-    if (!freeAt(midpoints, moved, RotationBlend::Slerp) || !freeAt(samples, moved, RotationBlend::Nlerp) ||
-        !freeAt(midpoints, moved, RotationBlend::Nlerp))
-      continue;
+    return freeAt(midpoints, moved, RotationBlend::Slerp) && freeAt(samples, moved, RotationBlend::Nlerp) &&
+           freeAt(midpoints, moved, RotationBlend::Nlerp);
+  };
+  std::vector<size_t> backs;  // how far back from the newest pose each check looks
+  for (size_t back = 1; back <= path.size(); back = back < 8 ? back + 1 : 2 * back) backs.push_back(back);
+  if (!backs.empty() && backs.back() != path.size()) backs.push_back(path.size());  // the oldest one last
+  std::optional<size_t> found;
+  size_t failed = path.size();  // the oldest pose seen to fail, newer than `found`
+  for (const size_t back : backs) {
+    if (passes(path.size() - back)) {
+      found = path.size() - back;
+      break;
+    }
+    failed = path.size() - back;
+  }
+  while (found && failed - *found > 1) {
+    const size_t mid = *found + (failed - *found) / 2;
+    if (passes(mid)) found = mid;
+    else failed = mid;
+  }
+  if (found) {
+    setKeys(path[*found]);
     for (size_t j = 0; j < n; ++j)
-      if (inserted[j] && angleBetween(path[i][j], targets[j]) < 1e-6) eraseKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t));
+      if (inserted[j] && angleBetween(path[*found][j], targets[j]) < 1e-6) eraseKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t));
     if (redetect(now, t, joints).empty() && collisionsIn(now, first, last) <= collisionsBefore) return;
-    break;  // not as free as it was, as the planner counts (a key erased above): keep the start
+    // not as free as it was, as the planner counts (a key erased above): keep the start
   }
   clip_ = start;
   redetect(now, t, joints);
