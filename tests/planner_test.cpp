@@ -379,6 +379,33 @@ TEST(Planner, ThePolishLooksBackAlongItsWayForAPoseThatPassesItsChecks) {
   EXPECT_LT(b, a) << "150 tries: " << a << ", 400 tries: " << b;
 }
 
+// The whole-span search looks a third or two thirds of the way between the keys too: with free
+// joints held within 45° of the plain motion, the haymaker's fist cannot pass the head from the
+// frame halfway, but from a frame a third of the way from a key it can, with one sub-keyframe
+// (looking halfway and at the period's centre only, the paper's search added three, at 1.5× the
+// effort).
+TEST(Planner, TheWholeSpanSearchLooksAThirdOfTheWayWhenHalfwayIsTooFar) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "scenarios/robot_haymaker.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  auto mesh = makeMeshBackend(CollisionSetup::create(asset->character, {}));
+  const Clip& clip = asset->animations[0];
+  const std::vector<double> keys = clip.keyTimes();
+  ASSERT_EQ(keys.size(), 2u);
+  PlannerOptions o;
+  o.fps = 30.0;
+  o.maxFreeTurn = radians(45.0);
+  const PlanResult r = plan(asset->character, clip, *mesh, o);
+  EXPECT_TRUE(r.collisionFree());
+  ASSERT_EQ(r.subkeyTimes.size(), 1u);
+  ASSERT_FALSE(r.corrections.empty());
+  const Correction& found = r.corrections.front();  // where the search found it (the simplification may slide it)
+  ASSERT_TRUE(found.success);
+  const double third = (keys[1] - keys[0]) / 3.0;
+  EXPECT_LE(std::min(std::abs(found.time - (keys[0] + third)), std::abs(found.time - (keys[1] - third))), 0.5 / o.fps)
+      << "found at " << found.time << " s, keys at " << keys[0] << " and " << keys[1] << " s";
+}
+
 // Issue 10's third failure class: a collision right after a key leaves one frame in reach. The
 // hand from in front of the belly to behind the back over two frames (no-frame-between's keys,
 // the second a frame later): only the first frame after the key lies between them, and the

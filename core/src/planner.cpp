@@ -126,6 +126,7 @@ class Planner {
     std::vector<LimbPair> tolerated;  // contacts the corrected pose may keep (FrameCorrector::Context)
     bool asLayer = false;             // aroundIsFree adds the corrected turns to the motion around the frame
     bool wholeSpan = false;           // aroundIsFree checks from the key before the frame to the key after it
+    int spanBudget = 0;               // wholeSpan: candidates per member searched
     int tried = 0;                    // candidate positions tried
     int budget = 0;                   // where the current member's search stops
     int depth = 0;                    // Fig. 2's inner Move: limbs moved below the starting one
@@ -263,7 +264,7 @@ class Planner {
   bool correctAt(Search& search, const LimbPair& pair, Correction& correction);
   const IntersectionPeriod* selectPeriod(const std::vector<IntersectionPeriod>& periods) const;
   int chooseFrame(const IntersectionPeriod& period, const std::vector<int>& excluded) const;
-  std::vector<double> framesBetweenKeys(double a, double b, double& middle) const;
+  std::vector<double> framesBetweenKeys(double a, double b, double& middle, double* length = nullptr) const;
   void subkeyAt(int sample, Correction& correction);
 
   const Character& c_;
@@ -631,7 +632,7 @@ bool Planner::correctAt(Search& search, const LimbPair& period, Correction& corr
     };
     record(choice);
     search.fallback.reset();
-    const int budget = search.wholeSpan ? o_.spanCandidates : o_.maxCandidates;
+    const int budget = search.wholeSpan ? search.spanBudget : o_.maxCandidates;
     search.budget = search.tried + budget;
     bool moved = move(search, member, choice.fixed, choice.start);
     if (!moved && !search.fallback && !oneMember(pair)) {  // the pair's other member, from the same pose, with its own budget
@@ -1182,7 +1183,7 @@ int Planner::chooseFrame(const IntersectionPeriod& period, const std::vector<int
 // Beyond the paper: the frames strictly between the key (of any track) at or before a and the one
 // after b, nearest their middle first (ties: the earlier); `middle` gets that middle. Where a
 // breakdown turns the motion least (retime, subkeyAt).
-std::vector<double> Planner::framesBetweenKeys(double a, double b, double& middle) const {
+std::vector<double> Planner::framesBetweenKeys(double a, double b, double& middle, double* length) const {
   const std::vector<double> keys = clip_.keyTimes();
   const auto at = std::lower_bound(keys.begin(), keys.end(), a - 1e-6);
   const double lo = at == keys.begin() ? times_.front() : *(at - 1);
@@ -1192,6 +1193,7 @@ std::vector<double> Planner::framesBetweenKeys(double a, double b, double& middl
   for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps))
     if (times_[i] > lo + 1e-6 && times_[i] < hi - 1e-6) frames.push_back(times_[i]);
   middle = 0.5 * (lo + hi);
+  if (length) *length = hi - lo;
   std::stable_sort(frames.begin(), frames.end(), [&](double x, double y) { return std::abs(x - middle) < std::abs(y - middle); });
   return frames;
 }
@@ -1208,20 +1210,31 @@ void Planner::subkeyAt(int sample, Correction& correction) {
   int tried = 0;  // over every search below
   Search search;
   // The whole-span search at the frame nearest the middle of the keys around, then at the frame
-  // itself: a breakdown halfway between two keys turns the motion the least. A pose found there
-  // that changes nothing (the frame's own pose is free over the span) is not one.
-  std::vector<int> spanFrames = {sample};
-  double middle = 0.0;
-  if (const std::vector<double> frames = framesBetweenKeys(times_[static_cast<size_t>(sample)], times_[static_cast<size_t>(sample)], middle);
-      !frames.empty()) {
-    const int at = static_cast<int>(std::lower_bound(times_.begin(), times_.end(), frames.front() - 1e-9) - times_.begin());
-    if (at != sample) spanFrames.insert(spanFrames.begin(), at);
+  // itself: a breakdown halfway between two keys turns the motion the least. Then, with a third of
+  // the candidates, at the frame nearest a third or two thirds of the way, whichever is nearer the
+  // frame: where the limb must go round far, the pose halfway may need a turn past maxFreeTurn that
+  // one nearer a key does not. A pose found there that changes nothing (the frame's own pose is
+  // free over the span) is not one.
+  const int full = o_.spanCandidates, third = o_.spanCandidates / 3;
+  std::vector<std::pair<int, int>> spanFrames = {{sample, full}};     // (sample, candidates)
+  double middle = 0.0, length = 0.0;
+  const double t = times_[static_cast<size_t>(sample)];
+  if (const std::vector<double> frames = framesBetweenKeys(t, t, middle, &length); !frames.empty()) {
+    auto sampleNearest = [&](double x) {
+      const double f = *std::min_element(frames.begin(), frames.end(), [&](double p, double q) { return std::abs(p - x) < std::abs(q - x); });
+      return static_cast<int>(std::lower_bound(times_.begin(), times_.end(), f - 1e-9) - times_.begin());
+    };
+    const double near = std::abs(middle + length / 6.0 - t) < std::abs(middle - length / 6.0 - t) ? middle + length / 6.0 : middle - length / 6.0;
+    spanFrames.clear();
+    for (const auto& [at, budget] : {std::pair{sampleNearest(middle), full}, {sample, full}, {sampleNearest(near), third}})
+      if (std::none_of(spanFrames.begin(), spanFrames.end(), [&](const auto& f) { return f.first == at; })) spanFrames.push_back({at, budget});
   }
-  for (const int at : spanFrames) {
-    if (success || o_.spanCandidates <= 0) break;
+  for (const auto& [at, budget] : spanFrames) {
+    if (success || budget <= 0) break;
     correction = unsearched;
     search = searchAt(at, nullptr);
     search.wholeSpan = true;
+    search.spanBudget = budget;
     success = correctAt(search, correction.pair, correction) && pose_.rotations != search.framePose.rotations;
     tried += search.tried;
     if (success) sample = at;

@@ -32,8 +32,9 @@ struct PlannerOptions {
   int maxCandidates = 20000;  ///< candidate positions tried per member searched before giving up
   /// Candidates of a first search per sub-keyframe for a pose that keeps the moved member free from
   /// the key before the frame to the key after it, at the frame nearest the middle of those keys
-  /// and then at the frame itself (0: none, the paper's search only): one breakdown halfway, as an
-  /// animator keys it, where the paper's nearest pose would need several beside the period.
+  /// and then at the frame itself, then (with a third of these) at the frame nearest a third or two
+  /// thirds of the way, whichever is nearer the frame (0: none, the paper's search only): one
+  /// breakdown, as an animator keys it, where the paper's nearest pose would need several.
   int spanCandidates = 3000;
   int childCandidates = 16;   ///< nearest positions tried for a limb moved below another (Fig. 2's inner Move)
   /// Rings of positions around the limb's own end point, out to maxFreeTurn, added to the
