@@ -182,8 +182,10 @@ TEST(Policy, CheckWithThePolicyOnCesiumMansWalk) {
 
   const auto before = test::untangle("check " + q(file) + " --substeps 4");
   const auto after = test::untangle("check " + q(file) + " --substeps 4 --policy " + q(policy));
-  EXPECT_EQ(lastLine(before.out), "samples=237 colliding_samples=237 collisions=674\n");
-  EXPECT_EQ(lastLine(after.out), "samples=237 colliding_samples=131 collisions=200\n");
+  // (2 − float(1/24)) s at 120 samples a second: 235 intervals, 236 samples (the end once, where a
+  // grid time 47 ns before it counted it twice).
+  EXPECT_EQ(lastLine(before.out), "samples=236 colliding_samples=236 collisions=672\n");
+  EXPECT_EQ(lastLine(after.out), "samples=236 colliding_samples=131 collisions=200\n");
   EXPECT_EQ(after.exitCode, 1);
   EXPECT_NE(after.out.find(", 151 limb pairs checked"), std::string::npos) << after.out;
   // Exactly the plain check's collisions without the two pairs.

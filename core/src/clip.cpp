@@ -253,7 +253,9 @@ void samplePose(const Clip& clip, const Skeleton& skeleton, double t, Pose& pose
 std::vector<double> sampleTimes(double start, double end, double fps, int substeps) {
   assert(fps > 0.0 && substeps >= 1 && end >= start);
   const double rate = fps * substeps;
-  constexpr double kMerge = 1e-9;  // seconds: a grid time this close to the end is the end
+  // A grid time this close to the end is the end: glTF stores times as float, so a key at 0.4 s
+  // lies 6e-9 s past the grid's 0.4 (twice float's rounding of the times, at least 1e-9 s).
+  const double kMerge = std::max(1e-9, 2.0 * std::numeric_limits<float>::epsilon() * (std::abs(start) + std::abs(end)));
   const auto count = static_cast<long long>(std::floor((end - start) * rate + 1e-9));
   std::vector<double> times;
   times.reserve(static_cast<size_t>(count) + 2);
