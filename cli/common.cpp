@@ -140,6 +140,14 @@ io::Result<std::vector<double>> checkTimes(const std::string& file, const Clip* 
     return io::Error{file + ": animation '" + clip->name + "': " + formatNumber(last - first) + " s at " + formatNumber(fps) +
                      " fps x " + std::to_string(substeps) + " substeps is " + formatNumber(samples) +
                      " samples, more than the 2,000,000 one run checks; lower --fps or --substeps, or check a part with --from/--to"};
+  // A file holds times as float: far from 0 its steps grow too coarse to tell samples from keys.
+  if (const double far = std::max(std::abs(start), std::abs(end)); timeTolerance(far) > 0.1 / (fps * substeps)) {
+    const float f = static_cast<float>(far);
+    const double step = static_cast<double>(std::nextafter(f, std::numeric_limits<float>::infinity())) - f;
+    return io::Error{file + ": animation '" + clip->name + "': its times reach " + formatNumber(far) + " s, where float times (as glTF stores them) are " +
+                     formatNumber(step * 1e3) + " ms apart, too coarse for samples " + formatNumber(1e3 / (fps * substeps)) +
+                     " ms apart: move the animation's times nearer 0, or lower --fps or --substeps"};
+  }
   return sampleTimes(first, last, fps, substeps);
 }
 

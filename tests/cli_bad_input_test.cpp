@@ -57,6 +57,25 @@ TEST(CliBadInput, HugeKeyTimesAreRefusedBeforeTheSamplesAreAllocated) {
   EXPECT_FALSE(fs::exists(dir / "out.png"));
 }
 
+// Key times near 10^5 s, where floats (as a file stores times) are 7.8 ms apart: samples 8.3 ms
+// apart cannot be told from the keys, so the commands refuse the clip rather than skip samples.
+TEST(CliBadInput, KeyTimesTooFarFromZeroForTheSamplesAreRefused) {
+  test::TempDir dir;
+  Clip clip;
+  clip.name = "late";
+  clip.tracks.push_back({.node = 1, .path = TrackPath::Rotation, .interpolation = Interpolation::Linear, .components = 4,
+                         .times = {1e5, 1e5 + 1.0}, .values = {0, 0, 0, 1, 0, 0, 0, 1}, .inTangents = {}, .outTangents = {}});
+  ASSERT_TRUE(io::write(makeHumanoid(12), {&clip, 1}, dir / "late.glb").ok());
+  const std::string fault = "float times (as glTF stores them) are 7.8125 ms apart, too coarse for samples 8.33333 ms apart";
+  expectBadInput("check " + q(dir / "late.glb") + " --substeps 4", fault);
+  expectBadInput("solve " + q(dir / "late.glb") + " -o " + q(dir / "out.glb"), fault);
+  const test::RunResult repair = test::untangle("repair " + q(dir / "late.glb") + " -o " + q(dir / "out.glb"));
+  EXPECT_EQ(repair.exitCode, 2);
+  EXPECT_NE(repair.out.find(fault), std::string::npos) << repair.out;
+  EXPECT_FALSE(fs::exists(dir / "out.glb"));
+  EXPECT_EQ(test::untangle("check " + q(dir / "late.glb") + " --fps 1").exitCode, 0) << "one sample a second is fine there";
+}
+
 // Every output flag of every command, pointed at the input: refused, the input unchanged.
 TEST(CliBadInput, NoOutputFlagReplacesTheInput) {
   test::TempDir dir;

@@ -428,6 +428,55 @@ TEST(Planner, ASubkeyframeGoesOnTheOnlyFrameAfterAKey) {
   EXPECT_NEAR(r.subkeyTimes[0], 0.1, 1e-9);
 }
 
+// A file stores times as float: at 100 s a key meant for a frame lies up to 4 µs from it. The
+// planner still knows the animator's keys there: the one frame between two keys 0.2 s apart gets
+// the sub-keyframe, none lands beside a key, and the sub-keyframe's time is a float, as the file
+// will hold it.
+TEST(Planner, KeysLateInALongClipAreStillKeys) {
+  const Character humanoid = makeHumanoid(34);
+  auto mesh = makeMeshBackend(CollisionSetup::create(humanoid, {}));
+  HumanoidScenario scenario;
+  for (const HumanoidScenario& s : humanoidScenarios())
+    if (s.name == "no-frame-between") scenario = s;
+  ASSERT_EQ(scenario.keys.size(), 2u);
+  scenario.keys[0].time = 100.0;
+  scenario.keys[1].time = 100.2;
+  const Clip clip = scenarioClip(humanoid, scenario);
+  PlannerOptions o;
+  o.fps = scenario.fps;
+  const PlanResult r = plan(humanoid, clip, *mesh, o);
+  EXPECT_TRUE(r.collisionFree()) << collisionCount(r.after) << " collisions left";
+  ASSERT_EQ(r.subkeyTimes.size(), 1u);
+  EXPECT_NEAR(r.subkeyTimes[0], 100.1, 1e-5);
+  for (const Track& track : r.clip.tracks)
+    for (const double t : track.times) {
+      EXPECT_EQ(t, static_cast<double>(static_cast<float>(t))) << "a key time the file cannot hold";
+      EXPECT_TRUE(std::abs(t - 100.1) < 1e-5 || containsTime(clip.keyTimes(), t)) << "a key at " << t;
+    }
+}
+
+// A valid file may animate a scale to −1 (a mirrored upper arm): the forearm below it then has no
+// rotation frame to turn in. The plan goes on without that joint's positions (it used to stop on a
+// pose of NaN), and the arm still goes round the hip.
+TEST(Planner, AMirroredParentFrameOffersNoPositionsAndThePlanGoesOn) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "scenarios/cesium_arm_behind_back.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  const Character& c = asset->character;
+  Clip clip = asset->animations[0];
+  const int upperArm = nodeNamed(c, "Skeleton_arm_joint_R__2_");
+  ASSERT_GE(upperArm, 0);
+  clip.tracks.push_back({.node = upperArm, .path = TrackPath::Scale, .interpolation = Interpolation::Linear, .components = 3,
+                         .times = {clip.startTime(), clip.endTime()}, .values = {1, 1, 1, -1, 1, 1}, .inTangents = {}, .outTangents = {}});
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, {}));
+  PlannerOptions o;
+  o.fps = 24.0;
+  const PlanResult r = plan(c, clip, *mesh, o);
+  EXPECT_TRUE(r.fault.empty()) << r.fault;
+  EXPECT_GT(collisionCount(r.before), 0);
+  EXPECT_TRUE(r.collisionFree()) << collisionCount(r.after) << " collisions left: " << r.unsolved;
+}
+
 // A plan that leaves collisions says why: the sub-keyframe limit (long-sequence needs 3, allowed
 // 1), or the reason of the correction that found no frame (no-frame-between); a free plan says
 // nothing.

@@ -132,6 +132,14 @@ void makeCatmullRom(Track& track) {
   track.outTangents = track.inTangents;
 }
 
+double timeTolerance(double t) { return std::max(1e-6, 2.0 * std::numeric_limits<float>::epsilon() * std::abs(t)); }
+
+double storedTime(double t) {
+  float f = static_cast<float>(t);
+  if (static_cast<double>(f) > t) f = std::nextafter(f, -std::numeric_limits<float>::infinity());
+  return f;
+}
+
 int insertKey(Track& track, double time, std::span<const double> value) {
   const size_t c = static_cast<size_t>(track.components);
   assert(value.size() == c);
@@ -213,7 +221,7 @@ std::vector<double> Clip::keyTimes() const {
 }
 
 bool containsTime(std::span<const double> times, double t) {
-  return std::any_of(times.begin(), times.end(), [&](double k) { return std::abs(k - t) < 1e-6; });
+  return std::any_of(times.begin(), times.end(), [&](double k) { return std::abs(k - t) < timeTolerance(t); });
 }
 
 int Clip::findTrack(int node, TrackPath path) const {
@@ -254,8 +262,9 @@ std::vector<double> sampleTimes(double start, double end, double fps, int subste
   assert(fps > 0.0 && substeps >= 1 && end >= start);
   const double rate = fps * substeps;
   // A grid time this close to the end is the end: glTF stores times as float, so a key at 0.4 s
-  // lies 6e-9 s past the grid's 0.4 (twice float's rounding of the times, at least 1e-9 s).
-  const double kMerge = std::max(1e-9, 2.0 * std::numeric_limits<float>::epsilon() * (std::abs(start) + std::abs(end)));
+  // lies 6e-9 s past the grid's 0.4. Never a quarter of a sample or more (times far from 0, where
+  // floats are that coarse, are the caller's to refuse: cli's checkTimes does).
+  const double kMerge = std::min(timeTolerance(std::abs(start) + std::abs(end)), 0.25 / rate);
   const auto count = static_cast<long long>(std::floor((end - start) * rate + 1e-9));
   std::vector<double> times;
   times.reserve(static_cast<size_t>(count) + 2);

@@ -37,7 +37,7 @@ std::vector<Vec3> leafTips(const Character& c) {
 // The index of the key of `track` at time t (to 1 µs), -1 when there is none.
 int keyAt(const Track& track, double t) {
   for (size_t k = 0; k < track.times.size(); ++k)
-    if (std::abs(track.times[k] - t) < 1e-6) return static_cast<int>(k);
+    if (std::abs(track.times[k] - t) < timeTolerance(t)) return static_cast<int>(k);
   return -1;
 }
 
@@ -156,7 +156,7 @@ class Planner {
     double lo = t, hi = t;
     for (int node : joints) {
       const std::vector<double>& keys = clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))].times;
-      const auto below = std::lower_bound(keys.begin(), keys.end(), t - 1e-6), above = std::upper_bound(keys.begin(), keys.end(), t + 1e-6);
+      const auto below = std::lower_bound(keys.begin(), keys.end(), t - timeTolerance(t)), above = std::upper_bound(keys.begin(), keys.end(), t + timeTolerance(t));
       lo = std::min(lo, below == keys.begin() ? times_.front() : *(below - 1));
       hi = std::max(hi, above == keys.end() ? times_.back() : *above);
     }
@@ -411,6 +411,9 @@ std::vector<Quat> Planner::candidates(const Search& search, const std::vector<in
   if (points.empty()) return out;
   const double radius = glm::length(e - b);
   const int parent = s_.parent(joint);
+  // A parent frame scaled to nothing or mirrored (a valid file may animate a scale through 0 or
+  // to −1) has no rotation to turn this joint's swing into: the joint offers no positions.
+  if (parent >= 0 && !(glm::determinant(Mat3(world_[static_cast<size_t>(parent)])) > 0.0)) return {};
   const Quat parentRotation = parent < 0 ? Quat(1, 0, 0, 0) : rotationOf(world_[static_cast<size_t>(parent)]);
   const Quat current = pose_.rotations[static_cast<size_t>(joint)];
   const Quat rest = s_.node(joint).rest.rotation;
@@ -516,7 +519,7 @@ bool Planner::aroundIsFree(const Search& search, const std::vector<int>& member)
   int lo = std::max(0, at - k), hi = std::min(static_cast<int>(times_.size()) - 1, at + k);
   if (search.wholeSpan) {
     const std::vector<double> keys = clip_.keyTimes();
-    const auto next = std::upper_bound(keys.begin(), keys.end(), search.time + 1e-9);
+    const auto next = std::upper_bound(keys.begin(), keys.end(), search.time + timeTolerance(search.time));
     const double before = next == keys.begin() ? times_.front() : *(next - 1), after = next == keys.end() ? times_.back() : *next;
     lo = static_cast<int>(std::lower_bound(times_.begin(), times_.end(), before) - times_.begin());
     hi = static_cast<int>(std::upper_bound(times_.begin(), times_.end(), after) - times_.begin()) - 1;
@@ -580,7 +583,7 @@ void Planner::addSubkey(double t, Correction& correction) {
       const bool flip = k > 0 && glm::dot(q, rotationKey(track, k - 1)) < 0.0;  // the hemisphere insertKey would give it
       setRotationKey(track, k, flip ? -q : q);
     } else {
-      insertKey(track, t, storedValue(q));
+      insertKey(track, storedTime(t), storedValue(q));
     }
     correction.changedJoints.push_back(node);
   }
@@ -943,7 +946,7 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
     Track& track = clip_.tracks[tracks.back()];
     inserted.push_back(keyAt(track, t) < 0);
     if (inserted.back()) {
-      splitTrack(track, t);
+      splitTrack(track, storedTime(t));
       const int k = keyAt(track, t);
       setRotationKey(track, k, rotationKey(track, k));  // as the file stores it
     }
@@ -1087,7 +1090,7 @@ bool Planner::retime(const Clip& original, std::vector<double>& subkeys, std::ve
         if (const int k = track.path == TrackPath::Rotation ? keyAt(track, f) : -1; k >= 0) eraseKey(track, k);
     for (const int node : joints) {
       const Quat q = pose.rotations[static_cast<size_t>(node)];
-      insertKey(clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))], t, storedValue(q));
+      insertKey(clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))], storedTime(t), storedValue(q));
     }
   };
   std::sort(subkeys.begin(), subkeys.end());
@@ -1119,7 +1122,7 @@ bool Planner::retime(const Clip& original, std::vector<double>& subkeys, std::ve
   auto merged = [&](size_t i) {
     const double t1 = subkeys[i], t2 = subkeys[i + 1];
     const std::vector<double> keys = clip_.keyTimes();
-    if (std::upper_bound(keys.begin(), keys.end(), t1 + 1e-6) != std::lower_bound(keys.begin(), keys.end(), t2 - 1e-6)) return false;
+    if (std::upper_bound(keys.begin(), keys.end(), t1 + timeTolerance(t1)) != std::lower_bound(keys.begin(), keys.end(), t2 - timeTolerance(t2))) return false;
     samplePose(clip_, s_, t1, a);
     samplePose(clip_, s_, t2, b);
     for (const double t : framesBetweenKeys(t1, t2, middle)) {
@@ -1185,13 +1188,13 @@ int Planner::chooseFrame(const IntersectionPeriod& period, const std::vector<int
 // breakdown turns the motion least (retime, subkeyAt).
 std::vector<double> Planner::framesBetweenKeys(double a, double b, double& middle, double* length) const {
   const std::vector<double> keys = clip_.keyTimes();
-  const auto at = std::lower_bound(keys.begin(), keys.end(), a - 1e-6);
+  const auto at = std::lower_bound(keys.begin(), keys.end(), a - timeTolerance(a));
   const double lo = at == keys.begin() ? times_.front() : *(at - 1);
-  const auto above = std::upper_bound(keys.begin(), keys.end(), b + 1e-6);
+  const auto above = std::upper_bound(keys.begin(), keys.end(), b + timeTolerance(b));
   const double hi = above == keys.end() ? times_.back() : *above;
   std::vector<double> frames;
   for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps))
-    if (times_[i] > lo + 1e-6 && times_[i] < hi - 1e-6) frames.push_back(times_[i]);
+    if (times_[i] > lo + timeTolerance(lo) && times_[i] < hi - timeTolerance(hi)) frames.push_back(times_[i]);
   middle = 0.5 * (lo + hi);
   if (length) *length = hi - lo;
   std::stable_sort(frames.begin(), frames.end(), [&](double x, double y) { return std::abs(x - middle) < std::abs(y - middle); });
@@ -1272,7 +1275,7 @@ PlanResult Planner::run(const Clip& clip) {
   std::vector<std::vector<LimbPair>> now = std::move(detected.perSample);
   std::vector<int> excluded;  // frames (sample indices) where a correction failed or changed nothing
   const int spans = std::max(0, static_cast<int>(clip_.keyTimes().size()) - 1);
-  result.subkeyLimit = o_.maxSubkeys > 0 ? o_.maxSubkeys : std::max(32, 2 * spans);
+  result.subkeyLimit = o_.maxSubkeys > 0 ? o_.maxSubkeys : std::clamp(2 * spans, 32, 10000);
   while (static_cast<int>(result.subkeyTimes.size()) < result.subkeyLimit) {
     const auto periods = intersectionPeriods(now);
     if (periods.empty()) break;

@@ -57,6 +57,14 @@ void catmullRomTangent(const Track& track, int key, std::span<double> out);
 /// Turns `track` into CUBICSPLINE with Catmull-Rom tangents at every key (the "cubic" option).
 void makeCatmullRom(Track& track);
 
+/// Two times closer than this are one key time: a file stores times as float, so a key meant for
+/// the frame at t lies within float's rounding of t (2·FLT_EPSILON·|t|: 7 µs at 30 s; 1 µs at least).
+double timeTolerance(double t);
+
+/// The time a glTF file (times as float) can hold for a key meant for `t`: the float at or before
+/// it, so that a STEP key there takes effect at t itself, and what is checked at t is what plays.
+double storedTime(double t);
+
 /// Inserts a key at `time` (which must not be an existing key time) with `value`. Existing keys
 /// and their tangents are not touched. In a CUBICSPLINE track the new key gets Catmull-Rom
 /// tangents from its neighbours. A rotation value is put on the hemisphere of the key before it,

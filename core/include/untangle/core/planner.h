@@ -20,8 +20,8 @@ namespace untangle {
 struct PlannerOptions {
   double fps = 30.0;     ///< frame rate: sub-keyframes are placed only at frame times t0 + k/fps
   int substeps = 4;      ///< detection samples per frame
-  /// Stop after this many sub-keyframes; 0: automatic, two per span between the clip's keys and at
-  /// least 32 (a clip of 40 keys may need a breakdown in each of its 39 swings).
+  /// Stop after this many sub-keyframes; 0: automatic, two per span between the clip's keys, at
+  /// least 32 and at most 10,000 (a clip of 40 keys may need a breakdown in each of its 39 swings).
   int maxSubkeys = 0;
   int planes = 7;        ///< candidate planes between the previous and next end points (4.2)
   int pointsPerCircle = 24;
