@@ -594,6 +594,40 @@ TEST_F(BadInput, WhatIsMerelyOddIsWarnedAbout) {
   EXPECT_EQ(track.value(1)[0], 1.0);
 }
 
+// TRIANGLE_STRIP and TRIANGLE_FAN primitives are surfaces too (glTF 2.0 §3.7.2.1): their triangles
+// are read, not skipped. The first mesh's first primitive keeps 4 indices as a strip (a quad of
+// the forearm's side: 2 triangles, the second wound back) or 5 as a fan (a cap: 3 triangles);
+// points and lines are warned about and skipped.
+TEST_F(BadInput, StripsAndFansAreReadAsTriangles) {
+  const std::vector<uint32_t> strip = {1, 7, 2, 8}, fan = {0, 1, 2, 3, 4};
+  for (const int mode : {5, 6, 0}) {
+    const std::vector<uint32_t>& given = mode == 6 ? fan : strip;
+    const auto file = mutate("rigid.glb", "mode" + std::to_string(mode) + ".glb", [&](json& j, std::vector<uint8_t>& bin) {
+      json& primitive = j["meshes"][0]["primitives"][0];
+      primitive["mode"] = mode;
+      const int indices = primitive["indices"];
+      json& accessor = j["accessors"][static_cast<size_t>(indices)];
+      accessor["count"] = given.size();
+      accessor.erase("min");
+      accessor.erase("max");
+      const size_t at = offsetOf(j, indices);
+      for (size_t k = 0; k < given.size(); ++k) {
+        if (accessor["componentType"] == 5123) poke(bin, at + 2 * k, static_cast<uint16_t>(given[k]));
+        else poke(bin, at + 4 * k, given[k]);
+      }
+    });
+    auto asset = io::load(file);
+    ASSERT_TRUE(asset.ok()) << asset.error().message;
+    const std::vector<uint32_t> expected = mode == 5   ? std::vector<uint32_t>{1, 7, 2, 2, 7, 8}
+                                           : mode == 6 ? std::vector<uint32_t>{0, 1, 2, 0, 2, 3, 0, 3, 4}
+                                                       : std::vector<uint32_t>{};
+    EXPECT_EQ(asset->character.meshes[0].mesh.indices, expected) << "mode " << mode;
+    const bool warned = std::any_of(asset->warnings.begin(), asset->warnings.end(),
+                                    [](const std::string& w) { return w.find("has no triangles; skipped") != std::string::npos; });
+    EXPECT_EQ(warned, mode == 0) << "mode " << mode;
+  }
+}
+
 TEST_F(BadInput, LimitAxesUseTheOneToleranceOfJointLimits) {
   Character character = makeHumanoid(6);
   const auto limits = [&](const std::string& name, const std::string& text) {

@@ -11,7 +11,19 @@ namespace {
 
 using tinygltf::Model;
 
-constexpr int kTriangles = TINYGLTF_MODE_TRIANGLES;
+constexpr int kTriangles = TINYGLTF_MODE_TRIANGLES, kStrip = TINYGLTF_MODE_TRIANGLE_STRIP, kFan = TINYGLTF_MODE_TRIANGLE_FAN;
+
+// A TRIANGLE_STRIP's or TRIANGLE_FAN's indices as a list of triangles (glTF 2.0 §3.7.2.1): strip
+// triangle i is (i, i+1, i+2), every other one wound back; fan triangle i is (0, i+1, i+2).
+std::vector<uint32_t> listTriangles(const std::vector<uint32_t>& in, int mode) {
+  std::vector<uint32_t> out;
+  for (size_t i = 0; i + 2 < in.size(); ++i) {
+    if (mode == kFan) out.insert(out.end(), {in[0], in[i + 1], in[i + 2]});
+    else if (i % 2 == 0) out.insert(out.end(), {in[i], in[i + 1], in[i + 2]});
+    else out.insert(out.end(), {in[i + 1], in[i], in[i + 2]});
+  }
+  return out;
+}
 
 struct Skin {
   std::vector<int> joints;  // glTF node indices
@@ -56,7 +68,8 @@ struct PrimitiveReader {
   int meshIndex;
   std::vector<std::vector<std::pair<uint16_t, float>>> influences;  // per vertex of the instance
 
-  Status read(const tinygltf::Primitive& p, int primIndex, MeshInstance& inst) {
+  // `mode`: TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN (the glTF modes with a surface).
+  Status read(const tinygltf::Primitive& p, int primIndex, int mode, MeshInstance& inst) {
     const std::string name = object("meshes", meshIndex) + ".primitives[" + std::to_string(primIndex) + "]";
     const auto attr = [&](const std::string& key) {
       const auto it = p.attributes.find(key);
@@ -86,6 +99,7 @@ struct PrimitiveReader {
       indices.resize(n);
       for (size_t i = 0; i < n; ++i) indices[i] = static_cast<uint32_t>(i);
     }
+    if (mode != kTriangles) indices = listTriangles(indices, mode);
     if (indices.size() % 3 != 0) return doc.error(name, "triangle index count " + std::to_string(indices.size()) + " is not a multiple of 3");
     for (uint32_t i : indices) inst.mesh.indices.push_back(static_cast<uint32_t>(base) + i);
 
@@ -232,12 +246,12 @@ Status loadMeshes(const Document& doc, const std::vector<int>& toSkeleton, const
     PrimitiveReader reader{doc, skin, node.mesh, {}};
     for (size_t p = 0; p < mesh.primitives.size(); ++p) {
       const int mode = mesh.primitives[p].mode < 0 ? kTriangles : mesh.primitives[p].mode;
-      if (mode != kTriangles) {
+      if (mode != kTriangles && mode != kStrip && mode != kFan) {  // points and lines have no surface to collide
         asset.warnings.push_back(doc.file + ": " + object("meshes", node.mesh) + ".primitives[" + std::to_string(p) +
-                                 "]: mode " + std::to_string(mode) + " is not triangles; skipped");
+                                 "]: mode " + std::to_string(mode) + " (points or lines) has no triangles; skipped");
         continue;
       }
-      if (auto s = reader.read(mesh.primitives[p], static_cast<int>(p), inst); !s) return s;
+      if (auto s = reader.read(mesh.primitives[p], static_cast<int>(p), mode, inst); !s) return s;
     }
     const std::vector<double>& weights = node.weights.empty() ? mesh.weights : node.weights;
     inst.morphWeights.assign(inst.morphTargets.size(), 0.0);
