@@ -109,7 +109,9 @@ std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const C
     const int a = colon == std::string::npos ? -1 : find(pair.substr(0, colon));
     const int b = colon == std::string::npos ? -1 : find(pair.substr(colon + 1));
     if (a < 0 || b < 0 || a == b) {
-      fail(file + ": --ignore " + pair + ": expected two different limb names as A:B (see `untangle info " + file + "`)");
+      const std::string unknown = colon == std::string::npos ? "" : a < 0 ? pair.substr(0, colon) : b < 0 ? pair.substr(colon + 1) : "";
+      fail(file + ": --ignore " + pair + ": " + (unknown.empty() ? "" : "no limb is named '" + unknown + "'; ") +
+           "expected two different limb names as A:B (see `untangle info " + file + "`)");
       return nullptr;
     }
     options.ignore.push_back({std::min(a, b), std::max(a, b)});

@@ -41,6 +41,8 @@ TEST(CliBadInput, NumbersThatDoNotFitOrAreNotFinite) {
   expectBadInput("humanoid --resolution 2000 -o x.glb", "not in range");
   expectBadInput("humanoid --triangles 100000000 -o x.glb", "not in range");
   expectBadInput("frobnicate " + in, "unknown command 'frobnicate'");
+  expectBadInput("check " + in + " --ignore NoSuch:torso", "--ignore NoSuch:torso: no limb is named 'NoSuch'; expected two different limb names");
+  expectBadInput("check " + in + " --ignore torso:torso", "--ignore torso:torso: expected two different limb names");
 }
 
 TEST(CliBadInput, HugeKeyTimesAreRefusedBeforeTheSamplesAreAllocated) {

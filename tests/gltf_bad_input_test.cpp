@@ -655,7 +655,11 @@ TEST_F(BadInput, LimitAxesUseTheOneToleranceOfJointLimits) {
   ASSERT_FALSE(skew.ok());
   EXPECT_NE(skew.error().message.find("'right_forearm': axes 0 and 2 are not orthogonal"), std::string::npos) << skew.error().message;
   const auto huge = limits("inf.json", R"({"right_forearm": [{"axis": [1e400, 0, 0], "min": 0, "max": 90}]})");
-  EXPECT_FALSE(huge.ok());
+  ASSERT_FALSE(huge.ok());
+  EXPECT_EQ(huge.error().message, (dir / "inf.json").string() + ": JSON: a number does not fit a double");
+  const auto nan = limits("nan.json", R"({"right_forearm": [{"axis": [NaN, 0, 0], "min": 0, "max": 90}]})");
+  ASSERT_FALSE(nan.ok());
+  EXPECT_NE(nan.error().message.find(": JSON: not valid JSON at byte 30"), std::string::npos) << nan.error().message;
   const auto twice = limits("twice.json", R"({"right_forearm": "free", "right_forearm": "fixed"})");  // which one?
   ASSERT_FALSE(twice.ok());
   EXPECT_EQ(twice.error().message, (dir / "twice.json").string() + ": JSON: key 'right_forearm' appears twice in one object (keys must be unique)");

@@ -75,8 +75,15 @@ Status applyLimitsFile(const std::filesystem::path& file, Character& character) 
   if (!bytes) return bytes.error();
   if (const std::string fault = jsonShapeFault({reinterpret_cast<const char*>(bytes->data()), bytes->size()}); !fault.empty())
     return Error{file.string() + ": JSON: " + fault};
-  const auto j = nlohmann::ordered_json::parse(bytes->begin(), bytes->end(), nullptr, false);
-  if (j.is_discarded() || !j.is_object()) return Error{file.string() + ": JSON: expected an object of joint name: limits"};
+  nlohmann::ordered_json j;
+  try {
+    j = nlohmann::ordered_json::parse(bytes->begin(), bytes->end());
+  } catch (const nlohmann::json::exception& e) {  // NaN, 1e400, bad UTF-8, a missing brace
+    const auto* parse = dynamic_cast<const nlohmann::json::parse_error*>(&e);
+    return Error{file.string() + ": JSON: " + (parse ? "not valid JSON at byte " + std::to_string(parse->byte) + " (numbers must be finite, text UTF-8)"
+                                                    : std::string("a number does not fit a double"))};
+  }
+  if (!j.is_object()) return Error{file.string() + ": JSON: expected an object of joint name: limits"};
   std::unordered_map<std::string_view, int> byName;  // the first node of each name, as Skeleton::find
   for (int i = character.skeleton.nodeCount() - 1; i >= 0; --i) byName[character.skeleton.node(i).name] = i;
   for (const auto& [name, value] : j.items()) {
