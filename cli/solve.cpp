@@ -11,6 +11,7 @@
 #include "commands.h"
 #include "untangle/collision/backends.h"
 #include "untangle/core/motion_quality.h"
+#include "untangle/core/text.h"
 #include "untangle/core/planner.h"
 #include "untangle/io/files.h"
 #include "untangle/io/report.h"
@@ -64,7 +65,9 @@ void printSummary(const SolveArgs& args, const Skeleton& skeleton, const Clip& c
     std::set<double> frames;
     for (size_t s = 0; s < result.after.size(); ++s)
       if (!result.after[s].empty()) frames.insert(result.times[s]);
-    std::cout << "  still colliding from t=" << *frames.begin() << " to t=" << *frames.rbegin() << ": " << result.unsolved
+    std::cout << "  still colliding " << (frames.size() == 1 ? "at t=" + formatNumber(*frames.begin())
+                                                            : "from t=" + formatNumber(*frames.begin()) + " to t=" + formatNumber(*frames.rbegin()))
+              << ": " << result.unsolved
               << (result.subkeyLimitReached ? " (--max-subkeys raises it)" : "") << " (see the report)\n";
   }
   std::printf("  time: %.1f ms (planning %.1f ms)\n  wrote", totalMs, planMs);

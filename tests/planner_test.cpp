@@ -200,6 +200,11 @@ TEST(Planner, MoveWidensToTheJointsWithoutTrianglesThatCarryOtherLimbsToo) {
   for (const LimbPair& p : after) EXPECT_NE(std::find(before.begin(), before.end(), p), before.end()) << "a new contact " << p.a << "-" << p.b;
   std::printf("Sitting at %.2f s: freed by turning %s (%d positions tried)\n", t, c.skeleton.node(turns[0].first).name.c_str(),
               correction.candidatesTried);
+  // The robot has two nodes named Torso (7, 10) and two named Head (12, 13): reports tell them apart.
+  const std::vector<std::string> joints = c.jointNames();
+  EXPECT_EQ(joints[static_cast<size_t>(widened.front())], "Torso#10");
+  EXPECT_EQ(joints[static_cast<size_t>(head)].rfind("Head#", 0), 0u) << joints[static_cast<size_t>(head)];
+  EXPECT_EQ(joints[static_cast<size_t>(widened.back())], "Hips");
 }
 
 // Section 4.2 with B at the origin, E = (1, 0, 0) moving from E0 = (1, -0.5, 0) to E1 = (1, 0.5, 0):

@@ -72,6 +72,14 @@ std::vector<std::string> Character::limbNames() const {
   return names;
 }
 
+std::vector<std::string> Character::jointNames() const {
+  const std::vector<bool> every(static_cast<size_t>(skeleton.nodeCount()), true);
+  const std::map<std::string, int> named = limbsByName(*this, every);
+  std::vector<std::string> names(every.size());
+  for (int node = 0; node < skeleton.nodeCount(); ++node) names[static_cast<size_t>(node)] = limbNameGiven(*this, node, every, named);
+  return names;
+}
+
 std::string Character::limbName(int node) const {
   const std::vector<bool> flags = limbFlags();
   return limbNameGiven(*this, node, flags, limbsByName(*this, flags));

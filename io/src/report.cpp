@@ -56,7 +56,8 @@ json correctionJson(const Character& c, const Correction& k) {
   const std::vector<std::string> names = c.limbNames();
   json fixed = json::array(), changed = json::array();
   for (int f : k.fixedLimbs) fixed.push_back(names[static_cast<size_t>(f)]);
-  for (int j : k.changedJoints) changed.push_back(c.skeleton.node(j).name);
+  const std::vector<std::string> joints = c.jointNames();
+  for (int j : k.changedJoints) changed.push_back(joints[static_cast<size_t>(j)]);
   const json member = k.member < 0 ? json() : json(names[static_cast<size_t>(tree.members()[static_cast<size_t>(k.member)].back())]);
   return {{"time", k.inReach ? json(k.time) : json()},
           {"frame", k.inReach ? json(k.frame) : json()},
@@ -127,10 +128,11 @@ std::string repairReport(const Character& c, const Clip& original, const RepairR
   const std::vector<std::string> names = c.limbNames();
   json options = {{"animation", original.name}};
   options.update(detectionJson(info.detection));
+  const std::vector<std::string> jointNames = c.jointNames();
   json windows = json::array();
   for (const RepairWindow& w : r.windows) {
     json joints = json::array();
-    for (int j : w.joints) joints.push_back(c.skeleton.node(j).name);
+    for (int j : w.joints) joints.push_back(jointNames[static_cast<size_t>(j)]);
     windows.push_back({{"limbs", pairJson(names, w.pair)}, {"period", {w.periodFrom, w.periodTo}}, {"window", {w.from, w.to}},
                        {"corrected_at", w.frameTime}, {"joints", joints}, {"max_turn_deg", w.maxAngleDeg},
                        {"loop", w.loop > 0.0 ? json(w.loop) : json()}});
