@@ -45,6 +45,9 @@ Result<std::vector<Skin>> readSkins(const Document& doc, const std::vector<bool>
       listedIn[static_cast<size_t>(j)] = static_cast<int>(s);
       if (!inScene[static_cast<size_t>(j)]) return doc.error(name, "joint " + object("nodes", j) + " is not in the scene");
     }
+    // Not used (untangle poses joints from the node tree), but a reference to nothing is a broken file.
+    if (const int root = m.skins[s].skeleton; root != -1 && (root < 0 || static_cast<size_t>(root) >= m.nodes.size()))
+      return doc.error(name, "skeleton " + std::to_string(root) + " does not exist");
     skin.inverseBind.assign(skin.joints.size(), Mat4(1.0));  // missing IBMs = identity
     if (const int ibm = m.skins[s].inverseBindMatrices; ibm >= 0) {
       auto data = readAccessor(doc, ibm, {{TINYGLTF_TYPE_MAT4}, {TINYGLTF_COMPONENT_TYPE_FLOAT}, true, "inverseBindMatrices", kMaxCoordinate});
