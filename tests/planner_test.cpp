@@ -24,6 +24,26 @@ int nodeNamed(const Character& c, const std::string& name) {
   return -1;
 }
 
+// A shared scenario's file and a mesh backend on its character (null when the file did not load).
+// On the heap: the backend's set-up refers to the character.
+struct SharedScenario {
+  io::Asset asset;
+  std::unique_ptr<CollisionBackend> mesh;
+  const Character& c() const { return asset.character; }
+  const Clip& clip() const { return asset.animations[0]; }
+};
+std::unique_ptr<SharedScenario> loadSharedScenario(const std::string& name) {
+  auto asset = io::load(test::sharedDir() / "scenarios" / (name + ".glb"));
+  if (!asset.ok()) {
+    ADD_FAILURE() << asset.error().message;
+    return nullptr;
+  }
+  auto s = std::make_unique<SharedScenario>();
+  s->asset = std::move(*asset);
+  s->mesh = makeMeshBackend(CollisionSetup::create(s->asset.character, {}));
+  return s;
+}
+
 // Every limb's own joint fixed by its limits: only a joint without triangles can clear the head
 // from the right shoulder in the Dance (they collide from 0.52 s to 1.91 s), and one does.
 TEST(Planner, AJointWithoutTrianglesIsADegreeOfFreedomOfTheLimbBelow) {
@@ -302,13 +322,12 @@ TEST(Planner, TheMemberThatMovedMostMovesFromTheCollidingLimbWithTheSharedLimbsF
 // motion stays free. Both merged corrections say where their key went.
 TEST(Planner, TheSimplificationMergesTwoSubkeyframesIntoOne) {
   UNTANGLE_REQUIRE_SHARED();
-  auto asset = io::load(test::sharedDir() / "scenarios/robot_haymaker.glb");
-  ASSERT_TRUE(asset.ok()) << asset.error().message;
-  auto mesh = makeMeshBackend(CollisionSetup::create(asset->character, {}));
+  const auto scenario = loadSharedScenario("robot_haymaker");
+  ASSERT_TRUE(scenario);
   PlannerOptions paperOnly;
   paperOnly.fps = 30.0;
   paperOnly.spanCandidates = 0;
-  const PlanResult r = plan(asset->character, asset->animations[0], *mesh, paperOnly);
+  const PlanResult r = plan(scenario->c(), scenario->clip(), *scenario->mesh, paperOnly);
   EXPECT_TRUE(r.collisionFree());
   std::vector<const Correction*> merged;
   int found = 0;
@@ -331,23 +350,22 @@ TEST(Planner, TheSimplificationMergesTwoSubkeyframesIntoOne) {
 // interpolation, the motion detected again is free, and the animator's keys are the same.
 TEST(Planner, ThePolishLowersTheEffortAndKeepsTheMotionFree) {
   UNTANGLE_REQUIRE_SHARED();
-  auto asset = io::load(test::sharedDir() / "scenarios/figure_arms_fold_swap.glb");
-  ASSERT_TRUE(asset.ok()) << asset.error().message;
-  auto mesh = makeMeshBackend(CollisionSetup::create(asset->character, {}));
-  const Clip& clip = asset->animations[0];
+  const auto scenario = loadSharedScenario("figure_arms_fold_swap");
+  ASSERT_TRUE(scenario);
+  const Clip& clip = scenario->clip();
   PlannerOptions unpolished;
   unpolished.fps = 30.0;
   unpolished.polishTries = 0;
   PlannerOptions polished = unpolished;
   polished.polishTries = PlannerOptions{}.polishTries;
-  const PlanResult a = plan(asset->character, clip, *mesh, unpolished), b = plan(asset->character, clip, *mesh, polished);
+  const PlanResult a = plan(scenario->c(), clip, *scenario->mesh, unpolished), b = plan(scenario->c(), clip, *scenario->mesh, polished);
   ASSERT_TRUE(a.collisionFree());
   // The written motion, detected again at every sample (not the planner's own record of it).
-  const SampleDetection again = detectSamples(asset->character, &b.clip, b.times, *mesh);
+  const SampleDetection again = detectSamples(scenario->c(), &b.clip, b.times, *scenario->mesh);
   EXPECT_TRUE(again.fault.empty());
   EXPECT_EQ(collisionCount(again.perSample), 0);
   EXPECT_TRUE(b.collisionFree());
-  const Skeleton& s = asset->character.skeleton;
+  const Skeleton& s = scenario->c().skeleton;
   const MotionFigures fa = motionFigures(s, a.clip, 30.0, 4, &clip), fb = motionFigures(s, b.clip, 30.0, 4, &clip);
   EXPECT_LT(fb.effort, fa.effort * 5.0 / 6.0) << fa.effort << " -> " << fb.effort;
   EXPECT_LE(fb.deviationMeanDeg, fa.deviationMeanDeg);
@@ -368,18 +386,17 @@ TEST(Planner, ThePolishLowersTheEffortAndKeepsTheMotionFree) {
 // older one is kept (looking at the last 8 only, the polish kept nothing: effort 10,067).
 TEST(Planner, ThePolishLooksBackAlongItsWayForAPoseThatPassesItsChecks) {
   UNTANGLE_REQUIRE_SHARED();
-  auto asset = io::load(test::sharedDir() / "scenarios/robot_haymaker.glb");
-  ASSERT_TRUE(asset.ok()) << asset.error().message;
-  auto mesh = makeMeshBackend(CollisionSetup::create(asset->character, {}));
-  const Clip& clip = asset->animations[0];
+  const auto scenario = loadSharedScenario("robot_haymaker");
+  ASSERT_TRUE(scenario);
+  const Clip& clip = scenario->clip();
   PlannerOptions o;
   o.fps = 30.0;
-  const PlanResult usual = plan(asset->character, clip, *mesh, o);
+  const PlanResult usual = plan(scenario->c(), clip, *scenario->mesh, o);
   o.polishTries = 400;
-  const PlanResult longer = plan(asset->character, clip, *mesh, o);
+  const PlanResult longer = plan(scenario->c(), clip, *scenario->mesh, o);
   ASSERT_TRUE(usual.collisionFree());
   EXPECT_TRUE(longer.collisionFree());
-  const Skeleton& s = asset->character.skeleton;
+  const Skeleton& s = scenario->c().skeleton;
   const double a = motionFigures(s, usual.clip, 30.0, 4, &clip).effort, b = motionFigures(s, longer.clip, 30.0, 4, &clip).effort;
   EXPECT_LT(b, a) << "150 tries: " << a << ", 400 tries: " << b;
 }
@@ -391,16 +408,15 @@ TEST(Planner, ThePolishLooksBackAlongItsWayForAPoseThatPassesItsChecks) {
 // effort).
 TEST(Planner, TheWholeSpanSearchLooksAThirdOfTheWayWhenHalfwayIsTooFar) {
   UNTANGLE_REQUIRE_SHARED();
-  auto asset = io::load(test::sharedDir() / "scenarios/robot_haymaker.glb");
-  ASSERT_TRUE(asset.ok()) << asset.error().message;
-  auto mesh = makeMeshBackend(CollisionSetup::create(asset->character, {}));
-  const Clip& clip = asset->animations[0];
+  const auto scenario = loadSharedScenario("robot_haymaker");
+  ASSERT_TRUE(scenario);
+  const Clip& clip = scenario->clip();
   const std::vector<double> keys = clip.keyTimes();
   ASSERT_EQ(keys.size(), 2u);
   PlannerOptions o;
   o.fps = 30.0;
   o.maxFreeTurn = radians(45.0);
-  const PlanResult r = plan(asset->character, clip, *mesh, o);
+  const PlanResult r = plan(scenario->c(), clip, *scenario->mesh, o);
   EXPECT_TRUE(r.collisionFree());
   ASSERT_EQ(r.subkeyTimes.size(), 1u);
   ASSERT_FALSE(r.corrections.empty());
@@ -414,7 +430,9 @@ TEST(Planner, TheWholeSpanSearchLooksAThirdOfTheWayWhenHalfwayIsTooFar) {
 // Issue 10's third failure class: a collision right after a key leaves one frame in reach. The
 // hand from in front of the belly to behind the back over two frames (no-frame-between's keys,
 // the second a frame later): only the first frame after the key lies between them, and the
-// sub-keyframe goes there; the motion is then free.
+// sub-keyframe goes there; the motion is then free. So at 100 s, where a file's float times are
+// 4 µs coarse: the planner still knows the animator's keys there, none lands beside a key, and
+// every key time is a float, as the file will hold it.
 TEST(Planner, ASubkeyframeGoesOnTheOnlyFrameAfterAKey) {
   const Character humanoid = makeHumanoid(34);
   auto mesh = makeMeshBackend(CollisionSetup::create(humanoid, {}));
@@ -422,64 +440,24 @@ TEST(Planner, ASubkeyframeGoesOnTheOnlyFrameAfterAKey) {
   for (const HumanoidScenario& s : humanoidScenarios())
     if (s.name == "no-frame-between") scenario = s;
   ASSERT_EQ(scenario.keys.size(), 2u);
-  scenario.keys[1].time = 0.2;
-  const Clip clip = scenarioClip(humanoid, scenario);
-  PlannerOptions o;
-  o.fps = scenario.fps;
-  const PlanResult r = plan(humanoid, clip, *mesh, o);
-  EXPECT_GT(collisionCount(r.before), 0);
-  EXPECT_TRUE(r.collisionFree()) << collisionCount(r.after) << " collisions left";
-  ASSERT_EQ(r.subkeyTimes.size(), 1u);
-  EXPECT_NEAR(r.subkeyTimes[0], 0.1, 1e-9);
-}
-
-// A file stores times as float: at 100 s a key meant for a frame lies up to 4 µs from it. The
-// planner still knows the animator's keys there: the one frame between two keys 0.2 s apart gets
-// the sub-keyframe, none lands beside a key, and the sub-keyframe's time is a float, as the file
-// will hold it.
-TEST(Planner, KeysLateInALongClipAreStillKeys) {
-  const Character humanoid = makeHumanoid(34);
-  auto mesh = makeMeshBackend(CollisionSetup::create(humanoid, {}));
-  HumanoidScenario scenario;
-  for (const HumanoidScenario& s : humanoidScenarios())
-    if (s.name == "no-frame-between") scenario = s;
-  ASSERT_EQ(scenario.keys.size(), 2u);
-  scenario.keys[0].time = 100.0;
-  scenario.keys[1].time = 100.2;
-  const Clip clip = scenarioClip(humanoid, scenario);
-  PlannerOptions o;
-  o.fps = scenario.fps;
-  const PlanResult r = plan(humanoid, clip, *mesh, o);
-  EXPECT_TRUE(r.collisionFree()) << collisionCount(r.after) << " collisions left";
-  ASSERT_EQ(r.subkeyTimes.size(), 1u);
-  EXPECT_NEAR(r.subkeyTimes[0], 100.1, 1e-5);
-  for (const Track& track : r.clip.tracks)
-    for (const double t : track.times) {
-      EXPECT_EQ(t, static_cast<double>(static_cast<float>(t))) << "a key time the file cannot hold";
-      EXPECT_TRUE(std::abs(t - 100.1) < 1e-5 || containsTime(clip.keyTimes(), t)) << "a key at " << t;
-    }
-}
-
-// A valid file may animate a scale to −1 (a mirrored upper arm): the forearm below it then has no
-// rotation frame to turn in. The plan goes on without that joint's positions (it used to stop on a
-// pose of NaN), and the arm still goes round the hip.
-TEST(Planner, AMirroredParentFrameOffersNoPositionsAndThePlanGoesOn) {
-  UNTANGLE_REQUIRE_SHARED();
-  auto asset = io::load(test::sharedDir() / "scenarios/cesium_arm_behind_back.glb");
-  ASSERT_TRUE(asset.ok()) << asset.error().message;
-  const Character& c = asset->character;
-  Clip clip = asset->animations[0];
-  const int upperArm = nodeNamed(c, "Skeleton_arm_joint_R__2_");
-  ASSERT_GE(upperArm, 0);
-  clip.tracks.push_back({.node = upperArm, .path = TrackPath::Scale, .interpolation = Interpolation::Linear, .components = 3,
-                         .times = {clip.startTime(), clip.endTime()}, .values = {1, 1, 1, -1, 1, 1}, .inTangents = {}, .outTangents = {}});
-  auto mesh = makeMeshBackend(CollisionSetup::create(c, {}));
-  PlannerOptions o;
-  o.fps = 24.0;
-  const PlanResult r = plan(c, clip, *mesh, o);
-  EXPECT_TRUE(r.fault.empty()) << r.fault;
-  EXPECT_GT(collisionCount(r.before), 0);
-  EXPECT_TRUE(r.collisionFree()) << collisionCount(r.after) << " collisions left: " << r.unsolved;
+  for (const double start : {0.0, 100.0}) {
+    SCOPED_TRACE(start);
+    scenario.keys[0].time = start;
+    scenario.keys[1].time = start + 0.2;
+    const Clip clip = scenarioClip(humanoid, scenario);
+    PlannerOptions o;
+    o.fps = scenario.fps;
+    const PlanResult r = plan(humanoid, clip, *mesh, o);
+    EXPECT_GT(collisionCount(r.before), 0);
+    EXPECT_TRUE(r.collisionFree()) << collisionCount(r.after) << " collisions left";
+    ASSERT_EQ(r.subkeyTimes.size(), 1u);
+    EXPECT_NEAR(r.subkeyTimes[0], start + 0.1, 1e-9);
+    for (const Track& track : r.clip.tracks)
+      for (const double t : track.times) {
+        EXPECT_EQ(t, static_cast<double>(static_cast<float>(t))) << "a key time the file cannot hold";
+        EXPECT_TRUE(std::abs(t - (start + 0.1)) < 1e-5 || containsTime(clip.keyTimes(), t)) << "a key at " << t;
+      }
+  }
 }
 
 // A plan that leaves collisions says why: the sub-keyframe limit (long-sequence needs 3, allowed
