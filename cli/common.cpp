@@ -130,10 +130,10 @@ std::shared_ptr<const CollisionSetup> makeSetup(const std::string& file, const C
 io::Result<std::vector<double>> checkTimes(const std::string& file, const Clip* clip, double fps, int substeps, double from, double to) {
   if (!clip || clip->tracks.empty()) return std::vector<double>{0.0};
   const double start = clip->startTime(), end = clip->endTime();
-  // Key times are stored as float: a time within 1 µs of the range counts as its end.
+  // Key times are stored as float: a time within float's rounding of the range counts as its end.
   if (from > to) return io::Error{file + ": --from " + formatNumber(from) + " is after --to " + formatNumber(to)};
-  if (from > end + 1e-6 || to < start - 1e-6) {
-    const std::string given = from > end + 1e-6 ? "--from " + formatNumber(from) : "--to " + formatNumber(to);
+  if (from > end + timeTolerance(end) || to < start - timeTolerance(start)) {
+    const std::string given = from > end + timeTolerance(end) ? "--from " + formatNumber(from) : "--to " + formatNumber(to);
     return io::Error{file + ": " + given + " lies outside the animation (" + formatNumber(start) + " to " + formatNumber(end) + " s)"};
   }
   const double first = std::clamp(from, start, end), last = std::clamp(to, start, end);
@@ -143,13 +143,10 @@ io::Result<std::vector<double>> checkTimes(const std::string& file, const Clip* 
                      " fps x " + std::to_string(substeps) + " substeps is " + formatNumber(samples) +
                      " samples, more than the 2,000,000 one run checks; lower --fps or --substeps, or check a part with --from/--to"};
   // A file holds times as float: far from 0 its steps grow too coarse to tell samples from keys.
-  if (const double far = std::max(std::abs(start), std::abs(end)); timeTolerance(far) > 0.1 / (fps * substeps)) {
-    const float f = static_cast<float>(far);
-    const double step = static_cast<double>(std::nextafter(f, std::numeric_limits<float>::infinity())) - f;
-    return io::Error{file + ": animation '" + clip->name + "': its times reach " + formatNumber(far) + " s, where float times (as glTF stores them) are " +
-                     formatNumber(step * 1e3) + " ms apart, too coarse for samples " + formatNumber(1e3 / (fps * substeps)) +
-                     " ms apart: move the animation's times nearer 0, or lower --fps or --substeps"};
-  }
+  if (const double far = std::max(std::abs(start), std::abs(end)); timeTolerance(far) > 0.1 / (fps * substeps))
+    return io::Error{file + ": animation '" + clip->name + "': its times reach " + formatNumber(far) + " s, where key times (floats, as glTF stores them) are known only to ±" +
+                     formatNumber(timeTolerance(far) * 1e3) + " ms, more than a tenth of the " + formatNumber(1e3 / (fps * substeps)) +
+                     " ms between samples: move the animation's times nearer 0, or lower --fps or --substeps"};
   return sampleTimes(first, last, fps, substeps);
 }
 

@@ -68,7 +68,7 @@ void printSummary(const SolveArgs& args, const Skeleton& skeleton, const Clip& c
     std::cout << "  still colliding " << (frames.size() == 1 ? "at t=" + formatNumber(*frames.begin())
                                                             : "from t=" + formatNumber(*frames.begin()) + " to t=" + formatNumber(*frames.rbegin()))
               << ": " << result.unsolved
-              << (result.subkeyLimitReached ? " (--max-subkeys raises it)" : "") << " (see the report)\n";
+              << (result.subkeyLimitReached && result.subkeyLimit < 10000 ? " (--max-subkeys raises it)" : "") << " (see the report)\n";
   }
   std::printf("  time: %.1f ms (planning %.1f ms)\n  wrote", totalMs, planMs);
   for (const auto& p : outputPaths(args)) std::cout << " " << p.string();

@@ -68,7 +68,7 @@ TEST(CliBadInput, KeyTimesTooFarFromZeroForTheSamplesAreRefused) {
   clip.tracks.push_back({.node = 1, .path = TrackPath::Rotation, .interpolation = Interpolation::Linear, .components = 4,
                          .times = {1e5, 1e5 + 1.0}, .values = {0, 0, 0, 1, 0, 0, 0, 1}, .inTangents = {}, .outTangents = {}});
   ASSERT_TRUE(io::write(makeHumanoid(12), {&clip, 1}, dir / "late.glb").ok());
-  const std::string fault = "float times (as glTF stores them) are 7.8125 ms apart, too coarse for samples 8.33333 ms apart";
+  const std::string fault = "known only to ±23.8421 ms, more than a tenth of the 8.33333 ms between samples";
   expectBadInput("check " + q(dir / "late.glb") + " --substeps 4", fault);
   expectBadInput("solve " + q(dir / "late.glb") + " -o " + q(dir / "out.glb"), fault);
   const test::RunResult repair = test::untangle("repair " + q(dir / "late.glb") + " -o " + q(dir / "out.glb"));

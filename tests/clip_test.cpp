@@ -209,8 +209,8 @@ TEST(SampleTimes, GridIncludesTheExactEnd) {
   EXPECT_EQ(times[3], 0.3 + 3.0 / 10.0);
   EXPECT_EQ(times.back(), 0.7);
   // A key at float(0.4) lies 6e-9 s past the grid's 0.4 at 30 fps: it is the grid's last frame
-  // (13 frames), not one more sample beside it; so at 10.4 s (float: 2e-7 s past).
-  for (const float end : {0.4f, 10.4f}) {
+  // (13 frames), not one more sample beside it; so at 10.3 s (float: 1.9e-7 s past).
+  for (const float end : {0.4f, 10.3f}) {
     times = sampleTimes(0.0, end, 30);
     ASSERT_EQ(times.size(), static_cast<size_t>(std::lround(end * 30.0)) + 1) << end;
     EXPECT_EQ(times.back(), static_cast<double>(end));

@@ -627,6 +627,8 @@ TEST_F(BadInput, StripsAndFansAreReadAsTriangles) {
                                     [](const std::string& w) { return w.find("has no triangles; skipped") != std::string::npos; });
     EXPECT_EQ(warned, mode == 0) << "mode " << mode;
   }
+  const auto seven = mutate("rigid.glb", "mode7.glb", [&](json& j, std::vector<uint8_t>&) { j["meshes"][0]["primitives"][0]["mode"] = 7; });
+  EXPECT_TRUE(declined(seven, "meshes[0].primitives[0]", "mode 7 is not a glTF mode (0 to 6)"));
 }
 
 TEST_F(BadInput, LimitAxesUseTheOneToleranceOfJointLimits) {

@@ -220,10 +220,15 @@ TEST(Planner, MoveWidensToTheJointsWithoutTrianglesThatCarryOtherLimbsToo) {
   for (const LimbPair& p : after) EXPECT_NE(std::find(before.begin(), before.end(), p), before.end()) << "a new contact " << p.a << "-" << p.b;
   std::printf("Sitting at %.2f s: freed by turning %s (%d positions tried)\n", t, c.skeleton.node(turns[0].first).name.c_str(),
               correction.candidatesTried);
-  // The robot has two nodes named Torso (7, 10) and two named Head (12, 13): reports tell them apart.
+  // The robot has two nodes named Torso (7, 10) and two named Head (12, 13): reports tell them
+  // apart, and the Head limb keeps its limb name.
   const std::vector<std::string> joints = c.jointNames();
   EXPECT_EQ(joints[static_cast<size_t>(widened.front())], "Torso#10");
-  EXPECT_EQ(joints[static_cast<size_t>(head)].rfind("Head#", 0), 0u) << joints[static_cast<size_t>(head)];
+  EXPECT_EQ(joints[static_cast<size_t>(head)], "Head");
+  for (int n = 0; n < c.skeleton.nodeCount(); ++n)
+    if (n != head && c.skeleton.node(n).name == "Head") {
+      EXPECT_EQ(joints[static_cast<size_t>(n)].rfind("Head#", 0), 0u) << joints[static_cast<size_t>(n)];
+    }
   EXPECT_EQ(joints[static_cast<size_t>(widened.back())], "Hips");
 }
 
@@ -431,7 +436,7 @@ TEST(Planner, TheWholeSpanSearchLooksAThirdOfTheWayWhenHalfwayIsTooFar) {
 // hand from in front of the belly to behind the back over two frames (no-frame-between's keys,
 // the second a frame later): only the first frame after the key lies between them, and the
 // sub-keyframe goes there; the motion is then free. So at 100 s, where a file's float times are
-// 4 µs coarse: the planner still knows the animator's keys there, none lands beside a key, and
+// 7.6 µs apart: the planner still knows the animator's keys there, none lands beside a key, and
 // every key time is a float, as the file will hold it.
 TEST(Planner, ASubkeyframeGoesOnTheOnlyFrameAfterAKey) {
   const Character humanoid = makeHumanoid(34);

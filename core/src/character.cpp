@@ -75,8 +75,9 @@ std::vector<std::string> Character::limbNames() const {
 std::vector<std::string> Character::jointNames() const {
   const std::vector<bool> every(static_cast<size_t>(skeleton.nodeCount()), true);
   const std::map<std::string, int> named = limbsByName(*this, every);
-  std::vector<std::string> names(every.size());
-  for (int node = 0; node < skeleton.nodeCount(); ++node) names[static_cast<size_t>(node)] = limbNameGiven(*this, node, every, named);
+  std::vector<std::string> names = limbNames();  // a limb keeps the name it is reported by
+  for (int node = 0; node < skeleton.nodeCount(); ++node)
+    if (names[static_cast<size_t>(node)].empty()) names[static_cast<size_t>(node)] = limbNameGiven(*this, node, every, named);
   return names;
 }
 

@@ -87,11 +87,7 @@ class Planner {
  public:
   Planner(const Character& c, CollisionBackend& backend, const PlannerOptions& o)
       : c_(c), s_(c.skeleton), tree_(c.limbTree()), backend_(backend), o_(o), tips_(leafTips(c)),
-        subtreeLimbs_(subtreeLimbCounts(c)), world_(static_cast<size_t>(s_.nodeCount())) {
-    const std::vector<bool> flags = c.limbFlags();
-    for (size_t n = 0; n < flags.size(); ++n)
-      if (flags[n]) limbs_.push_back(static_cast<int>(n));
-  }
+        subtreeLimbs_(subtreeLimbCounts(c)), world_(static_cast<size_t>(s_.nodeCount())) {}
 
   PlanResult run(const Clip& clip);
   /// Section 4 at one sample of `clip`: leaves the corrected pose in pose_ when it returns true.
@@ -209,7 +205,7 @@ class Planner {
   // The limbs at or below `joint` that are not in `member`: what a widened turn of it moves besides.
   std::vector<int> limbsCarried(int joint, const std::vector<int>& member) const {
     std::vector<int> out;
-    for (const int limb : limbs_)
+    for (const int limb : tree_.limbs())
       if (s_.isAncestorOrSelf(joint, limb) && LimbTree::positionInMember(member, limb) < 0) out.push_back(limb);
     return out;
   }
@@ -274,7 +270,6 @@ class Planner {
   const PlannerOptions& o_;
   std::vector<Vec3> tips_;
   std::vector<int> subtreeLimbs_;  // per node, the limbs at or below it
-  std::vector<int> limbs_;         // the nodes with triangles
   std::vector<double> times_;
   Clip clip_;
   // What simplify did to sub-keyframes, in order: (from, to) a move or a merge, (from, −1) a removal.
@@ -1034,10 +1029,10 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
     }
     if (!kept) h *= 0.5;
   }
-  // The newest pose of the way that is also free halfway between the samples and as players that
-  // lerp quaternions play it: of the last 8, newest first; beyond them, galloping back (16, 32, ...
-  // poses back), then halving the gap to the newest one that failed, so a long way costs a few
-  // checks. A joint the pose kept did not move loses the key it was given.
+  // A newer pose of the way that is also free halfway between the samples and as players that
+  // lerp quaternions play it: of the last 8, the newest; beyond them, galloping back (16, 32, ...
+  // poses back), then halving the gap to the newest one that failed (the newest that passes when
+  // those that pass come before those that fail), so a long way costs a few checks. A joint the pose kept did not move loses the key it was given.
   auto passes = [&](size_t i) {
     setKeys(path[i]);
     return freeAt(midpoints, moved, RotationBlend::Slerp) && freeAt(samples, moved, RotationBlend::Nlerp) &&

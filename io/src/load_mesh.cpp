@@ -249,6 +249,8 @@ Status loadMeshes(const Document& doc, const std::vector<int>& toSkeleton, const
     PrimitiveReader reader{doc, skin, node.mesh, {}};
     for (size_t p = 0; p < mesh.primitives.size(); ++p) {
       const int mode = mesh.primitives[p].mode < 0 ? kTriangles : mesh.primitives[p].mode;
+      if (mode > kFan)
+        return doc.error(object("meshes", node.mesh) + ".primitives[" + std::to_string(p) + "]", "mode " + std::to_string(mode) + " is not a glTF mode (0 to 6)");
       if (mode != kTriangles && mode != kStrip && mode != kFan) {  // points and lines have no surface to collide
         asset.warnings.push_back(doc.file + ": " + object("meshes", node.mesh) + ".primitives[" + std::to_string(p) +
                                  "]: mode " + std::to_string(mode) + " (points or lines) has no triangles; skipped");

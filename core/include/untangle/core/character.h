@@ -59,8 +59,9 @@ struct Character {
   std::string limbName(int node) const;
   /// limbName of every limb, indexed by node; "" for nodes that are not limbs.
   std::vector<std::string> limbNames() const;
-  /// The name every node is reported by as a joint (a report's changed joints), by the same rule
-  /// among all nodes: `name#index` when another node has that name (RobotExpressive's two `Head`s).
+  /// The name every node is reported by as a joint (a report's changed joints): a limb's limbName;
+  /// another node's name, `name#index` when another node has that name (RobotExpressive's two
+  /// `Torso`s, its `Head` node above the `Head` limb).
   std::vector<std::string> jointNames() const;
   std::vector<int> sourceIndex;  ///< skeleton node → index in the source file (may be empty)
 };

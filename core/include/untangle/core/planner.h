@@ -40,9 +40,10 @@ struct PlannerOptions {
   /// Rings of positions around the limb's own end point, out to maxFreeTurn, added to the
   /// candidates of 4.2 (0: the paper's planes only). Repair uses them: its turns are small.
   int coneRings = 0;
-  /// Joints without limits (glTF files carry none) may turn at most this far (radians) from their
-  /// plain interpolation at the corrected frame: the default that keeps solved poses believable
-  /// when no --limits file is given. Limited joints obey their limits instead.
+  /// Joints without limits (glTF files carry none) may turn at most this far (radians) from the
+  /// motion's pose at the corrected frame (the plain interpolation's, unless an earlier sub-keyframe
+  /// turned it): the default that keeps solved poses believable when no --limits file is given.
+  /// Limited joints obey their limits instead.
   double maxFreeTurn = radians(90.0);
   /// Beyond the paper: when no position of either member frees a pair, the one joint turn that most
   /// reduces the pair's overlap (CollisionBackend::overlap) without a new contact is taken and the
