@@ -465,6 +465,27 @@ TEST(Planner, ASubkeyframeGoesOnTheOnlyFrameAfterAKey) {
   }
 }
 
+// A valid file may animate a scale to −1 (a mirrored upper arm): the forearm below it then has no
+// rotation frame to turn in. The plan goes on without that joint's positions (it used to stop on a
+// pose of NaN), and the arm still goes round the hip.
+TEST(Planner, AMirroredParentFrameOffersNoPositionsAndThePlanGoesOn) {
+  UNTANGLE_REQUIRE_SHARED();
+  const auto scenario = loadSharedScenario("cesium_arm_behind_back");
+  ASSERT_TRUE(scenario);
+  const Character& c = scenario->c();
+  Clip clip = scenario->clip();
+  const int upperArm = nodeNamed(c, "Skeleton_arm_joint_R__2_");
+  ASSERT_GE(upperArm, 0);
+  clip.tracks.push_back({.node = upperArm, .path = TrackPath::Scale, .interpolation = Interpolation::Linear, .components = 3,
+                         .times = {clip.startTime(), clip.endTime()}, .values = {1, 1, 1, -1, 1, 1}, .inTangents = {}, .outTangents = {}});
+  PlannerOptions o;
+  o.fps = 24.0;
+  const PlanResult r = plan(c, clip, *scenario->mesh, o);
+  EXPECT_TRUE(r.fault.empty()) << r.fault;
+  EXPECT_GT(collisionCount(r.before), 0);
+  EXPECT_TRUE(r.collisionFree()) << collisionCount(r.after) << " collisions left: " << r.unsolved;
+}
+
 // A plan that leaves collisions says why: the sub-keyframe limit (long-sequence needs 3, allowed
 // 1), or the reason of the correction that found no frame (no-frame-between); a free plan says
 // nothing.
