@@ -619,7 +619,6 @@ bool Planner::correctAt(Search& search, const LimbPair& period, Correction& corr
     }
     const LimbPair pair = betweenFrames || std::find(colliding.begin(), colliding.end(), period) != colliding.end() ? period : colliding.front();
     const Choice choice = choose(search, pair, colliding);
-    const auto& member = members[static_cast<size_t>(choice.member)];
     const bool first = correction.member < 0;
     auto record = [&](const Choice& c) {  // the first round's member, as the report names it
       if (!first) return;
@@ -631,26 +630,22 @@ bool Planner::correctAt(Search& search, const LimbPair& period, Correction& corr
     record(choice);
     search.fallback.reset();
     const int budget = search.wholeSpan ? search.spanBudget : o_.maxCandidates;
-    search.budget = search.tried + budget;
-    bool moved = move(search, member, choice.fixed, choice.start);
-    if (!moved && !search.fallback && !oneMember(pair)) {  // the pair's other member, from the same pose, with its own budget
-      const Choice other = choose(search, pair, colliding, choice.member);
-      search.budget = search.tried + budget;
-      moved = move(search, members[static_cast<size_t>(other.member)], other.fixed, other.start);
-      if (moved) record(other);
-    }
-    if (!moved && !search.fallback) {  // beyond the paper: Move widened (positionsOf), each member again with its own budget
-      search.widened = true;
-      search.lowest = lowestCommonAncestor(pair);
-      for (const Choice& c : oneMember(pair) ? std::vector<Choice>{choice} : std::vector<Choice>{choice, choose(search, pair, colliding, choice.member)}) {
+    // The member that moved most, then (beyond the paper) the pair's other member, each from the
+    // same pose with its own budget; then both again with Move widened (positionsOf).
+    std::vector<Choice> choices = {choice};
+    if (!oneMember(pair)) choices.push_back(choose(search, pair, colliding, choice.member));
+    search.lowest = lowestCommonAncestor(pair);
+    bool moved = false;
+    for (const bool widened : {false, true}) {
+      search.widened = widened;
+      for (size_t i = 0; i < choices.size() && !moved && !search.fallback; ++i) {
         search.budget = search.tried + budget;
-        moved = move(search, members[static_cast<size_t>(c.member)], c.fixed, c.start);
-        if (moved) record(c);
-        if (moved || search.fallback) break;
+        moved = move(search, members[static_cast<size_t>(choices[i].member)], choices[i].fixed, choices[i].start);
+        if (moved && i > 0) record(choices[i]);
       }
-      search.widened = false;
-      search.carried.clear();
     }
+    search.widened = false;
+    search.carried.clear();
     if (!moved && !search.fallback && !betweenFrames && !search.wholeSpan && search.steps < o_.partialSteps &&
         reduceOverlap(search, pair, colliding)) {
       ++search.steps;
@@ -1032,7 +1027,8 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
   // A newer pose of the way that is also free halfway between the samples and as players that
   // lerp quaternions play it: of the last 8, the newest; beyond them, galloping back (16, 32, ...
   // poses back), then halving the gap to the newest one that failed (the newest that passes when
-  // those that pass come before those that fail), so a long way costs a few checks. A joint the pose kept did not move loses the key it was given.
+  // those that pass come before those that fail), so a long way costs a few checks. A joint the
+  // pose kept did not move loses the key it was given.
   auto passes = [&](size_t i) {
     setKeys(path[i]);
     return freeAt(midpoints, moved, RotationBlend::Slerp) && freeAt(samples, moved, RotationBlend::Nlerp) &&

@@ -251,7 +251,7 @@ Status loadMeshes(const Document& doc, const std::vector<int>& toSkeleton, const
       const int mode = mesh.primitives[p].mode < 0 ? kTriangles : mesh.primitives[p].mode;
       if (mode > kFan)
         return doc.error(object("meshes", node.mesh) + ".primitives[" + std::to_string(p) + "]", "mode " + std::to_string(mode) + " is not a glTF mode (0 to 6)");
-      if (mode != kTriangles && mode != kStrip && mode != kFan) {  // points and lines have no surface to collide
+      if (mode < kTriangles) {  // points and lines (modes 0 to 3) have no surface to collide
         asset.warnings.push_back(doc.file + ": " + object("meshes", node.mesh) + ".primitives[" + std::to_string(p) +
                                  "]: mode " + std::to_string(mode) + " (points or lines) has no triangles; skipped");
         continue;
