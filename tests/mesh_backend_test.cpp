@@ -1,4 +1,5 @@
 // The mesh backend's incremental updates and its use from several threads.
+#include <latch>
 #include <thread>
 
 #include "support.h"
@@ -119,6 +120,65 @@ TEST(MeshBackend, OneBackendPerThreadOnASharedSetup) {
   t2.join();
   EXPECT_EQ(parallel1, sequential1);
   EXPECT_EQ(parallel2, sequential2);
+}
+
+// The trees of rigid parts at their stored geometry are built once per setup and shared by its
+// backends: a second backend builds none, two threads starting together build each tree once
+// between them, and every answer stays that of backends with trees of their own.
+TEST(MeshBackend, RigidTreesAreBuiltOncePerSetupAndShared) {
+  const Character c = makeHumanoid(16);
+  auto poses = [&](uint64_t seed) {
+    Random random(seed);
+    std::vector<Posed> out;
+    for (int i = 0; i < 60; ++i) {
+      Posed p{Pose::rest(c.skeleton), std::vector<Mat4>(static_cast<size_t>(c.skeleton.nodeCount()))};
+      for (int n = 1; n < c.skeleton.nodeCount(); ++n) p.pose.rotations[static_cast<size_t>(n)] = c.limits[static_cast<size_t>(n)].random(random);
+      computeWorld(c.skeleton, p.pose, p.world);
+      out.push_back(std::move(p));
+    }
+    return out;
+  };
+  auto run = [](CollisionBackend& backend, const std::vector<Posed>& ps) {
+    std::vector<std::vector<LimbPair>> out;
+    for (const Posed& p : ps) {
+      backend.setPose(p.world, p.pose);
+      backend.collidingPairs(out.emplace_back());
+    }
+    return out;
+  };
+  const std::vector<Posed> poses1 = poses(1), poses2 = poses(2);
+  // Answers of a reference backend, on a setup of their own.
+  auto reference = makeReferenceBackend(CollisionSetup::create(c, {}));
+  const auto expected1 = run(*reference, poses1), expected2 = run(*reference, poses2);
+  ASSERT_GT(std::count_if(expected1.begin(), expected1.end(), [](const auto& p) { return !p.empty(); }), 5);
+
+  const auto setup = CollisionSetup::create(c, {});
+  auto first = makeMeshBackend(setup), second = makeMeshBackend(setup);
+  EXPECT_EQ(run(*first, poses1), expected1);
+  EXPECT_EQ(first->stats().bvhUpdates, 19);
+  EXPECT_EQ(run(*second, poses2), expected2);
+  EXPECT_EQ(second->stats().bvhUpdates, 0);
+
+  const auto together = CollisionSetup::create(c, {});
+  auto a = makeMeshBackend(together), b = makeMeshBackend(together);
+  std::vector<std::vector<LimbPair>> gotA, gotB;
+  std::latch start(2);
+  std::thread ta([&] { start.arrive_and_wait(), gotA = run(*a, poses1); }), tb([&] { start.arrive_and_wait(), gotB = run(*b, poses2); });
+  ta.join();
+  tb.join();
+  EXPECT_EQ(gotA, expected1);
+  EXPECT_EQ(gotB, expected2);
+  EXPECT_EQ(a->stats().bvhUpdates + b->stats().bvhUpdates, 19);
+
+  // With a skin offset the node-frame geometry depends on the backend's pose: no sharing.
+  CollisionOptions offset;
+  offset.skin = 0.01;
+  const auto skinned = CollisionSetup::create(c, offset);
+  auto x = makeMeshBackend(skinned), y = makeMeshBackend(skinned);
+  run(*x, {poses1.front()});
+  run(*y, {poses1.front()});
+  EXPECT_EQ(x->stats().bvhUpdates, 19);
+  EXPECT_EQ(y->stats().bvhUpdates, 19);
 }
 
 }  // namespace

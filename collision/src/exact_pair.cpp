@@ -2,7 +2,6 @@
 
 #include <algorithm>
 
-#include "box.h"
 #include "untangle/collision/triangle_test.h"
 
 namespace untangle {
@@ -31,6 +30,18 @@ void collect(const CollisionSetup& setup, PosedMeshes& posed, int limb, std::vec
 }
 
 }  // namespace
+
+Box limbBounds(const CollisionSetup& setup, PosedMeshes& posed, int limb) {
+  Box bounds;
+  for (int p : setup.partsOf(limb)) {
+    const LimbPart& part = setup.parts()[static_cast<size_t>(p)];
+    const std::span<const Vec3> pos = posed.positions(part.instance);
+    const auto& idx = setup.character().meshes[static_cast<size_t>(part.instance)].mesh.indices;
+    for (uint32_t t : part.triangles)
+      for (uint32_t k = 0; k < 3; ++k) bounds.add(pos[idx[3 * t + k]]);
+  }
+  return bounds;
+}
 
 bool limbsIntersectExactly(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, CollisionStats* stats) {
   return intersectingTrianglePairs(setup, posed, a, b, stats, 1) > 0;

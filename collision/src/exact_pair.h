@@ -1,6 +1,7 @@
 // Internal: the exact limb-pair test of the reference backend, also used for the rest-pose filter.
 #pragma once
 
+#include "box.h"
 #include "untangle/collision/posed_meshes.h"
 
 namespace untangle {
@@ -13,5 +14,8 @@ bool limbsIntersectExactly(const CollisionSetup& setup, PosedMeshes& posed, int 
 /// The same test counting the intersecting triangle pairs, up to `stopAt` (the measure of
 /// CollisionBackend::overlap).
 size_t intersectingTrianglePairs(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, CollisionStats* stats, size_t stopAt);
+/// The closed bounds of a limb's triangles: two limbs whose bounds do not overlap do not
+/// intersect, the first thing both tests above check.
+Box limbBounds(const CollisionSetup& setup, PosedMeshes& posed, int limb);
 
 }  // namespace untangle

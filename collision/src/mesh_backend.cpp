@@ -34,10 +34,13 @@
 #include <embree3/rtcore.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdint>
 #include <cstdlib>
+#include <functional>
+#include <mutex>
 #include <new>
 
 #include "box.h"
@@ -121,7 +124,17 @@ struct OrientedBox {
   Vec3 centre{0.0}, half{0.0};
 };
 
-// One limb part: its triangles and the tree over them.
+// A part's tree: its nodes (depth first), their oriented boxes (trees in a node's frame only) and
+// its primitives' triangles and corners leaf by leaf.
+struct Tree {
+  std::vector<Node> nodes;            // empty until built
+  std::vector<OrientedBox> oriented;  // per node, for a tree in the node's frame (else empty)
+  std::vector<uint32_t> order;        // primitives, leaf by leaf
+  std::vector<uint32_t> corners;      // their vertices (3 per entry of `order`), contiguous for refits
+  Box rootBox;
+};
+
+// One limb part: its triangles and the tree over them (its own, or the one its setup's backends share).
 struct Part {
   int instance = -1;
   const std::vector<uint32_t>* indices = nullptr;  // the instance's triangles
@@ -129,22 +142,69 @@ struct Part {
   std::span<const Vec3> points;                    // tree-frame positions the boxes come from
   bool local = false;                              // tree in the node's frame
   long long builtVersion = -1;
+  long long currentStamp = -1;  // pose at which ensureBuilt last found or made the tree current
   bool stale = true;  // a world-space tree whose instance moved since it was fitted
   std::vector<uint32_t> joints;  // skinned: the skin joints its vertices depend on
   std::vector<Box> jointBoxes;   // and, for each, the box of the stored positions it moves
   bool hull = false;             // skinned, weights ≥ 0: the part lies in its joints' boxes' hull
   double weightSlack = 0.0;      // the most a vertex's weights' sum strays from 1
   long long hullStamp = -1;      // pose at which frameBox came from that hull, not the vertices
-  std::vector<Node> nodes;       // empty until built
-  std::vector<OrientedBox> oriented;  // per node, for a tree in the node's frame (else empty)
-  std::vector<uint32_t> order;   // primitives, leaf by leaf
-  std::vector<uint32_t> corners; // their vertices (3 per entry of `order`), contiguous for refits
+  Tree own;                      // a tree of this backend's own
+  const Tree* shared = nullptr;  // else the rigid tree every backend of the setup shares (SharedTrees)
   Box frameBox;                  // the root's box
   long long boundsStamp = -1;    // pose at which worldObb/worldBox below were computed
   long long looseStamp = -1;     // pose at which frameBox came from `vertices` or the hull, the tree not refitted
   std::vector<uint32_t> vertices;  // world-space parts: the vertices of its triangles, each once
   Obb worldObb;
   Box worldBox;
+  const Tree& tree() const { return shared ? *shared : own; }
+  bool built() const { return !tree().nodes.empty(); }
+};
+
+// The trees of rigid parts in their node's frame at their stored geometry
+// (PosedMeshes::storedGeometry): the same for every mesh backend of one setup, so built once and
+// shared (one backend per thread; a 2M-triangle character's trees take hundreds of MB). A part's
+// tree is built by the first backend that asks for it while the others wait; claim() hands
+// backends that start together different parts to build.
+class SharedTrees {
+ public:
+  explicit SharedTrees(size_t parts) : slots_(parts) {}
+  // Part p's tree, built by `build` at the first call; nullptr when this thread is building it
+  // already (re-entered from a task it ran while waiting inside Embree's builder): the caller
+  // then builds its own.
+  const Tree* get(size_t p, const std::function<void(Tree&)>& build) {
+    Slot& s = slots_[p];
+    if (s.ready.load(std::memory_order_acquire)) return &s.tree;
+    std::lock_guard lock(s.mutex);
+    if (s.ready.load(std::memory_order_relaxed)) return &s.tree;
+    if (s.building) return nullptr;
+    s.building = true;
+    try {
+      build(s.tree);
+    } catch (...) {
+      s.tree = Tree();
+      s.building = false;
+      throw;
+    }
+    s.building = false;
+    s.ready.store(true, std::memory_order_release);
+    return &s.tree;
+  }
+  // A part no backend has claimed yet, SIZE_MAX when none is left.
+  size_t claim() {
+    const size_t p = next_.fetch_add(1, std::memory_order_relaxed);
+    return p < slots_.size() ? p : SIZE_MAX;
+  }
+
+ private:
+  struct Slot {
+    std::recursive_mutex mutex;  // recursive: a re-entering builder must reach `building`
+    bool building = false;
+    std::atomic<bool> ready{false};
+    Tree tree;
+  };
+  std::vector<Slot> slots_;
+  std::atomic<size_t> next_{0};
 };
 
 // What Embree's builder makes, in its own memory, before buildTree() copies it into Part::nodes.
@@ -277,6 +337,7 @@ class MeshBackend final : public PairBackend {
   // on, so that only checked pairs of limbs with two parts' boxes overlapping go on to
   // partsCollide (an 840-limb rig has 350,000 checked pairs, a pose a few hundred near ones).
   void collidingPairs(std::vector<LimbPair>& out) override {
+    if (!claimed_) claimSharedTrees();
     out.clear();
     sweep_.clear();
     Box centres;
@@ -349,7 +410,7 @@ class MeshBackend final : public PairBackend {
   // the refit, the box of its joints' boxes moved by their skinning matrices where it may (hullBox,
   // nothing skinned), else the box of its vertices (the root box its refit would give).
   void prepareBounds(Part& part) {
-    if (part.nodes.empty() || part.local || posed_.similarity(part.instance) || !part.stale) {
+    if (!part.built() || part.local || posed_.similarity(part.instance) || !part.stale) {
       ensureBuilt(part);
       return;
     }
@@ -408,10 +469,17 @@ class MeshBackend final : public PairBackend {
     part.boundsStamp = poseStamp_;
     return part.worldObb;
   }
+  // The first full query builds every rigid part's tree: backends that start together (a batch's
+  // threads) first build the shared ones that nobody has claimed, each a different part.
+  void claimSharedTrees() {
+    claimed_ = true;
+    for (size_t p; (p = shared_->claim()) != SIZE_MAX;)
+      if (posed_.similarity(parts_[p].instance) && posed_.storedGeometry(parts_[p].instance)) ensureBuilt(parts_[p]);
+  }
   void ensureBuilt(Part& part);
-  void buildTree(Part& part);
-  void refit(Part& part);
-  void fitOrientedBoxes(Part& part);
+  void buildTree(const Part& part, Tree& tree);
+  void refit(const Part& part, Tree& tree);
+  void fitOrientedBoxes(const Part& part, Tree& tree);
   size_t treesCollide(const Part& a, const Part& b, size_t stopAt);
   size_t leavesCollide(const Part& a, const Node& na, const Part& b, const Node& nb, size_t stopAt);
   Vec3 worldVertex(const Part& part, uint32_t v) {
@@ -426,6 +494,8 @@ class MeshBackend final : public PairBackend {
   PosedMeshes posed_;
   RTCDevice device_ = nullptr;
   std::vector<Part> parts_;
+  std::shared_ptr<SharedTrees> shared_;
+  bool claimed_ = false;  // whether this backend has taken its share of building shared_
 };
 
 MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBackend(std::move(setup)), posed_(*setup_) {
@@ -434,6 +504,7 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBack
   rtcSetDeviceErrorFunction(device_, failOnEmbreeError, nullptr);
   const auto& meshes = setup_->character().meshes;
   parts_.resize(setup_->parts().size());
+  shared_ = std::static_pointer_cast<SharedTrees>(setup_->backendShared(name(), [&] { return std::make_shared<SharedTrees>(parts_.size()); }));
   for (size_t p = 0; p < parts_.size(); ++p) {
     const LimbPart& src = setup_->parts()[p];
     Part& part = parts_[p];
@@ -472,22 +543,32 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBack
 }
 
 void MeshBackend::ensureBuilt(Part& part) {
+  if (part.currentStamp == poseStamp_) return;  // nothing a tree depends on changes within a pose
+  part.currentStamp = poseStamp_;
   const bool local = posed_.similarity(part.instance);
   if (local) {
     part.points = posed_.rigidLocal(part.instance);
-    if (!part.nodes.empty() && part.local && part.builtVersion == posed_.localVersion(part.instance)) return;
+    if (part.built() && part.local && part.builtVersion == posed_.localVersion(part.instance)) return;
   } else {
-    if (!part.nodes.empty() && !part.local && !part.stale) return;
+    if (part.built() && !part.local && !part.stale) return;
     part.points = posed_.positions(part.instance, part.vertices);
   }
   // A new frame (or a rigid part's geometry changed: morph weights): a new topology; else a refit.
-  if (part.nodes.empty() || local || part.local) buildTree(part);
-  refit(part);
-  if (local)
-    fitOrientedBoxes(part);
+  auto build = [&](Tree& tree) {
+    if (tree.nodes.empty() || local || part.local) buildTree(part, tree);
+    refit(part, tree);
+    if (local)
+      fitOrientedBoxes(part, tree);
+    else
+      tree.oriented.clear();
+    ++stats_.bvhUpdates;
+  };
+  part.shared = local && posed_.storedGeometry(part.instance) ? shared_->get(static_cast<size_t>(&part - parts_.data()), build) : nullptr;
+  if (part.shared)
+    part.own = Tree();
   else
-    part.oriented.clear();
-  ++stats_.bvhUpdates;
+    build(part.own);
+  part.frameBox = part.tree().rootBox;
   part.local = local;
   part.builtVersion = local ? posed_.localVersion(part.instance) : -1;
   part.stale = false;
@@ -496,9 +577,9 @@ void MeshBackend::ensureBuilt(Part& part) {
 }
 
 // The topology, by Embree's SAH builder over the triangles' boxes in the part's frame.
-void MeshBackend::buildTree(Part& part) {
-  part.nodes.clear();
-  part.order.clear();
+void MeshBackend::buildTree(const Part& part, Tree& tree) {
+  tree.nodes.clear();
+  tree.order.clear();
   if (part.triangles.empty()) return;
   std::vector<RTCBuildPrimitive> prims(part.triangles.size());
   for (size_t i = 0; i < prims.size(); ++i) {
@@ -526,31 +607,31 @@ void MeshBackend::buildTree(Part& part) {
   while (!todo.empty()) {
     const auto [node, parent] = todo.back();
     todo.pop_back();
-    if (parent >= 0) part.nodes[static_cast<size_t>(parent)].second = static_cast<uint32_t>(part.nodes.size());
+    if (parent >= 0) tree.nodes[static_cast<size_t>(parent)].second = static_cast<uint32_t>(tree.nodes.size());
     Node out;
     if (!node->child[0]) {
-      out.first = static_cast<uint32_t>(part.order.size());
+      out.first = static_cast<uint32_t>(tree.order.size());
       out.count = node->count;
-      part.order.insert(part.order.end(), const_cast<BuildNode*>(node)->primitives(), const_cast<BuildNode*>(node)->primitives() + node->count);
-      part.nodes.push_back(out);
+      tree.order.insert(tree.order.end(), const_cast<BuildNode*>(node)->primitives(), const_cast<BuildNode*>(node)->primitives() + node->count);
+      tree.nodes.push_back(out);
       continue;
     }
-    part.nodes.push_back(out);
-    todo.push_back({node->child[1], static_cast<int64_t>(part.nodes.size()) - 1});
+    tree.nodes.push_back(out);
+    todo.push_back({node->child[1], static_cast<int64_t>(tree.nodes.size()) - 1});
     todo.push_back({node->child[0], -1});  // the first child follows its parent
   }
   rtcReleaseBVH(bvh);
-  part.corners.resize(3 * part.order.size());
-  for (size_t i = 0; i < part.order.size(); ++i)
-    for (uint32_t k = 0; k < 3; ++k) part.corners[3 * i + k] = (*part.indices)[3 * part.triangles[part.order[i]] + k];
+  tree.corners.resize(3 * tree.order.size());
+  for (size_t i = 0; i < tree.order.size(); ++i)
+    for (uint32_t k = 0; k < 3; ++k) tree.corners[3 * i + k] = (*part.indices)[3 * part.triangles[tree.order[i]] + k];
 }
 
 // Every node's box from the part's points, leaves widened by the margin (see the top of the file);
 // children follow their parent, so one backward pass suffices.
-void MeshBackend::refit(Part& part) {
-  if (boxes_.size() < part.nodes.size()) boxes_.resize(part.nodes.size());
-  for (size_t n = part.nodes.size(); n-- > 0;) {
-    Node& node = part.nodes[n];
+void MeshBackend::refit(const Part& part, Tree& tree) {
+  if (boxes_.size() < tree.nodes.size()) boxes_.resize(tree.nodes.size());
+  for (size_t n = tree.nodes.size(); n-- > 0;) {
+    Node& node = tree.nodes[n];
     Box& box = boxes_[n];
     if (node.count == 0) {
       const Box &l = boxes_[n + 1], &r = boxes_[node.second];
@@ -558,14 +639,14 @@ void MeshBackend::refit(Part& part) {
       box.hi = glm::max(l.hi, r.hi);
     } else {
       box = Box();
-      for (uint32_t i = 3 * node.first; i < 3 * (node.first + node.count); ++i) box.add(part.points[part.corners[i]]);
+      for (uint32_t i = 3 * node.first; i < 3 * (node.first + node.count); ++i) box.add(part.points[tree.corners[i]]);
       box = widened(box);
     }
     node.centre = 0.5 * (box.lo + box.hi);
     node.half = 0.5 * (box.hi - box.lo);
     node.size = 2.0 * std::max({node.half.x, node.half.y, node.half.z});
   }
-  part.frameBox = part.nodes.empty() ? Box() : boxes_[0];
+  tree.rootBox = tree.nodes.empty() ? Box() : boxes_[0];
 }
 
 // Every node's oriented box, for a tree in its node's frame (whenever such a tree is built): the
@@ -574,9 +655,9 @@ void MeshBackend::refit(Part& part) {
 // Part::order: depth-first), widened as the axis-aligned boxes are. The exactness argument holds
 // as for those: every corner lies inside (the axes are orthonormal to rounding, 1e-16, far below
 // the margin).
-void MeshBackend::fitOrientedBoxes(Part& part) {
-  const size_t n = part.nodes.size();
-  part.oriented.assign(n, {});
+void MeshBackend::fitOrientedBoxes(const Part& part, Tree& tree) {
+  const size_t n = tree.nodes.size();
+  tree.oriented.assign(n, {});
   std::vector<uint32_t> begin(n), end(n);  // the node's primitives in Part::order
   struct Moments {
     Vec3 sum{0.0};
@@ -584,14 +665,14 @@ void MeshBackend::fitOrientedBoxes(Part& part) {
     double count = 0.0;
   };
   std::vector<Moments> m(n);
-  const Vec3 origin = part.nodes[0].centre;  // near every corner: fewer digits lost to cancellation
+  const Vec3 origin = tree.nodes[0].centre;  // near every corner: fewer digits lost to cancellation
   std::vector<uint32_t> seen(part.points.size(), 0);  // the node (index + 1) that last projected each vertex
   for (size_t i = n; i-- > 0;) {  // children before parents
-    const Node& node = part.nodes[i];
+    const Node& node = tree.nodes[i];
     if (node.count > 0) {
       begin[i] = node.first, end[i] = node.first + node.count;
       for (uint32_t c = 3 * begin[i]; c < 3 * end[i]; ++c) {
-        const Vec3 p = part.points[part.corners[c]] - origin;
+        const Vec3 p = part.points[tree.corners[c]] - origin;
         m[i].sum += p;
         m[i].outer += glm::outerProduct(p, p);
         m[i].count += 1.0;
@@ -602,7 +683,7 @@ void MeshBackend::fitOrientedBoxes(Part& part) {
       m[i].outer = m[i + 1].outer + m[node.second].outer;
       m[i].count = m[i + 1].count + m[node.second].count;
     }
-    OrientedBox& box = part.oriented[i];
+    OrientedBox& box = tree.oriented[i];
     const Vec3 mean = m[i].sum / m[i].count;
     box.axes = eigenvectors(m[i].outer / m[i].count - glm::outerProduct(mean, mean));
     // Every vertex below the node projected, once each (a vertex is the corner of about six
@@ -611,7 +692,7 @@ void MeshBackend::fitOrientedBoxes(Part& part) {
     const Mat3 toAxes = glm::transpose(box.axes);
     Box extent;
     for (uint32_t c = 3 * begin[i]; c < 3 * end[i]; ++c) {
-      const uint32_t v = part.corners[c];
+      const uint32_t v = tree.corners[c];
       if (seen[v] == i + 1) continue;
       seen[v] = static_cast<uint32_t>(i + 1);
       extent.add(toAxes * part.points[v]);
@@ -624,7 +705,8 @@ void MeshBackend::fitOrientedBoxes(Part& part) {
 // The two trees against each other, in a's frame; the larger box of a pair is split first. The
 // intersecting triangle pairs, counted up to stopAt.
 size_t MeshBackend::treesCollide(const Part& a, const Part& b, size_t stopAt) {
-  if (a.nodes.empty() || b.nodes.empty()) return 0;
+  const Tree &ta = a.tree(), &tb = b.tree();
+  if (ta.nodes.empty() || tb.nodes.empty()) return 0;
   const Mat4 toA = (a.local ? glm::inverse(posed_.rigidMatrix(a.instance)) : Mat4(1.0)) * (b.local ? posed_.rigidMatrix(b.instance) : Mat4(1.0));
   Frame f;
   f.r = Mat3(toA);
@@ -637,19 +719,19 @@ size_t MeshBackend::treesCollide(const Part& a, const Part& b, size_t stopAt) {
   // centre within reach = |c| + Σh of the origin, its half extents at most the root's, and
   // |d| ≤ σ·reach b + |t| + reach a. The oriented boxes' test uses it too: their centres and
   // extents are within a few reach of the origin, and its rounding some 1e-16 of that.
-  const Node &ra = a.nodes[0], &rb = b.nodes[0];
+  const Node &ra = ta.nodes[0], &rb = tb.nodes[0];
   const double reachA = glm::length(ra.centre) + ra.half.x + ra.half.y + ra.half.z;
   const double reachB = glm::length(rb.centre) + rb.half.x + rb.half.y + rb.half.z;
   f.slack = 1e-12 * (3.0 * reachA + glm::length(f.t) + 2.0 * f.sigma * reachB);
-  const bool oriented = !a.oriented.empty() && !b.oriented.empty();
+  const bool oriented = !ta.oriented.empty() && !tb.oriented.empty();
   stack_.assign(1, {0u, 0u});
   size_t count = 0;
   while (!stack_.empty()) {
     const auto [ia, ib] = stack_.back();
     stack_.pop_back();
-    const Node &na = a.nodes[ia], &nb = b.nodes[ib];
+    const Node &na = ta.nodes[ia], &nb = tb.nodes[ib];
     ++stats_.nodePairs;
-    if (!overlaps(na, nb, f) || (oriented && !overlaps(a.oriented[ia], b.oriented[ib], f))) continue;
+    if (!overlaps(na, nb, f) || (oriented && !overlaps(ta.oriented[ia], tb.oriented[ib], f))) continue;
     if (na.count > 0 && nb.count > 0) {
       count += leavesCollide(a, na, b, nb, stopAt - count);
       if (count >= stopAt) return count;
@@ -674,7 +756,7 @@ size_t MeshBackend::leavesCollide(const Part& a, const Node& na, const Part& b, 
     Box box;
   };
   auto load = [&](const Part& p, uint32_t primitive) {
-    Tri tri{p.triangles[p.order[primitive]], {}, {}};
+    Tri tri{p.triangles[p.tree().order[primitive]], {}, {}};
     for (uint32_t k = 0; k < 3; ++k) tri.box.add(tri.v[k] = worldVertex(p, (*p.indices)[3 * tri.t + k]));
     return tri;
   };

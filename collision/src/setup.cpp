@@ -33,6 +33,13 @@ bool CollisionSetup::shareVertex(int instance, uint32_t ta, uint32_t tb) const {
   return false;
 }
 
+std::shared_ptr<void> CollisionSetup::backendShared(std::string_view backend, const std::function<std::shared_ptr<void>()>& make) const {
+  std::lock_guard lock(sharedMutex_);
+  auto it = shared_.find(backend);
+  if (it == shared_.end()) it = shared_.emplace(std::string(backend), make()).first;
+  return it->second;
+}
+
 std::shared_ptr<const CollisionSetup> CollisionSetup::create(const Character& character, const CollisionOptions& options) {
   auto setup = std::make_shared<CollisionSetup>();
   CollisionSetup& s = *setup;
@@ -88,6 +95,12 @@ std::shared_ptr<const CollisionSetup> CollisionSetup::create(const Character& ch
   PosedMeshes bind(s);
   bind.setBindPose();
   posed.setPose(rest, nullptr);
+  // Each limb's bounds in either geometry first: most pairs are apart, and need no triangle.
+  std::vector<Box> restBounds(n), bindBounds(n);
+  for (size_t i = 0; i < n; ++i) {
+    restBounds[i] = limbBounds(s, posed, s.limbs_[i]);
+    if (purelySkinned(s.limbs_[i])) bindBounds[i] = limbBounds(s, bind, s.limbs_[i]);
+  }
   s.partners_.assign(nodes, {});
   for (size_t i = 0; i < n; ++i) {
     for (size_t j = i + 1; j < n; ++j) {
@@ -98,8 +111,9 @@ std::shared_ptr<const CollisionSetup> CollisionSetup::create(const Character& ch
       } else if (std::find(options.ignore.begin(), options.ignore.end(), LimbPair{std::min(a, b), std::max(a, b)}) != options.ignore.end()) {
         r = PairReason::Ignored;
       } else {
-        PosedMeshes& geometry = purelySkinned(a) && purelySkinned(b) ? bind : posed;
-        if (limbsIntersectExactly(s, geometry, a, b, nullptr)) r = PairReason::RestPose;
+        const bool inBind = purelySkinned(a) && purelySkinned(b);
+        const std::vector<Box>& bounds = inBind ? bindBounds : restBounds;
+        if (bounds[i].overlaps(bounds[j]) && limbsIntersectExactly(s, inBind ? bind : posed, a, b, nullptr)) r = PairReason::RestPose;
       }
       s.reasons_[i * n + j] = s.reasons_[j * n + i] = r;
       if (r == PairReason::Checked) {

@@ -56,6 +56,11 @@ class PosedMeshes {
   }
   /// Node-frame positions of a rigid instance (morph and offset applied); see similarity().
   std::span<const Vec3> rigidLocal(int instance);
+  /// True when rigidLocal(instance) is the instance's stored geometry: its own morph weights, no
+  /// skin offset (then every PosedMeshes of the setup holds the same).
+  bool storedGeometry(int instance) const {
+    return skin_ == 0.0 && state_[static_cast<size_t>(instance)].weights == setup_.character().meshes[static_cast<size_t>(instance)].morphWeights;
+  }
   /// Changes whenever rigidLocal(instance) changes.
   long long localVersion(int instance) const { return state_[static_cast<size_t>(instance)].localVersion; }
   /// The uniform scale σ of a rigid instance's node transform (valid when similarity()).

@@ -2,9 +2,13 @@
 // topology, the skin offset, and the pair policy (docs/COLLISION_POLICY.md rules 4–8).
 #pragma once
 
+#include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "untangle/core/character.h"
@@ -58,6 +62,11 @@ class CollisionSetup {
   /// True when triangles ta and tb of one instance share a welded vertex (rule 6: ignored).
   bool shareVertex(int instance, uint32_t ta, uint32_t tb) const;
 
+  /// What a backend derives from this setup alone, shared by every backend of the setup on any
+  /// thread (the mesh backend's trees of rigid parts): made by `make` at the first call for
+  /// `backend`; thread-safe; kept as long as the setup.
+  std::shared_ptr<void> backendShared(std::string_view backend, const std::function<std::shared_ptr<void>()>& make) const;
+
  private:
   const Character* character_ = nullptr;
   LimbTree tree_;
@@ -70,6 +79,8 @@ class CollisionSetup {
   std::vector<LimbPair> checked_;
   std::vector<std::vector<int>> partners_;
   double skin_ = 0.0;
+  mutable std::mutex sharedMutex_;
+  mutable std::map<std::string, std::shared_ptr<void>, std::less<>> shared_;
 };
 
 }  // namespace untangle

@@ -26,7 +26,7 @@ struct CollisionStats {
   long long nodePairs = 0;      ///< tree node pairs visited (mesh backend)
   long long candidates = 0;     ///< primitive pairs given to the exact test
   long long exactTests = 0;     ///< exact triangle (or capsule) tests run
-  long long bvhUpdates = 0;     ///< BVH builds and refits (mesh backend)
+  long long bvhUpdates = 0;     ///< BVH builds and refits this backend ran (mesh backend; not a shared tree another built)
 };
 
 /// A maximal run of consecutive samples in which one limb pair collides (DESIGN.md "Words").
