@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include <tbb/task_arena.h>
+
 #include "support.h"
 #include "untangle/collision/backends.h"
 #include "untangle/collision/posed_meshes.h"
@@ -162,6 +164,30 @@ TEST(CrossValidation, RobotExpressive) {
 TEST(CrossValidation, Fox) {
   UNTANGLE_REQUIRE_SHARED();
   crossValidateFile("Fox/Fox.glb", 24);
+}
+
+// The rest-pose test of rule 5b runs its limb pairs on several threads: the setup is the same on
+// one thread as on two, pair by pair and in the order of its checked pairs. RecursiveSkeletons:
+// 84 skins of one mesh: 154,000 limb pairs reach the triangle test at rest, 98,000 of them touch.
+TEST(CrossValidation, TheRestPoseTestGivesOneSetupOnAnyNumberOfThreads) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "models/RecursiveSkeletons/RecursiveSkeletons.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  std::shared_ptr<const CollisionSetup> one, two;
+  tbb::task_arena(1).execute([&] { one = CollisionSetup::create(asset->character, {}); });
+  tbb::task_arena(2).execute([&] { two = CollisionSetup::create(asset->character, {}); });
+  EXPECT_EQ(one->checkedPairs().size(), two->checkedPairs().size());
+  EXPECT_TRUE(std::equal(one->checkedPairs().begin(), one->checkedPairs().end(), two->checkedPairs().begin(), two->checkedPairs().end()));
+  size_t atRest = 0;
+  const auto limbs = one->limbs();
+  for (size_t i = 0; i < limbs.size(); ++i)
+    for (size_t j = i + 1; j < limbs.size(); ++j) {
+      const PairReason r = one->reason(limbs[i], limbs[j]);
+      atRest += r == PairReason::RestPose;
+      ASSERT_EQ(r, two->reason(limbs[i], limbs[j])) << limbs[i] << ", " << limbs[j];
+    }
+  EXPECT_GT(atRest, 1000u);
+  EXPECT_GT(one->checkedPairs().size(), 1000u);
 }
 
 // Grazing contact between two limbs, one triangle each, 2^-53 to 2^-52 (1e-16 m) from touching:

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <map>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "exact_pair.h"
 #include "untangle/collision/posed_meshes.h"
 
@@ -95,34 +98,42 @@ std::shared_ptr<const CollisionSetup> CollisionSetup::create(const Character& ch
   PosedMeshes bind(s);
   bind.setBindPose();
   posed.setPose(rest, nullptr);
-  // Each limb's bounds in either geometry first: most pairs are apart, and need no triangle.
+  // Each limb's bounds in either geometry first: most pairs are apart, and need no triangle. This
+  // also computes every position the pair tests below read, so that they only read `posed` and
+  // `bind` and can run on several threads (a rig of 840 limbs has 350,000 pairs).
   std::vector<Box> restBounds(n), bindBounds(n);
+  std::vector<char> skinnedOnly(n);
   for (size_t i = 0; i < n; ++i) {
+    skinnedOnly[i] = purelySkinned(s.limbs_[i]);
     restBounds[i] = limbBounds(s, posed, s.limbs_[i]);
-    if (purelySkinned(s.limbs_[i])) bindBounds[i] = limbBounds(s, bind, s.limbs_[i]);
+    if (skinnedOnly[i]) bindBounds[i] = limbBounds(s, bind, s.limbs_[i]);
   }
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& range) {
+    for (size_t i = range.begin(); i < range.end(); ++i)
+      for (size_t j = i + 1; j < n; ++j) {
+        const int a = s.limbs_[i], b = s.limbs_[j];
+        PairReason r = PairReason::Checked;
+        if (s.tree_.adjacent(a, b)) {
+          r = PairReason::Adjacent;
+        } else if (std::find(options.ignore.begin(), options.ignore.end(), LimbPair{std::min(a, b), std::max(a, b)}) != options.ignore.end()) {
+          r = PairReason::Ignored;
+        } else {
+          const bool inBind = skinnedOnly[i] && skinnedOnly[j];
+          const std::vector<Box>& bounds = inBind ? bindBounds : restBounds;
+          if (bounds[i].overlaps(bounds[j]) && limbsIntersectExactly(s, inBind ? bind : posed, a, b, nullptr)) r = PairReason::RestPose;
+        }
+        s.reasons_[i * n + j] = s.reasons_[j * n + i] = r;
+      }
+  });
   s.partners_.assign(nodes, {});
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t i = 0; i < n; ++i)
     for (size_t j = i + 1; j < n; ++j) {
+      if (s.reasons_[i * n + j] != PairReason::Checked) continue;
       const int a = s.limbs_[i], b = s.limbs_[j];
-      PairReason r = PairReason::Checked;
-      if (s.tree_.adjacent(a, b)) {
-        r = PairReason::Adjacent;
-      } else if (std::find(options.ignore.begin(), options.ignore.end(), LimbPair{std::min(a, b), std::max(a, b)}) != options.ignore.end()) {
-        r = PairReason::Ignored;
-      } else {
-        const bool inBind = purelySkinned(a) && purelySkinned(b);
-        const std::vector<Box>& bounds = inBind ? bindBounds : restBounds;
-        if (bounds[i].overlaps(bounds[j]) && limbsIntersectExactly(s, inBind ? bind : posed, a, b, nullptr)) r = PairReason::RestPose;
-      }
-      s.reasons_[i * n + j] = s.reasons_[j * n + i] = r;
-      if (r == PairReason::Checked) {
-        s.checked_.push_back({a, b});
-        s.partners_[static_cast<size_t>(a)].push_back(b);
-        s.partners_[static_cast<size_t>(b)].push_back(a);
-      }
+      s.checked_.push_back({a, b});
+      s.partners_[static_cast<size_t>(a)].push_back(b);
+      s.partners_[static_cast<size_t>(b)].push_back(a);
     }
-  }
   for (auto& p : s.partners_) std::sort(p.begin(), p.end());
   return setup;
 }

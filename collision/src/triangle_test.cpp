@@ -104,14 +104,17 @@ struct Binary {
 Binary decompose(double x) {
   Binary b;
   if (x == 0.0) return b;
-  int e = 0;
-  const double f = std::frexp(std::abs(x), &e);  // |x| = f·2^e, 0.5 ≤ f < 1 (subnormals too)
-  b.magnitude = static_cast<uint64_t>(std::ldexp(f, 53));  // exact: f has at most 53 bits
-  b.exponent = e - 53;
+  // IEEE 754 binary64: a normal x is (2^52 + fraction)·2^(biased − 1075), a subnormal one
+  // fraction·2^−1074 (x is finite here).
+  const uint64_t bits = std::bit_cast<uint64_t>(x);
+  const int biased = static_cast<int>((bits >> 52) & 0x7ff);
+  const uint64_t fraction = bits & ((uint64_t{1} << 52) - 1);
+  b.magnitude = biased ? fraction | (uint64_t{1} << 52) : fraction;
+  b.exponent = biased ? biased - 1075 : -1074;
   const int zeros = std::countr_zero(b.magnitude);
   b.magnitude >>= zeros;
   b.exponent += zeros;
-  b.negative = x < 0.0;
+  b.negative = (bits >> 63) != 0;
   return b;
 }
 
