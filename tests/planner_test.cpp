@@ -465,10 +465,10 @@ TEST(Planner, ASubkeyframeGoesOnTheOnlyFrameAfterAKey) {
   }
 }
 
-// A valid file may animate a scale to −1 (a mirrored upper arm): the forearm below it then has no
-// rotation frame to turn in. The plan goes on without that joint's positions (it used to stop on a
-// pose of NaN), and the arm still goes round the hip.
-TEST(Planner, AMirroredParentFrameOffersNoPositionsAndThePlanGoesOn) {
+// A valid file may animate a scale through 0 (the upper arm's from 1 to −1): at 0 the forearm
+// below it has no frame to turn in. The plan goes on without that joint's positions there (it
+// used to stop on a pose of NaN), and the arm still goes round the hip.
+TEST(Planner, AParentFrameScaledThroughZeroOffersNoPositionsAndThePlanGoesOn) {
   UNTANGLE_REQUIRE_SHARED();
   const auto scenario = loadSharedScenario("cesium_arm_behind_back");
   ASSERT_TRUE(scenario);
@@ -484,6 +484,79 @@ TEST(Planner, AMirroredParentFrameOffersNoPositionsAndThePlanGoesOn) {
   EXPECT_TRUE(r.fault.empty()) << r.fault;
   EXPECT_GT(collisionCount(r.before), 0);
   EXPECT_TRUE(r.collisionFree()) << collisionCount(r.after) << " collisions left: " << r.unsolved;
+}
+
+
+// Node n's frame mirrored by S = diag(−1, 1, 1) with every world position kept: n's scale gets
+// −x; each child's translation −x, its rotation conjugated by S (x, −y, −z, w) and its scale −x
+// (then S·child's TRS = its old TRS); the inverse bind matrix of n times S. Tracks alike.
+void mirrorFrame(Character& c, Clip& clip, int n) {
+  auto mirrored = [&](int node, TrackPath path, std::span<double> v) {
+    if (node == n && path == TrackPath::Scale) v[0] = -v[0];
+    if (node == n || c.skeleton.parent(node) != n) return;
+    if (path == TrackPath::Translation || path == TrackPath::Scale) v[0] = -v[0];
+    if (path == TrackPath::Rotation) v[1] = -v[1], v[2] = -v[2];
+  };
+  std::vector<Node> nodes(c.skeleton.nodes().begin(), c.skeleton.nodes().end());
+  for (int k = 0; k < c.skeleton.nodeCount(); ++k) {
+    Transform& r = nodes[static_cast<size_t>(k)].rest;
+    double t[3] = {r.translation.x, r.translation.y, r.translation.z}, q[4] = {r.rotation.x, r.rotation.y, r.rotation.z, r.rotation.w},
+           sc[3] = {r.scale.x, r.scale.y, r.scale.z};
+    mirrored(k, TrackPath::Translation, t), mirrored(k, TrackPath::Rotation, q), mirrored(k, TrackPath::Scale, sc);
+    r = {Vec3(t[0], t[1], t[2]), Quat(q[3], q[0], q[1], q[2]), Vec3(sc[0], sc[1], sc[2])};
+  }
+  c.skeleton = Skeleton(std::move(nodes));
+  for (Track& track : clip.tracks)
+    for (std::vector<double>* values : {&track.values, &track.inTangents, &track.outTangents})
+      for (size_t k = 0; k + static_cast<size_t>(track.components) <= values->size(); k += static_cast<size_t>(track.components))
+        mirrored(track.node, track.path, std::span<double>(values->data() + k, static_cast<size_t>(track.components)));
+  for (MeshInstance& m : c.meshes) {
+    ASSERT_NE(m.node, n) << "a rigid mesh on the mirrored node";
+    for (size_t j = 0; j < m.joints.size(); ++j)
+      if (m.joints[j] == n)
+        for (int col = 0; col < 4; ++col) m.inverseBind[j][col][0] = -m.inverseBind[j][col][0];
+  }
+}
+
+// A mirrored parent frame (some exporters write a limb that mirrors another with a scale of −1)
+// still offers positions to the joints below it: the world swing becomes the local turn Nᵀ·W·N,
+// N the parent's improper axes. CesiumMan's right shoulder mirrored, every world position kept,
+// and every joint fixed but those below it: the upper arm under the mirrored frame, and the
+// forearm, which alone cannot clear the arm from the back. The plan is free (before, the upper
+// arm had no positions and the plan stopped with the collisions).
+TEST(Planner, JointsUnderAMirroredParentStillTurn) {
+  UNTANGLE_REQUIRE_SHARED();
+  const auto scenario = loadSharedScenario("cesium_arm_behind_back");
+  ASSERT_TRUE(scenario);
+  Character c = scenario->c();
+  Clip clip = scenario->clip();
+  const int shoulder = c.skeleton.parent(nodeNamed(c, "Skeleton_arm_joint_R__2_"));
+  ASSERT_GE(shoulder, 0);
+  mirrorFrame(c, clip, shoulder);
+  std::vector<int> below;
+  for (int n = 0; n < c.skeleton.nodeCount(); ++n)
+    if (n != shoulder && c.skeleton.isAncestorOrSelf(shoulder, n))
+      below.push_back(n);
+    else
+      c.limits[static_cast<size_t>(n)] = JointLimits::fixed();
+  Pose pose;
+  samplePose(clip, c.skeleton, 0.5, pose);
+  std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
+  computeWorld(c.skeleton, pose, world);
+  ASSERT_LT(glm::determinant(Mat3(world[static_cast<size_t>(shoulder)])), 0.0);
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, {}));
+  PlannerOptions o;
+  o.fps = 24.0;
+  const PlanResult r = plan(c, clip, *mesh, o);
+  EXPECT_TRUE(r.fault.empty()) << r.fault;
+  EXPECT_EQ(collisionCount(r.before), 148) << "the plain motion of the mirrored rig is the scenario's";
+  EXPECT_TRUE(r.collisionFree()) << collisionCount(r.after) << " collisions left: " << r.unsolved;
+  ASSERT_FALSE(r.subkeyTimes.empty());
+  for (const Track& t : r.clip.tracks) {
+    if (t.times.size() > clip.tracks[static_cast<size_t>(clip.findTrack(t.node, t.path))].times.size()) {
+      EXPECT_NE(std::find(below.begin(), below.end(), t.node), below.end()) << c.skeleton.node(t.node).name << " is fixed";
+    }
+  }
 }
 
 // A plan that leaves collisions says why: the sub-keyframe limit (long-sequence needs 3, allowed

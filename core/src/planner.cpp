@@ -406,10 +406,18 @@ std::vector<Quat> Planner::candidates(const Search& search, const std::vector<in
   if (points.empty()) return out;
   const double radius = glm::length(e - b);
   const int parent = s_.parent(joint);
-  // A parent frame scaled to nothing or mirrored (a valid file may animate a scale through 0 or
-  // to −1) has no rotation to turn this joint's swing into: the joint offers no positions.
-  if (parent >= 0 && !(glm::determinant(Mat3(world_[static_cast<size_t>(parent)])) > 0.0)) return {};
-  const Quat parentRotation = parent < 0 ? Quat(1, 0, 0, 0) : rotationOf(world_[static_cast<size_t>(parent)]);
+  // The world swing W becomes the local turn Nᵀ·W·N, N the parent frame's axes (its columns
+  // normalized). A mirrored parent (a valid file may scale a limb by −1) has improper axes, and
+  // Nᵀ·W·N is still a rotation: computed from matrices there, from quaternions otherwise. A frame
+  // scaled to nothing has no axes: the joint offers no positions.
+  const Mat3 parentLinear = parent < 0 ? Mat3(1.0) : Mat3(world_[static_cast<size_t>(parent)]);
+  const double handedness = glm::determinant(parentLinear);
+  if (!(std::abs(handedness) > 0.0) || !std::isfinite(handedness)) return {};
+  const Mat3 axes(glm::normalize(parentLinear[0]), glm::normalize(parentLinear[1]), glm::normalize(parentLinear[2]));
+  const Quat parentRotation = handedness > 0.0 ? glm::quat_cast(axes) : Quat(1, 0, 0, 0);
+  auto toLocal = [&](const Quat& swing) {
+    return handedness > 0.0 ? glm::conjugate(parentRotation) * swing * parentRotation : glm::quat_cast(glm::transpose(axes) * glm::mat3_cast(swing) * axes);
+  };
   const Quat current = pose_.rotations[static_cast<size_t>(joint)];
   const Quat rest = s_.node(joint).rest.rotation;
   const JointLimits& limits = c_.limits[static_cast<size_t>(joint)];
@@ -418,7 +426,7 @@ std::vector<Quat> Planner::candidates(const Search& search, const std::vector<in
   for (const Vec3& point : points) {
     if (out.size() >= nearest) break;
     const Quat swing = swingBetween(from, glm::normalize(point - b));
-    Quat local = glm::normalize(glm::conjugate(parentRotation) * swing * parentRotation * current);
+    Quat local = glm::normalize(toLocal(swing) * current);
     if (!limits.isFree()) {
       const Quat offset = projectOntoAxes(limits, glm::conjugate(rest) * local);
       if (!limits.contains(offset)) continue;
