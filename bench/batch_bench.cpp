@@ -88,6 +88,41 @@ void batch(benchmark::State& state, const std::string& arguments) {
   state.counters["clips_per_s"] = benchmark::Counter(clips * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
+// The speed-up, paired: each iteration runs the command on 1 thread and on 2 back to back (which
+// goes first alternates), so that the machine's drift falls on both (its speed here wanders by up
+// to a third within minutes, and unpaired medians of the two thread counts swing with it); the
+// counters are the medians of the pairs' ratios and of either thread count's wall time.
+void speedup(benchmark::State& state, const std::string& arguments) {
+  std::vector<double> ratios, one, two;
+  std::string out;
+  for (auto _ : state) {
+    for (int k = 0; k < 2; ++k) {
+      const int threads = static_cast<int>((ratios.size() + static_cast<size_t>(k)) % 2) + 1;
+      const auto t0 = std::chrono::steady_clock::now();
+      const int status = runCommand(q(UNTANGLE_CLI) + " " + arguments + " --threads " + std::to_string(threads), out);
+      (threads == 1 ? one : two).push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) == 2) {
+        state.SkipWithError(("failed: " + arguments).c_str());
+        return;
+      }
+    }
+    ratios.push_back(one.back() / two.back());
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  state.counters["speedup"] = median(ratios);
+  state.counters["threads1_ms"] = median(one);
+  state.counters["threads2_ms"] = median(two);
+}
+
+// A batch row: its throughput on 1 and on 2 threads, and its paired speed-up (`pairs` iterations).
+void registerRow(const std::string& name, const std::string& arguments, int pairs) {
+  benchmark::RegisterBenchmark(name.c_str(), batch, arguments)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark((name + "/speedup").c_str(), speedup, arguments)->Iterations(pairs)->UseRealTime()->Unit(benchmark::kMillisecond);
+}
+
 void registerAll() {
   const fs::path models = fs::path(UNTANGLE_SHARED_DIR) / "models";
   std::string files, characters;
@@ -104,40 +139,17 @@ void registerAll() {
     }
   }
   for (const auto& [name, list] : {std::pair{"batch/check/shared-models", files}, std::pair{"batch/check/shared-characters", characters}})
-    if (!list.empty())
-      benchmark::RegisterBenchmark(name, batch, "check" + list + " --all --substeps 4")
-          ->Arg(1)
-          ->Arg(2)
-          ->ArgName("threads")
-          ->UseRealTime()
-          ->Unit(benchmark::kMillisecond);
+    if (!list.empty()) registerRow(name, "check" + list + " --all --substeps 4", 10);
   // One long clip: its samples spread over the threads (cli/batch.h, detectInParallel).
   if (const fs::path robot = models / "RobotExpressive/RobotExpressive.glb"; fs::is_regular_file(robot))
-    benchmark::RegisterBenchmark("batch/check/one-clip", batch, "check " + q(robot) + " --animation Dance --substeps 32")
-        ->Arg(1)
-        ->Arg(2)
-        ->ArgName("threads")
-        ->UseRealTime()
-        ->Unit(benchmark::kMillisecond);
+    registerRow("batch/check/one-clip", "check " + q(robot) + " --animation Dance --substeps 32", 20);
   static const fs::path out = fs::temp_directory_path() / ("untangle-batch-bench-" + std::to_string(::getpid()));
   fs::create_directories(out);
   std::string baked;
   for (const char* name : {"CesiumMan/CesiumMan.glb", "Fox/Fox.glb", "RobotExpressive/RobotExpressive.glb"})
     if (fs::is_regular_file(models / name)) baked += " " + q(models / name);
-  if (!baked.empty())
-    benchmark::RegisterBenchmark("batch/repair/shared-characters", batch, "repair" + baked + " --all --policy learn -o " + q(out))
-        ->Arg(1)
-        ->Arg(2)
-        ->ArgName("threads")
-        ->UseRealTime()
-        ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("batch/solve/humanoid-scenarios", batch,
-                               "solve " + q(fs::path(UNTANGLE_SOURCE_DIR) / "models" / "humanoid-scenarios.glb") + " --all -o " + q(out))
-      ->Arg(1)
-      ->Arg(2)
-      ->ArgName("threads")
-      ->UseRealTime()
-      ->Unit(benchmark::kMillisecond);
+  if (!baked.empty()) registerRow("batch/repair/shared-characters", "repair" + baked + " --all --policy learn -o " + q(out), 8);
+  registerRow("batch/solve/humanoid-scenarios", "solve " + q(fs::path(UNTANGLE_SOURCE_DIR) / "models" / "humanoid-scenarios.glb") + " --all -o " + q(out), 30);
 }
 
 }  // namespace

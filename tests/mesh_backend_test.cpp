@@ -123,8 +123,8 @@ TEST(MeshBackend, OneBackendPerThreadOnASharedSetup) {
 }
 
 // The trees of rigid parts at their stored geometry are built once per setup and shared by its
-// backends: a second backend builds none, two threads starting together build each tree once
-// between them, and every answer stays that of backends with trees of their own.
+// backends while one of them lives: a second backend builds none, two threads starting together
+// build each tree once between them, and every answer stays that of backends with trees of their own.
 TEST(MeshBackend, RigidTreesAreBuiltOncePerSetupAndShared) {
   const Character c = makeHumanoid(16);
   auto poses = [&](uint64_t seed) {
@@ -158,6 +158,12 @@ TEST(MeshBackend, RigidTreesAreBuiltOncePerSetupAndShared) {
   EXPECT_EQ(first->stats().bvhUpdates, 19);
   EXPECT_EQ(run(*second, poses2), expected2);
   EXPECT_EQ(second->stats().bvhUpdates, 0);
+  // The setup keeps no trees alive: once its backends are gone, the next one builds them again.
+  first.reset();
+  second.reset();
+  auto third = makeMeshBackend(setup);
+  EXPECT_EQ(run(*third, poses1), expected1);
+  EXPECT_EQ(third->stats().bvhUpdates, 19);
 
   const auto together = CollisionSetup::create(c, {});
   auto a = makeMeshBackend(together), b = makeMeshBackend(together);

@@ -14,7 +14,7 @@ struct Tri {
   const Vec3* v[3];
 };
 
-void collect(const CollisionSetup& setup, PosedMeshes& posed, int limb, std::vector<Tri>& out, Box& bounds) {
+void collect(const CollisionSetup& setup, PosedMeshes& posed, int limb, std::vector<Tri>& out) {
   for (int p : setup.partsOf(limb)) {
     const LimbPart& part = setup.parts()[static_cast<size_t>(p)];
     const std::span<const Vec3> pos = posed.positions(part.instance);
@@ -22,8 +22,6 @@ void collect(const CollisionSetup& setup, PosedMeshes& posed, int limb, std::vec
     for (uint32_t t : part.triangles) {
       Tri tri{{}, part.instance, t, {&pos[idx[3 * t]], &pos[idx[3 * t + 1]], &pos[idx[3 * t + 2]]}};
       for (const Vec3* v : tri.v) tri.box.add(*v);
-      bounds.add(tri.box.lo);
-      bounds.add(tri.box.hi);
       out.push_back(tri);
     }
   }
@@ -48,11 +46,11 @@ bool limbsIntersectExactly(const CollisionSetup& setup, PosedMeshes& posed, int 
 }
 
 size_t intersectingTrianglePairs(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, CollisionStats* stats, size_t stopAt) {
-  std::vector<Tri> ta, tb;
-  Box ba, bb;
-  collect(setup, posed, a, ta, ba);
-  collect(setup, posed, b, tb, bb);
+  const Box ba = limbBounds(setup, posed, a), bb = limbBounds(setup, posed, b);
   if (!ba.overlaps(bb)) return 0;
+  std::vector<Tri> ta, tb;
+  collect(setup, posed, a, ta);
+  collect(setup, posed, b, tb);
   if (stats) ++stats->boundsOverlaps;
   std::erase_if(ta, [&](const Tri& t) { return !t.box.overlaps(bb); });
   std::erase_if(tb, [&](const Tri& t) { return !t.box.overlaps(ba); });

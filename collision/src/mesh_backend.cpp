@@ -43,6 +43,8 @@
 #include <mutex>
 #include <new>
 
+#include <tbb/task_arena.h>
+
 #include "box.h"
 #include "untangle/collision/backends.h"
 #include "untangle/collision/pair_backend.h"
@@ -110,7 +112,7 @@ Box widened(Box b) {
 constexpr unsigned kLeafSize = 4;  // triangles per leaf, at most (Embree's builder splits larger ones)
 
 // One tree node. Nodes are in depth-first order: an inner node's first child follows it, its second
-// is at `second`; a leaf holds `count` primitives from `first` in Part::order.
+// is at `second`; a leaf holds `count` primitives from `first` in Tree::order.
 struct Node {
   Vec3 centre, half;  // the box, as the separating-axis test uses it
   double size = 0.0;  // its largest extent: the larger box of a pair is split first
@@ -163,32 +165,28 @@ struct Part {
 
 // The trees of rigid parts in their node's frame at their stored geometry
 // (PosedMeshes::storedGeometry): the same for every mesh backend of one setup, so built once and
-// shared (one backend per thread; a 2M-triangle character's trees take hundreds of MB). A part's
-// tree is built by the first backend that asks for it while the others wait; claim() hands
-// backends that start together different parts to build.
+// shared while any of them lives (one backend per thread; a 2M-triangle character's trees take
+// hundreds of MB). A part's tree is built by the first backend that asks for it while the others
+// wait; claim() hands backends that start together different parts to build. A build runs
+// isolated (MeshBackend::ensureBuilt), so a thread holding a slot never runs other work of the
+// pool meanwhile, and no two slots wait on each other.
 class SharedTrees {
  public:
   explicit SharedTrees(size_t parts) : slots_(parts) {}
-  // Part p's tree, built by `build` at the first call; nullptr when this thread is building it
-  // already (re-entered from a task it ran while waiting inside Embree's builder): the caller
-  // then builds its own.
-  const Tree* get(size_t p, const std::function<void(Tree&)>& build) {
+  // Part p's tree, built by `build` at the first call.
+  const Tree& get(size_t p, const std::function<void(Tree&)>& build) {
     Slot& s = slots_[p];
-    if (s.ready.load(std::memory_order_acquire)) return &s.tree;
+    if (s.ready.load(std::memory_order_acquire)) return s.tree;
     std::lock_guard lock(s.mutex);
-    if (s.ready.load(std::memory_order_relaxed)) return &s.tree;
-    if (s.building) return nullptr;
-    s.building = true;
+    if (s.ready.load(std::memory_order_relaxed)) return s.tree;
     try {
       build(s.tree);
     } catch (...) {
       s.tree = Tree();
-      s.building = false;
       throw;
     }
-    s.building = false;
     s.ready.store(true, std::memory_order_release);
-    return &s.tree;
+    return s.tree;
   }
   // A part no backend has claimed yet, SIZE_MAX when none is left.
   size_t claim() {
@@ -198,8 +196,7 @@ class SharedTrees {
 
  private:
   struct Slot {
-    std::recursive_mutex mutex;  // recursive: a re-entering builder must reach `building`
-    bool building = false;
+    std::mutex mutex;
     std::atomic<bool> ready{false};
     Tree tree;
   };
@@ -207,7 +204,7 @@ class SharedTrees {
   std::atomic<size_t> next_{0};
 };
 
-// What Embree's builder makes, in its own memory, before buildTree() copies it into Part::nodes.
+// What Embree's builder makes, in its own memory, before buildTree() copies it into Tree::nodes.
 struct BuildNode {
   BuildNode* child[2] = {nullptr, nullptr};
   uint32_t count = 0;  // a leaf's primitives, stored after the node
@@ -544,26 +541,35 @@ MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBack
 
 void MeshBackend::ensureBuilt(Part& part) {
   if (part.currentStamp == poseStamp_) return;  // nothing a tree depends on changes within a pose
-  part.currentStamp = poseStamp_;
   const bool local = posed_.similarity(part.instance);
   if (local) {
     part.points = posed_.rigidLocal(part.instance);
-    if (part.built() && part.local && part.builtVersion == posed_.localVersion(part.instance)) return;
+    if (part.built() && part.local && part.builtVersion == posed_.localVersion(part.instance)) {
+      part.currentStamp = poseStamp_;
+      return;
+    }
   } else {
-    if (part.built() && !part.local && !part.stale) return;
+    if (part.built() && !part.local && !part.stale) {
+      part.currentStamp = poseStamp_;
+      return;
+    }
     part.points = posed_.positions(part.instance, part.vertices);
   }
   // A new frame (or a rigid part's geometry changed: morph weights): a new topology; else a refit.
+  // Isolated: while Embree's builder waits for its own tasks, this thread takes no other task of
+  // the pool (a batch's next sample chunk would re-enter this backend, a shared build deadlock).
   auto build = [&](Tree& tree) {
-    if (tree.nodes.empty() || local || part.local) buildTree(part, tree);
-    refit(part, tree);
-    if (local)
-      fitOrientedBoxes(part, tree);
-    else
-      tree.oriented.clear();
+    tbb::this_task_arena::isolate([&] {
+      if (tree.nodes.empty() || local || part.local) buildTree(part, tree);
+      refit(part, tree);
+      if (local)
+        fitOrientedBoxes(part, tree);
+      else
+        tree.oriented.clear();
+    });
     ++stats_.bvhUpdates;
   };
-  part.shared = local && posed_.storedGeometry(part.instance) ? shared_->get(static_cast<size_t>(&part - parts_.data()), build) : nullptr;
+  part.shared = local && posed_.storedGeometry(part.instance) ? &shared_->get(static_cast<size_t>(&part - parts_.data()), build) : nullptr;
   if (part.shared)
     part.own = Tree();
   else
@@ -574,6 +580,7 @@ void MeshBackend::ensureBuilt(Part& part) {
   part.stale = false;
   part.boundsStamp = -1;
   part.hullStamp = -1;
+  part.currentStamp = poseStamp_;
 }
 
 // The topology, by Embree's SAH builder over the triangles' boxes in the part's frame.
@@ -602,7 +609,7 @@ void MeshBackend::buildTree(const Part& part, Tree& tree) {
   args.setNodeBounds = setNodeBounds;
   args.createLeaf = createLeaf;
   const BuildNode* root = static_cast<const BuildNode*>(rtcBuildBVH(&args));
-  // Depth first into Part::nodes (an explicit stack: a degenerate tree may be deep).
+  // Depth first into Tree::nodes (an explicit stack: a degenerate tree may be deep).
   std::vector<std::pair<const BuildNode*, int64_t>> todo = {{root, -1}};  // node, and the parent whose `second` it is
   while (!todo.empty()) {
     const auto [node, parent] = todo.back();
@@ -652,13 +659,13 @@ void MeshBackend::refit(const Part& part, Tree& tree) {
 // Every node's oriented box, for a tree in its node's frame (whenever such a tree is built): the
 // axes from the covariance of the corners below it (moments about the root box's centre, summed
 // bottom up), the extents from projecting them all (a subtree's primitives are contiguous in
-// Part::order: depth-first), widened as the axis-aligned boxes are. The exactness argument holds
+// Tree::order: depth-first), widened as the axis-aligned boxes are. The exactness argument holds
 // as for those: every corner lies inside (the axes are orthonormal to rounding, 1e-16, far below
 // the margin).
 void MeshBackend::fitOrientedBoxes(const Part& part, Tree& tree) {
   const size_t n = tree.nodes.size();
   tree.oriented.assign(n, {});
-  std::vector<uint32_t> begin(n), end(n);  // the node's primitives in Part::order
+  std::vector<uint32_t> begin(n), end(n);  // the node's primitives in Tree::order
   struct Moments {
     Vec3 sum{0.0};
     Mat3 outer{0.0};

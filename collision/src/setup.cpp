@@ -38,9 +38,10 @@ bool CollisionSetup::shareVertex(int instance, uint32_t ta, uint32_t tb) const {
 
 std::shared_ptr<void> CollisionSetup::backendShared(std::string_view backend, const std::function<std::shared_ptr<void>()>& make) const {
   std::lock_guard lock(sharedMutex_);
-  auto it = shared_.find(backend);
-  if (it == shared_.end()) it = shared_.emplace(std::string(backend), make()).first;
-  return it->second;
+  std::weak_ptr<void>& slot = shared_[std::string(backend)];
+  std::shared_ptr<void> data = slot.lock();
+  if (!data) slot = data = make();
+  return data;
 }
 
 std::shared_ptr<const CollisionSetup> CollisionSetup::create(const Character& character, const CollisionOptions& options) {

@@ -410,10 +410,12 @@ std::vector<Quat> Planner::candidates(const Search& search, const std::vector<in
   // normalized). A mirrored parent (a valid file may scale a limb by −1) has improper axes, and
   // Nᵀ·W·N is still a rotation: computed from matrices there, from quaternions otherwise. A frame
   // scaled to nothing has no axes: the joint offers no positions.
-  const Mat3 parentLinear = parent < 0 ? Mat3(1.0) : Mat3(world_[static_cast<size_t>(parent)]);
-  const double handedness = glm::determinant(parentLinear);
-  if (!(std::abs(handedness) > 0.0) || !std::isfinite(handedness)) return {};
-  const Mat3 axes(glm::normalize(parentLinear[0]), glm::normalize(parentLinear[1]), glm::normalize(parentLinear[2]));
+  const Mat4 parentWorld = parent < 0 ? Mat4(1.0) : world_[static_cast<size_t>(parent)];
+  const double handedness = glm::determinant(Mat3(parentWorld));
+  const Mat3 axes = axesOf(parentWorld);
+  double entries = 0.0;  // unit columns: finite unless a column underflowed to 0/0
+  for (int k = 0; k < 3; ++k) entries += axes[k].x + axes[k].y + axes[k].z;
+  if (!(std::abs(handedness) > 0.0) || !std::isfinite(entries)) return {};
   const Quat parentRotation = handedness > 0.0 ? glm::quat_cast(axes) : Quat(1, 0, 0, 0);
   auto toLocal = [&](const Quat& swing) {
     return handedness > 0.0 ? glm::conjugate(parentRotation) * swing * parentRotation : glm::quat_cast(glm::transpose(axes) * glm::mat3_cast(swing) * axes);

@@ -64,7 +64,8 @@ class CollisionSetup {
 
   /// What a backend derives from this setup alone, shared by every backend of the setup on any
   /// thread (the mesh backend's trees of rigid parts): made by `make` at the first call for
-  /// `backend`; thread-safe; kept as long as the setup.
+  /// `backend`, and again once every holder of the last one has let it go (the setup keeps none
+  /// alive); thread-safe.
   std::shared_ptr<void> backendShared(std::string_view backend, const std::function<std::shared_ptr<void>()>& make) const;
 
  private:
@@ -80,7 +81,7 @@ class CollisionSetup {
   std::vector<std::vector<int>> partners_;
   double skin_ = 0.0;
   mutable std::mutex sharedMutex_;
-  mutable std::map<std::string, std::shared_ptr<void>, std::less<>> shared_;
+  mutable std::map<std::string, std::weak_ptr<void>, std::less<>> shared_;
 };
 
 }  // namespace untangle

@@ -70,13 +70,15 @@ inline double angleBetween(const Quat& a, const Quat& b) {
   return 2.0 * std::atan2(glm::length(Vec3(d.x, d.y, d.z)), std::abs(d.w));
 }
 
+/// The axes of a world (or local) matrix: its first three columns normalized (improper when the
+/// matrix mirrors).
+inline Mat3 axesOf(const Mat4& m) { return Mat3(glm::normalize(Vec3(m[0])), glm::normalize(Vec3(m[1])), glm::normalize(Vec3(m[2]))); }
+
 /// The rotation of a world (or local) matrix: its first three columns normalized, as a quaternion.
 /// Exact for rotation · positive per-axis scale (what T·R·S chains give without non-uniform
 /// parent scales); for a sheared linear part it is an approximation. Mirrored matrices
 /// (negative determinant) have no rotation: do not pass them.
-inline Quat rotationOf(const Mat4& m) {
-  return glm::quat_cast(Mat3(glm::normalize(Vec3(m[0])), glm::normalize(Vec3(m[1])), glm::normalize(Vec3(m[2]))));
-}
+inline Quat rotationOf(const Mat4& m) { return glm::quat_cast(axesOf(m)); }
 
 /// The mean length scale of a linear map, |det m|^(1/3): σ for a rotation times a uniform scale σ
 /// (mirrored or not), the geometric mean of the axis scales otherwise. Used to turn the skin offset
