@@ -23,8 +23,8 @@
 // A limb entirely inside another without any surface crossing is not a collision
 // (docs/COLLISION_POLICY.md rule 7), and is not reported.
 //
-// Rigid parts keep their tree in their node's frame, built once; the other part's boxes are mapped
-// into that frame. Skinned parts (and rigid ones under non-uniform scale) keep theirs in world
+// Rigid parts keep their tree in their node's frame, built once and shared by the setup's
+// backends (SharedTrees); the other part's boxes are mapped into that frame. Skinned parts (and rigid ones under non-uniform scale) keep theirs in world
 // space: the topology built at the first pose, the boxes refitted when a joint they depend on
 // moved (with a skin offset: when anything of their instance moved), and only once a pair's part
 // boxes overlap. Such a part's box comes first, without skinning, from its joints' boxes of stored
