@@ -24,13 +24,14 @@
 // (docs/COLLISION_POLICY.md rule 7), and is not reported.
 //
 // Rigid parts keep their tree in their node's frame, built once and shared by the setup's
-// backends (SharedTrees); the other part's boxes are mapped into that frame. Skinned parts (and rigid ones under non-uniform scale) keep theirs in world
-// space: the topology built at the first pose, the boxes refitted when a joint they depend on
-// moved (with a skin offset: when anything of their instance moved), and only once a pair's part
-// boxes overlap. Such a part's box comes first, without skinning, from its joints' boxes of stored
-// positions moved by their skinning matrices (hullBox: exact by convexity when the weights are
-// ≥ 0, widened by how far their sum strays from 1; not with morph weights in use, a skin offset or
-// the bind pose); its vertices are skinned, and boxed, only for a pair whose hulls meet.
+// backends (SharedTrees); the other part's boxes are mapped into that frame. Skinned parts (and
+// rigid ones under non-uniform scale) keep theirs in world space: the topology built at the first
+// pose, the boxes refitted when a joint they depend on moved (with a skin offset: when anything
+// of their instance moved), and only once a pair's part boxes overlap. Such a part's box comes
+// first, without skinning, from its joints' boxes of stored positions moved by their skinning
+// matrices (hullBox: exact by convexity when the weights are ≥ 0, widened by how far their sum
+// strays from 1; not with morph weights in use, a skin offset or the bind pose); its vertices are
+// skinned, and boxed, only for a pair whose hulls meet.
 #include <embree3/rtcore.h>
 
 #include <algorithm>
