@@ -3,7 +3,10 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <set>
+
+#include <unistd.h>
 
 #include "solve.h"
 
@@ -27,6 +30,38 @@ std::vector<std::filesystem::path> outputPaths(const SolveArgs& args) {
     if (!p->empty()) paths.emplace_back(*p);
   return paths;
 }
+
+// On a terminal, where the plan is, on one line of stderr at most ten times a second (a long clip
+// plans for minutes); clear() takes the line away before the summary.
+class PlanProgressLine {
+ public:
+  explicit PlanProgressLine(std::string clip) : clip_(std::move(clip)) {}
+  void operator()(const PlanProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    if (drawn_ && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    drawn_ = true;
+    const std::string keys = std::to_string(p.subkeys) + (p.subkeys == 1 ? " sub-keyframe" : " sub-keyframes");
+    std::string text;
+    if (p.step == PlanProgress::Step::Correcting)
+      text = keys + ", " + std::to_string(p.collisions) + " of " + std::to_string(p.collisionsBefore) + " collisions left";
+    else if (p.step == PlanProgress::Step::Simplifying)
+      text = "simplifying " + keys;
+    else
+      text = "polishing sub-keyframe " + std::to_string(p.polished + 1) + " of " + std::to_string(p.subkeys);
+    std::fprintf(stderr, "\r\033[Ksolving %s: %s", clip_.c_str(), text.c_str());
+    std::fflush(stderr);
+  }
+  void clear() {
+    if (drawn_) std::fprintf(stderr, "\r\033[K");
+    drawn_ = false;
+  }
+
+ private:
+  std::string clip_;
+  bool drawn_ = false;
+  std::chrono::steady_clock::time_point last_;
+};
 
 }  // namespace
 
@@ -119,8 +154,11 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   options.fps = args.fps;
   options.substeps = args.substeps;
   options.maxSubkeys = args.maxSubkeys;
+  auto line = std::make_shared<PlanProgressLine>(clipLabel(&asset, animation));
+  if (!args.quiet && ::isatty(2) == 1) options.progress = [line](const PlanProgress& p) { (*line)(p); };
   const auto planStart = std::chrono::steady_clock::now();
   const PlanResult result = plan(c, clip, *backend, options);
+  line->clear();
   const double planMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - planStart).count();
   if (!result.fault.empty()) return fail(args.input + ": animations[" + std::to_string(animation) + "]: " + result.fault);
 

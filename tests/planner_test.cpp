@@ -615,5 +615,54 @@ TEST(Planner, TheSubkeyLimitGrowsWithTheClipsKeys) {
   EXPECT_TRUE(limited.subkeyLimitReached);
   EXPECT_FALSE(limited.collisionFree());
 }
+// PlannerOptions::progress sees the plan as it goes and changes nothing of it: the plain
+// interpolation's collisions first, one report per sub-keyframe found (the last with none left),
+// then the simplification, then each sub-keyframe's polish.
+TEST(Planner, TheProgressCallbackFollowsThePlanAndChangesNothing) {
+  const Character humanoid = makeHumanoid(34);
+  auto mesh = makeMeshBackend(CollisionSetup::create(humanoid, {}));
+  const auto scenarios = humanoidScenarios();
+  const auto s = std::find_if(scenarios.begin(), scenarios.end(), [](const HumanoidScenario& x) { return x.name == "long-sequence"; });
+  ASSERT_NE(s, scenarios.end());
+  const Clip clip = scenarioClip(humanoid, *s);
+  PlannerOptions o;
+  o.fps = s->fps;
+  const PlanResult quiet = plan(humanoid, clip, *mesh, o);
+  std::vector<PlanProgress> seen;
+  o.progress = [&](const PlanProgress& p) { seen.push_back(p); };
+  const PlanResult r = plan(humanoid, clip, *mesh, o);
+  ASSERT_TRUE(r.collisionFree());
+  EXPECT_EQ(r.clip.tracks.size(), quiet.clip.tracks.size());
+  for (size_t k = 0; k < r.clip.tracks.size() && k < quiet.clip.tracks.size(); ++k) {
+    EXPECT_EQ(r.clip.tracks[k].times, quiet.clip.tracks[k].times);
+    EXPECT_EQ(r.clip.tracks[k].values, quiet.clip.tracks[k].values);
+  }
+  ASSERT_GE(seen.size(), 3u);
+  const long long before = collisionCount(r.before);
+  EXPECT_EQ(seen[0].step, PlanProgress::Step::Correcting);
+  EXPECT_EQ(seen[0].subkeys, 0);
+  EXPECT_EQ(seen[0].collisions, before);
+  size_t i = 1;
+  for (; i < seen.size() && seen[i].step == PlanProgress::Step::Correcting; ++i) {
+    EXPECT_EQ(seen[i].subkeys, static_cast<int>(i));
+    EXPECT_EQ(seen[i].collisionsBefore, before);
+  }
+  ASSERT_GT(i, 1u);
+  EXPECT_EQ(seen[i - 1].collisions, 0) << "the last correction leaves nothing";
+  ASSERT_LT(i, seen.size());
+  EXPECT_EQ(seen[i].step, PlanProgress::Step::Simplifying);
+  EXPECT_EQ(seen[i].subkeys, seen[i - 1].subkeys);
+  int polished = 0;
+  for (++i; i < seen.size(); ++i) {
+    EXPECT_EQ(seen[i].step, PlanProgress::Step::Polishing);
+    EXPECT_EQ(seen[i].polished, polished++);
+    EXPECT_EQ(seen[i].collisions, 0);
+  }
+  // Every sub-keyframe left after step (3) is polished; one whose every key is gone by then is
+  // dropped only afterwards.
+  EXPECT_GE(polished, static_cast<int>(r.subkeyTimes.size()));
+  EXPECT_GT(polished, 0);
+}
+
 }  // namespace
 }  // namespace untangle

@@ -126,5 +126,25 @@ TEST(SolveScenarios, CapsuleSolutionsRecheckedWithTheMeshBackend) {
   EXPECT_GE(free, 4) << "README: 4 of those five solutions are free when re-checked with the mesh backend";
 }
 
+// On a terminal, solve shows where the plan is on one line of stderr (a long clip plans for
+// minutes) and takes it away before the summary; piped, as here, it prints nothing of it; the
+// written file is the same either way. `script` gives the command a terminal.
+TEST(SolveScenarios, OnATerminalSolveShowsWhereThePlanIs) {
+  UNTANGLE_REQUIRE_SHARED();
+  if (test::run("command -v script").exitCode != 0) GTEST_SKIP() << "script (util-linux) is not installed";
+  test::TempDir dir;
+  const std::string in = (test::sharedDir() / "scenarios/robot_haymaker.glb").string();
+  const auto piped = test::untangle("solve '" + in + "' -o '" + (dir / "piped.glb").string() + "'");
+  ASSERT_EQ(piped.exitCode, 0) << piped.err;
+  EXPECT_EQ(piped.err.find("solving"), std::string::npos) << piped.err;
+  const std::string command = "'" + test::cliPath().string() + "' solve '" + in + "' -o '" + (dir / "terminal.glb").string() + "'";
+  const auto terminal = test::run("script -qec \"" + command + "\" '" + (dir / "typescript").string() + "'");
+  ASSERT_EQ(terminal.exitCode, 0) << terminal.out << terminal.err;
+  const std::string typescript = test::readText(dir / "typescript");
+  EXPECT_NE(typescript.find("\r\033[Ksolving robot_haymaker: 0 sub-keyframes, 121 of 121 collisions left"), std::string::npos) << typescript;
+  EXPECT_NE(typescript.find("\r\033[K" + in + ": "), std::string::npos) << "the line is cleared before the summary";
+  EXPECT_EQ(test::readBytes(dir / "piped.glb"), test::readBytes(dir / "terminal.glb"));
+}
+
 }  // namespace
 }  // namespace untangle

@@ -258,6 +258,10 @@ class Planner {
                          : motionFiguresAt(s_, some, times, original ? &reference : nullptr);
   }
   bool correctAt(Search& search, const LimbPair& pair, Correction& correction);
+  // PlannerOptions::progress, when set.
+  void report(PlanProgress::Step step, size_t subkeys, const std::vector<std::vector<LimbPair>>& now, int polished = 0) const {
+    if (o_.progress) o_.progress({step, static_cast<int>(subkeys), collisionCount(now), collisionsBefore_, polished});
+  }
   const IntersectionPeriod* selectPeriod(const std::vector<IntersectionPeriod>& periods) const;
   int chooseFrame(const IntersectionPeriod& period, const std::vector<int>& excluded) const;
   std::vector<double> framesBetweenKeys(double a, double b, double& middle, double* length = nullptr) const;
@@ -274,6 +278,7 @@ class Planner {
   Clip clip_;
   // What simplify did to sub-keyframes, in order: (from, to) a move or a merge, (from, −1) a removal.
   std::vector<std::pair<double, double>> retimed_;
+  long long collisionsBefore_ = 0;  // the plain interpolation's, for report()
   Pose pose_;  // the pose being searched (a correction's result when it succeeds)
   std::vector<Mat4> world_;
 };
@@ -762,6 +767,7 @@ bool Planner::keepIfNoWorse(double t, const std::vector<int>& joints, const Clip
 // only as far as the motion stays as free. Fewer keys and keys nearer their neighbours are less
 // effort; nearer the plain interpolation, less deviation from what the animator keyed.
 void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::vector<std::vector<LimbPair>>& now) {
+  report(PlanProgress::Step::Simplifying, subkeys.size(), now);
   for (size_t i = subkeys.size(); i-- > 0;) {
     const double t = subkeys[i];
     const std::vector<int> joints = keyedJoints(clip_, t);
@@ -815,7 +821,10 @@ void Planner::simplify(const Clip& original, std::vector<double>& subkeys, std::
     }
   }
   if (!backend_.approximate())
-    for (const double t : subkeys) polish(original, t, now);
+    for (size_t i = 0; i < subkeys.size(); ++i) {
+      report(PlanProgress::Step::Polishing, subkeys.size(), now, static_cast<int>(i));
+      polish(original, subkeys[i], now);
+    }
   std::erase_if(subkeys, [&](double t) {  // every joint's key removed
     const bool gone = keyedJoints(clip_, t).empty();
     if (gone) retimed_.push_back({t, -1.0});
@@ -1274,6 +1283,8 @@ PlanResult Planner::run(const Clip& clip) {
     return result;
   }
   std::vector<std::vector<LimbPair>> now = std::move(detected.perSample);
+  collisionsBefore_ = collisionCount(now);
+  report(PlanProgress::Step::Correcting, 0, now);
   std::vector<int> excluded;  // frames (sample indices) where a correction failed or changed nothing
   const int spans = std::max(0, static_cast<int>(clip_.keyTimes().size()) - 1);
   result.subkeyLimit = o_.maxSubkeys > 0 ? o_.maxSubkeys : std::clamp(2 * spans, 32, 10000);
@@ -1305,6 +1316,7 @@ PlanResult Planner::run(const Clip& clip) {
     result.subkeyTimes.push_back(correction.time);
     result.fault = redetect(now, correction.time, correction.changedJoints);
     if (!result.fault.empty()) break;
+    report(PlanProgress::Step::Correcting, result.subkeyTimes.size(), now);
   }
   result.subkeyLimitReached = result.fault.empty() && static_cast<int>(result.subkeyTimes.size()) >= result.subkeyLimit &&
                               !intersectionPeriods(now).empty();

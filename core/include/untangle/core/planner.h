@@ -8,6 +8,7 @@
 #pragma once
 
 #include <memory>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,16 @@
 #include "untangle/core/collision.h"
 
 namespace untangle {
+
+/// Where plan() is, for a progress display (PlannerOptions::progress).
+struct PlanProgress {
+  enum class Step { Correcting, Simplifying, Polishing };
+  Step step = Step::Correcting;
+  int subkeys = 0;                 ///< sub-keyframes so far
+  long long collisions = 0;        ///< (sample, limb pair) collisions the motion has now
+  long long collisionsBefore = 0;  ///< those of the plain interpolation
+  int polished = 0;                ///< Polishing: sub-keyframes polished so far, of `subkeys`
+};
 
 struct PlannerOptions {
   double fps = 30.0;     ///< frame rate: sub-keyframes are placed only at frame times t0 + k/fps
@@ -63,6 +74,10 @@ struct PlannerOptions {
   /// samples and as players that lerp quaternions play them (planner.cpp, Planner::polish; 0:
   /// none). Not on an approximate backend (CollisionBackend::approximate: capsules).
   int polishTries = 150;
+  /// When set, called after the plain interpolation is detected, after every correction, when the
+  /// simplification starts and before each sub-keyframe is polished (a long clip plans for
+  /// minutes). It sees the plan, it does not change it; it must not throw.
+  std::function<void(const PlanProgress&)> progress;
 };
 
 /// One correction (one sub-keyframe), as the report shows it.
