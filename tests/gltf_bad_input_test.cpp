@@ -520,6 +520,10 @@ TEST_F(BadInput, WhatTheSpecificationForbidsIsDeclined) {
     j["skins"][0]["joints"][3] = j["skins"][0]["joints"][2];
   });
   glb("skinned.glb", "skin-root.glb", "skins[0]", "skeleton 999 does not exist", [&](json& j, std::vector<uint8_t>&) { j["skins"][0]["skeleton"] = 999; });
+  glb("skinned.glb", "projective-ibm.glb", "skins[0]", "matrix 2 is not affine", [&](json& j, std::vector<uint8_t>& bin) {
+    const int ibm = j["skins"][0]["inverseBindMatrices"];
+    poke(bin, offsetOf(j, ibm) + 2 * 64 + 3 * 4, 0.5f);  // matrix 2, column 0, row 3
+  });
   gltf("scene-node.gltf", "scenes[0]", "node 99 does not exist", [](json& j) { j["scenes"][0]["nodes"].push_back(99); });
   gltf("scene-child.gltf", "scenes[0]", "nodes[5] is not a root node", [](json& j) { j["scenes"][0]["nodes"].push_back(5); });
   gltf("default-scene.gltf", "scene", "7 is not one of the 1 scenes", [](json& j) { j["scene"] = 7; });

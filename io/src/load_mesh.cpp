@@ -55,9 +55,16 @@ Result<std::vector<Skin>> readSkins(const Document& doc, const std::vector<bool>
       if (data->count() < skin.joints.size())
         return doc.error(name, "inverseBindMatrices has " + std::to_string(data->count()) + " matrices for " +
                                    std::to_string(skin.joints.size()) + " joints");
-      for (size_t j = 0; j < skin.joints.size(); ++j)
+      for (size_t j = 0; j < skin.joints.size(); ++j) {
+        Mat4& matrix = skin.inverseBind[j];
         for (int c = 0; c < 4; ++c)
-          for (int r = 0; r < 4; ++r) skin.inverseBind[j][c][r] = data->values[j * 16 + static_cast<size_t>(c * 4 + r)];
+          for (int r = 0; r < 4; ++r) matrix[c][r] = data->values[j * 16 + static_cast<size_t>(c * 4 + r)];
+        // Skinning reads it as an affine map, as every player does; a projective last row would be
+        // dropped without a word (the glTF validator's ACCESSOR_INVALID_IBM). Float noise passes.
+        if (std::abs(matrix[0][3]) > 1e-6 || std::abs(matrix[1][3]) > 1e-6 || std::abs(matrix[2][3]) > 1e-6 || std::abs(matrix[3][3] - 1.0) > 1e-6)
+          return doc.error(name, "inverseBindMatrices (" + object("accessors", ibm) + ") matrix " + std::to_string(j) +
+                                     " is not affine (its last row must be 0, 0, 0, 1)");
+      }
     }
     skins.push_back(std::move(skin));
   }
