@@ -635,6 +635,32 @@ TEST_F(BadInput, StripsAndFansAreReadAsTriangles) {
   EXPECT_TRUE(declined(seven, "meshes[0].primitives[0]", "mode 7 is not a glTF mode (0 to 6)"));
 }
 
+// A --limits file names a joint as reports do: its node's name (the first node of that name), or
+// name#index for one of several nodes of one name; a name of neither kind is declined.
+TEST_F(BadInput, LimitsNameAJointAsReportsDo) {
+  editedGltf(dir, "twins.gltf", [](json& j) { j["nodes"][5]["name"] = j["nodes"][9]["name"]; });
+  auto asset = io::load(dir / "twins.gltf");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  Character& c = asset->character;
+  const std::vector<std::string> names = c.jointNames();
+  std::vector<int> twins;
+  for (int n = 0; n < c.skeleton.nodeCount(); ++n)
+    if (c.skeleton.node(n).name == "left_forearm") twins.push_back(n);
+  ASSERT_EQ(twins.size(), 2u);
+  ASSERT_NE(names[static_cast<size_t>(twins[1])].find("left_forearm#"), std::string::npos) << names[static_cast<size_t>(twins[1])];
+  test::writeText(dir / "second.json", "{\"" + names[static_cast<size_t>(twins[1])] + "\": \"fixed\"}");
+  ASSERT_TRUE(io::applyLimitsFile(dir / "second.json", c).ok());
+  EXPECT_EQ(c.limits[static_cast<size_t>(twins[1])].dofCount(), 0);
+  EXPECT_NE(c.limits[static_cast<size_t>(twins[0])].dofCount(), 0);
+  test::writeText(dir / "first.json", R"({"left_forearm": "fixed"})");
+  ASSERT_TRUE(io::applyLimitsFile(dir / "first.json", c).ok());
+  EXPECT_EQ(c.limits[static_cast<size_t>(twins[0])].dofCount(), 0);
+  test::writeText(dir / "unknown.json", R"({"left_forearm#99": "fixed"})");
+  const auto unknown = io::applyLimitsFile(dir / "unknown.json", c);
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.error().message.find("'left_forearm#99': no joint of that name"), std::string::npos) << unknown.error().message;
+}
+
 TEST_F(BadInput, LimitAxesUseTheOneToleranceOfJointLimits) {
   Character character = makeHumanoid(6);
   const auto limits = [&](const std::string& name, const std::string& text) {

@@ -84,12 +84,18 @@ Status applyLimitsFile(const std::filesystem::path& file, Character& character) 
                                                     : std::string("a number does not fit a double"))};
   }
   if (!j.is_object()) return Error{file.string() + ": JSON: expected an object of joint name: limits"};
-  std::unordered_map<std::string_view, int> byName;  // the first node of each name, as Skeleton::find
-  for (int i = character.skeleton.nodeCount() - 1; i >= 0; --i) byName[character.skeleton.node(i).name] = i;
+  // A node's name (the first node of it, as Skeleton::find), or the name reports give it
+  // (Character::jointNames: `name#index` picks one of several nodes of one name, `#index` an
+  // unnamed one).
+  const std::vector<std::string> reported = character.jointNames();
+  std::unordered_map<std::string_view, int> byName;
+  for (int i = character.skeleton.nodeCount() - 1; i >= 0; --i) byName[reported[static_cast<size_t>(i)]] = i;
+  for (int i = character.skeleton.nodeCount() - 1; i >= 0; --i)
+    if (!character.skeleton.node(i).name.empty()) byName[character.skeleton.node(i).name] = i;
   for (const auto& [name, value] : j.items()) {
     const auto found = byName.find(name);
     const int node = found == byName.end() ? -1 : found->second;
-    if (node < 0) return Error{file.string() + ": " + quote(name) + ": no joint of that name"};
+    if (node < 0) return Error{file.string() + ": " + quote(name) + ": no joint of that name (a node's name, or name#index as reports give it)"};
     auto limits = limitsFromJson(value, file.string() + ": " + quote(name));
     if (!limits) return limits.error();
     character.limits[static_cast<size_t>(node)] = *limits;
