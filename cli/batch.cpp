@@ -67,9 +67,12 @@ class Progress {
   void draw(const std::string& last) {
     constexpr size_t kWidth = 30;
     const size_t filled = total_ ? std::min(kWidth, done_ * kWidth / total_) : 0;
-    const std::string text = last.size() > 60 ? "..." + last.substr(last.size() - 57) : last;
-    std::fprintf(stderr, "\r\033[K[%s%s] %zu/%zu%s %s", std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(), done_,
-                 total_, loadsLeft_ ? "+" : "", text.c_str());
+    const std::string bar = "[" + std::string(filled, '#') + std::string(kWidth - filled, '.') + "] " + std::to_string(done_) + "/" +
+                            std::to_string(total_) + (loadsLeft_ ? "+" : "") + " ";
+    // One row of the terminal: the clip's name keeps its end (the clip, not the folder).
+    const size_t columns = terminalColumns(2) - 1;
+    const std::string line = bar.size() < columns ? bar + fitColumns(last, std::min<size_t>(60, columns - bar.size()), true) : fitColumns(bar, columns);
+    std::fprintf(stderr, "\r\033[K%s", line.c_str());
     drawn_ = true;
   }
   std::mutex mutex_;

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <iostream>
 
+#include <sys/ioctl.h>
+
 #include "commands.h"
 #include "policy.h"
 #include "untangle/collision/backends.h"
@@ -148,6 +150,21 @@ io::Result<std::vector<double>> checkTimes(const std::string& file, const Clip* 
                      formatNumber(timeTolerance(far) * 1e3) + " ms, more than a tenth of the " + formatNumber(1e3 / (fps * substeps)) +
                      " ms between samples: move the animation's times nearer 0, or lower --fps or --substeps"};
   return sampleTimes(first, last, fps, substeps);
+}
+
+size_t terminalColumns(int fd) {
+  winsize size{};
+  return ::ioctl(fd, TIOCGWINSZ, &size) == 0 && size.ws_col > 0 ? size.ws_col : 80;
+}
+
+std::string fitColumns(const std::string& text, size_t columns, bool keepEnd) {
+  std::vector<size_t> starts;  // byte offset of each code point
+  for (size_t i = 0; i < text.size(); ++i)
+    if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) starts.push_back(i);
+  if (starts.size() <= columns) return text;
+  if (!keepEnd) return text.substr(0, starts[columns]);
+  if (columns <= 3) return std::string(columns, '.');
+  return "..." + text.substr(starts[starts.size() - (columns - 3)]);
 }
 
 }  // namespace untangle::cli

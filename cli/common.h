@@ -47,6 +47,13 @@ std::string timeText(double t);
 /// order, as the scenarios' checker prints them.
 std::string pairText(std::span<const std::string> names, const LimbPair& pair);
 
+/// The columns of the terminal on file descriptor `fd` (80 when it does not say): a status line
+/// drawn with "\r\033[K" must fit in one, or its rows pile up on the screen.
+size_t terminalColumns(int fd);
+/// `text` in at most `columns` characters (UTF-8 code points; never cut inside one): its start,
+/// or with `keepEnd` "..." and its end.
+std::string fitColumns(const std::string& text, size_t columns, bool keepEnd = false);
+
 /// The registered backends' names, and a help text with each one's summary.
 std::vector<std::string> backendNames();
 std::string backendHelp();

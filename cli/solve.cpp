@@ -49,7 +49,9 @@ class PlanProgressLine {
       text = "simplifying " + keys;
     else
       text = "polishing sub-keyframe " + std::to_string(p.polished + 1) + " of " + std::to_string(p.subkeys);
-    std::fprintf(stderr, "\r\033[Ksolving %s: %s", clip_.c_str(), text.c_str());
+    // One row of the terminal, or the rows of every redraw pile up above the summary.
+    const std::string line = fitColumns("solving " + clip_ + ": " + text, terminalColumns(2) - 1);
+    std::fprintf(stderr, "\r\033[K%s", line.c_str());
     std::fflush(stderr);
   }
   void clear() {

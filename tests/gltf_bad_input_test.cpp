@@ -635,30 +635,52 @@ TEST_F(BadInput, StripsAndFansAreReadAsTriangles) {
   EXPECT_TRUE(declined(seven, "meshes[0].primitives[0]", "mode 7 is not a glTF mode (0 to 6)"));
 }
 
-// A --limits file names a joint as reports do: its node's name (the first node of that name), or
-// name#index for one of several nodes of one name; a name of neither kind is declined.
+// A --limits file names a joint as reports do (Character::jointNames), or as name#index with the
+// node's index in the file, or by a plain name (the first node of it when no report uses it). A
+// key two nodes answer to, a key of neither kind, and two keys for one joint are declined.
 TEST_F(BadInput, LimitsNameAJointAsReportsDo) {
+  const auto limitsOf = [&](const std::string& gltf, const std::string& text) {
+    auto asset = io::load(dir / gltf);
+    EXPECT_TRUE(asset.ok()) << asset.error().message;
+    test::writeText(dir / "limits.json", text);
+    const auto applied = io::applyLimitsFile(dir / "limits.json", asset->character);
+    return std::pair{applied.ok() ? std::string() : applied.error().message, asset->character.limits};
+  };
+  // Two limbs of one name: both are reported with their index; the plain name is the first.
   editedGltf(dir, "twins.gltf", [](json& j) { j["nodes"][5]["name"] = j["nodes"][9]["name"]; });
-  auto asset = io::load(dir / "twins.gltf");
-  ASSERT_TRUE(asset.ok()) << asset.error().message;
-  Character& c = asset->character;
-  const std::vector<std::string> names = c.jointNames();
-  std::vector<int> twins;
-  for (int n = 0; n < c.skeleton.nodeCount(); ++n)
-    if (c.skeleton.node(n).name == "left_forearm") twins.push_back(n);
-  ASSERT_EQ(twins.size(), 2u);
-  ASSERT_NE(names[static_cast<size_t>(twins[1])].find("left_forearm#"), std::string::npos) << names[static_cast<size_t>(twins[1])];
-  test::writeText(dir / "second.json", "{\"" + names[static_cast<size_t>(twins[1])] + "\": \"fixed\"}");
-  ASSERT_TRUE(io::applyLimitsFile(dir / "second.json", c).ok());
-  EXPECT_EQ(c.limits[static_cast<size_t>(twins[1])].dofCount(), 0);
-  EXPECT_NE(c.limits[static_cast<size_t>(twins[0])].dofCount(), 0);
-  test::writeText(dir / "first.json", R"({"left_forearm": "fixed"})");
-  ASSERT_TRUE(io::applyLimitsFile(dir / "first.json", c).ok());
-  EXPECT_EQ(c.limits[static_cast<size_t>(twins[0])].dofCount(), 0);
-  test::writeText(dir / "unknown.json", R"({"left_forearm#99": "fixed"})");
-  const auto unknown = io::applyLimitsFile(dir / "unknown.json", c);
-  ASSERT_FALSE(unknown.ok());
-  EXPECT_NE(unknown.error().message.find("'left_forearm#99': no joint of that name"), std::string::npos) << unknown.error().message;
+  {
+    auto [error, limits] = limitsOf("twins.gltf", R"({"left_forearm#9": "fixed"})");
+    EXPECT_EQ(error, "");
+    EXPECT_EQ(limits[9].dofCount(), 0);
+    EXPECT_NE(limits[5].dofCount(), 0);
+    std::tie(error, limits) = limitsOf("twins.gltf", R"({"left_forearm": "fixed"})");
+    EXPECT_EQ(limits[5].dofCount(), 0);
+  }
+  // A node without triangles named like a limb (nodes[3], the shoulder, its mesh taken away):
+  // reports call the limb right_upper_arm and the shoulder right_upper_arm#3, and so does --limits.
+  editedGltf(dir, "shoulder.gltf", [](json& j) {
+    j["nodes"][3]["name"] = j["nodes"][4]["name"];
+    j["nodes"][3].erase("mesh");
+  });
+  {
+    auto [error, limits] = limitsOf("shoulder.gltf", R"({"right_upper_arm": "fixed", "right_upper_arm#3": "free"})");
+    EXPECT_EQ(error, "");
+    EXPECT_EQ(limits[4].dofCount(), 0) << "the limb the report calls right_upper_arm";
+    std::tie(error, limits) = limitsOf("shoulder.gltf", R"({"right_upper_arm#4": "fixed"})");
+    EXPECT_EQ(error, "");
+    EXPECT_EQ(limits[4].dofCount(), 0);
+    std::tie(error, limits) = limitsOf("shoulder.gltf", R"({"right_upper_arm": "fixed", "right_upper_arm#4": "free"})");
+    EXPECT_NE(error.find("'right_upper_arm' and 'right_upper_arm#4' name the same joint"), std::string::npos) << error;
+    std::tie(error, limits) = limitsOf("shoulder.gltf", R"({"right_upper_arm#99": "fixed"})");
+    EXPECT_NE(error.find("'right_upper_arm#99': no joint of that name"), std::string::npos) << error;
+  }
+  // A node literally named like another's name#index: that key names two joints.
+  editedGltf(dir, "literal.gltf", [](json& j) { j["nodes"][6]["name"] = j["nodes"][5]["name"].get<std::string>() + "#5"; });
+  {
+    const std::string key = "right_forearm#5";
+    auto [error, limits] = limitsOf("literal.gltf", "{\"" + key + "\": \"fixed\"}");
+    EXPECT_NE(error.find("'" + key + "': names two joints"), std::string::npos) << error;
+  }
 }
 
 TEST_F(BadInput, LimitAxesUseTheOneToleranceOfJointLimits) {

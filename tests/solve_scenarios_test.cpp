@@ -144,6 +144,31 @@ TEST(SolveScenarios, OnATerminalSolveShowsWhereThePlanIs) {
   EXPECT_NE(typescript.find("\r\033[Ksolving robot_haymaker: 0 sub-keyframes, 121 of 121 collisions left"), std::string::npos) << typescript;
   EXPECT_NE(typescript.find("\r\033[K" + in + ": "), std::string::npos) << "the line is cleared before the summary";
   EXPECT_EQ(test::readBytes(dir / "piped.glb"), test::readBytes(dir / "terminal.glb"));
+
+  // On a narrow terminal, with a long clip name of two-byte characters, every redraw still fits
+  // one row (else the rows of each redraw pile up above the summary), cut between characters.
+  auto parts = test::splitGlb(test::readBytes(in));
+  json j = json::parse(parts.json);
+  std::string name;
+  for (int k = 0; k < 80; ++k) name += "\xC3\xA9";  // é
+  j["animations"][0]["name"] = name;
+  test::writeBytes(dir / "long-name.glb", test::joinGlb(j.dump(), parts.bin));
+  const std::string narrow = "stty cols 30; '" + test::cliPath().string() + "' solve '" + (dir / "long-name.glb").string() + "' -o '" +
+                             (dir / "long-name-out.glb").string() + "' > /dev/null";
+  ASSERT_EQ(test::run("script -qec \"" + narrow + "\" '" + (dir / "narrow").string() + "'").exitCode, 0);
+  const std::string shown = test::readText(dir / "narrow");
+  size_t lines = 0;
+  for (size_t at = shown.find("\r\033[K"); at != std::string::npos; at = shown.find("\r\033[K", at + 1)) {
+    const size_t begin = at + 4, end = std::min(shown.find('\r', begin), shown.size());
+    const std::string line = shown.substr(begin, end - begin);
+    if (line.rfind("solving ", 0) != 0) continue;
+    ++lines;
+    size_t characters = 0;
+    for (const unsigned char c : line) characters += (c & 0xC0) != 0x80;
+    EXPECT_LE(characters, 29u) << line;
+    EXPECT_NE(static_cast<unsigned char>(line.back()) & 0xE0, 0xC0u) << "a character cut in half: " << line;
+  }
+  EXPECT_GT(lines, 0u) << shown;
 }
 
 }  // namespace

@@ -84,18 +84,31 @@ Status applyLimitsFile(const std::filesystem::path& file, Character& character) 
                                                     : std::string("a number does not fit a double"))};
   }
   if (!j.is_object()) return Error{file.string() + ": JSON: expected an object of joint name: limits"};
-  // A node's name (the first node of it, as Skeleton::find), or the name reports give it
-  // (Character::jointNames: `name#index` picks one of several nodes of one name, `#index` an
-  // unnamed one).
+  // A key names a joint as a report does (Character::jointNames), or as `name#index` for the node
+  // of that index in the file (`#index` when it has no name), or by a plain name: the first node
+  // of that name. A key two nodes answer to, or two keys for one node, are refused: a limit on
+  // the wrong joint would pass silently.
   const std::vector<std::string> reported = character.jointNames();
-  std::unordered_map<std::string_view, int> byName;
-  for (int i = character.skeleton.nodeCount() - 1; i >= 0; --i) byName[reported[static_cast<size_t>(i)]] = i;
-  for (int i = character.skeleton.nodeCount() - 1; i >= 0; --i)
-    if (!character.skeleton.node(i).name.empty()) byName[character.skeleton.node(i).name] = i;
+  std::unordered_map<std::string, int> byName;  // −2: ambiguous
+  auto add = [&](const std::string& key, int node) {
+    auto [it, fresh] = byName.emplace(key, node);
+    if (!fresh && it->second != node) it->second = -2;
+  };
+  for (int i = 0; i < character.skeleton.nodeCount(); ++i) {
+    const int index = character.sourceIndex.empty() ? i : character.sourceIndex[static_cast<size_t>(i)];
+    add(reported[static_cast<size_t>(i)], i);
+    add(character.skeleton.node(i).name + "#" + std::to_string(index), i);
+  }
+  for (int i = 0; i < character.skeleton.nodeCount(); ++i)  // a plain name a report does not use: its first node
+    if (!character.skeleton.node(i).name.empty()) byName.try_emplace(character.skeleton.node(i).name, i);
+  std::unordered_map<int, std::string> keyOf;  // node → the key that set it
   for (const auto& [name, value] : j.items()) {
     const auto found = byName.find(name);
     const int node = found == byName.end() ? -1 : found->second;
-    if (node < 0) return Error{file.string() + ": " + quote(name) + ": no joint of that name (a node's name, or name#index as reports give it)"};
+    if (node == -2) return Error{file.string() + ": " + quote(name) + ": names two joints; use name#index (the node's index in the file)"};
+    if (node < 0) return Error{file.string() + ": " + quote(name) + ": no joint of that name (a node's name, or name#index with the node's index in the file)"};
+    if (const auto [it, fresh] = keyOf.emplace(node, name); !fresh)
+      return Error{file.string() + ": " + quote(it->second) + " and " + quote(name) + " name the same joint"};
     auto limits = limitsFromJson(value, file.string() + ": " + quote(name));
     if (!limits) return limits.error();
     character.limits[static_cast<size_t>(node)] = *limits;
