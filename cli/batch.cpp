@@ -148,6 +148,13 @@ class TbbUnlimited {
 
 std::string countText(long long n) { return n < 0 ? "-" : std::to_string(n); }
 
+// --threads: 0 for every core, and never more than there are (oneTBB keeps its workers to the
+// cores and warns about a larger arena; the results are the same on any count).
+int threadCount(int requested) {
+  const int cores = std::max(1, tbb::info::default_concurrency());
+  return requested > 0 ? std::min(requested, cores) : cores;
+}
+
 // Loads paths[i] into `in` and picks its clips.
 void loadOne(const std::string& path, const BatchLoadOptions& options, BatchInput& in) {
   in.path = path;
@@ -205,7 +212,7 @@ std::vector<BatchJob> jobsOf(const BatchInput& in, size_t file, double samplesPe
 void addBatchOptions(CLI::App& cmd, BatchArgs& args, CLI::Option* animation) {
   auto* all = cmd.add_flag("--all", args.all, "every animation of each file (default: --animation A, or the first)");
   if (animation) all->excludes(animation);
-  cmd.add_option("--threads", args.threads, "clips, and the samples of a clip, run in parallel on this many threads (0: all cores)")->check(CLI::Range(0, 4096));
+  cmd.add_option("--threads", args.threads, "clips, and the samples of a clip, run in parallel on this many threads (0: all cores; at most the cores)")->check(CLI::Range(0, 4096));
 }
 
 BatchResult errorResult(const std::string& message) {
@@ -219,7 +226,7 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
                   const BatchOptions& options) {
   // The cost only orders jobs: samples per second of clip time taken as 30 fps × 4 substeps.
   constexpr double kSamplesPerSecond = 120.0;
-  const int threads = options.threads > 0 ? options.threads : std::max(1, tbb::info::default_concurrency());
+  const int threads = threadCount(options.threads);
   BatchRun run;
   run.inputs.resize(paths.size());
   std::vector<std::vector<BatchJob>> jobs(paths.size());       // per file
@@ -370,7 +377,7 @@ SampleDetection detectInParallel(const Character& character, const Clip* clip, s
 
 SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, const std::string& backend,
                                  const std::shared_ptr<const CollisionSetup>& setup, int threads) {
-  const int n = threads > 0 ? threads : std::max(1, tbb::info::default_concurrency());
+  const int n = threadCount(threads);
   // Runs of consecutive samples keep each backend's incremental updates (a limb that did not move
   // is not refitted): each thread takes the runs of one stretch in order. Runs of 1/64 of a
   // thread's share let the threads finish together (eighths left one thread 8 % longer on a dance

@@ -240,6 +240,11 @@ TEST(Batch, OneClipCheckedOnTwoThreadsIsTheSame) {
   EXPECT_EQ(one.out, two.out);
   EXPECT_NE(one.out.find("intersection periods:"), std::string::npos);
   EXPECT_EQ(test::readText(dir / "one.json"), test::readText(dir / "two.json"));
+  // More threads than cores: as many as there are cores, the same output, no warning of oneTBB's.
+  const test::RunResult many = test::untangle(args + q(dir / "many.json") + " --threads 64");
+  EXPECT_EQ(many.out, one.out);
+  EXPECT_EQ(many.err.find("TBB Warning"), std::string::npos) << many.err;
+  EXPECT_EQ(test::readText(dir / "many.json"), test::readText(dir / "one.json"));
 }
 
 TEST(Batch, SeveralFilesEachGoToTheFolderUnderTheirOwnName) {
