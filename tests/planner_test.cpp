@@ -5,6 +5,7 @@
 // head alone, the others the arms too).
 #include "learned_policy.h"
 #include "support.h"
+#include "untangle/core/text.h"
 #include "untangle/collision/backends.h"
 #include "untangle/collision/policy.h"
 #include "untangle/core/detect.h"
@@ -662,6 +663,34 @@ TEST(Planner, TheProgressCallbackFollowsThePlanAndChangesNothing) {
   // dropped only afterwards.
   EXPECT_GE(polished, static_cast<int>(r.subkeyTimes.size()));
   EXPECT_GT(polished, 0);
+}
+
+// A clip whose own key collides cannot be freed by sub-keyframes (solve keeps the keys): the plan
+// says so and points to repair, where "add a key there" would send the animator astray. The
+// forearms-fold clip with its last key replaced by the colliding pose halfway.
+TEST(Planner, AKeyThatCollidesItselfIsNamedWithRepairAsTheWay) {
+  const Character humanoid = makeHumanoid(34);
+  auto mesh = makeMeshBackend(CollisionSetup::create(humanoid, {}));
+  const auto scenarios = humanoidScenarios();
+  const auto s = std::find_if(scenarios.begin(), scenarios.end(), [](const HumanoidScenario& x) { return x.name == "forearms-fold"; });
+  ASSERT_NE(s, scenarios.end());
+  Clip clip = scenarioClip(humanoid, *s);
+  const double end = clip.endTime(), middle = 0.5 * (clip.startTime() + end);
+  Pose halfway;
+  samplePose(clip, humanoid.skeleton, middle, halfway);
+  ASSERT_FALSE(collidingAt(humanoid, *mesh, halfway).empty());
+  for (Track& track : clip.tracks) {
+    if (track.path != TrackPath::Rotation) continue;
+    const Quat q = halfway.rotations[static_cast<size_t>(track.node)];
+    const double v[4] = {q.x, q.y, q.z, q.w};
+    std::copy(v, v + 4, track.values.end() - 4);
+  }
+  PlannerOptions o;
+  o.fps = s->fps;
+  const PlanResult r = plan(humanoid, clip, *mesh, o);
+  ASSERT_FALSE(r.collisionFree());
+  EXPECT_NE(r.unsolved.find("the key at t=" + formatNumber(end) + " s collides itself"), std::string::npos) << r.unsolved;
+  EXPECT_NE(r.unsolved.find("untangle repair"), std::string::npos) << r.unsolved;
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include "untangle/core/detect.h"
 #include "untangle/core/motion_quality.h"
 #include "untangle/core/posed_geometry.h"
+#include "untangle/core/text.h"
 
 namespace untangle {
 namespace {
@@ -1299,8 +1300,17 @@ PlanResult Planner::run(const Clip& clip) {
     correction.periodTo = times_[static_cast<size_t>(longest->last)];
     if (bestSample < 0) {  // no frame left in reach: the animator needs a key here
       correction.inReach = false;
-      correction.reason = excluded.empty() ? "no frame without a key lies within one frame of the period: add a key there"
-                                           : "every frame within one frame of the period holds a key or could not be corrected: add a key there";
+      // A key inside the period collides itself: no sub-keyframe can help (solve keeps the keys).
+      const std::vector<double> keys = clip_.keyTimes();
+      const auto key = std::find_if(keys.begin(), keys.end(), [&](double k) {
+        return k >= correction.periodFrom - timeTolerance(k) && k <= correction.periodTo + timeTolerance(k);
+      });
+      if (key != keys.end())
+        correction.reason = "the key at t=" + formatNumber(*key) +
+                            " s collides itself, and solve keeps the animator's keys: `untangle repair` corrects a clip whose own keys collide";
+      else
+        correction.reason = excluded.empty() ? "no frame without a key lies within one frame of the period: add a key there"
+                                             : "every frame within one frame of the period holds a key or could not be corrected: add a key there";
       result.corrections.push_back(correction);
       break;
     }
