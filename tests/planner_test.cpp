@@ -106,6 +106,14 @@ class PlannerOnFoxRun : public ::testing::Test {
 };
 
 // The pairs colliding at `pose`.
+// The built-in humanoid scenario of that name (a test failure when there is none).
+HumanoidScenario humanoidScenario(const std::string& name) {
+  for (const HumanoidScenario& s : humanoidScenarios())
+    if (s.name == name) return s;
+  ADD_FAILURE() << "no humanoid scenario " << name;
+  return {};
+}
+
 std::vector<LimbPair> collidingAt(const Character& c, CollisionBackend& backend, const Pose& pose) {
   std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
   computeWorld(c.skeleton, pose, world);
@@ -622,12 +630,10 @@ TEST(Planner, TheSubkeyLimitGrowsWithTheClipsKeys) {
 TEST(Planner, TheProgressCallbackFollowsThePlanAndChangesNothing) {
   const Character humanoid = makeHumanoid(34);
   auto mesh = makeMeshBackend(CollisionSetup::create(humanoid, {}));
-  const auto scenarios = humanoidScenarios();
-  const auto s = std::find_if(scenarios.begin(), scenarios.end(), [](const HumanoidScenario& x) { return x.name == "long-sequence"; });
-  ASSERT_NE(s, scenarios.end());
-  const Clip clip = scenarioClip(humanoid, *s);
+  const HumanoidScenario s = humanoidScenario("long-sequence");
+  const Clip clip = scenarioClip(humanoid, s);
   PlannerOptions o;
-  o.fps = s->fps;
+  o.fps = s.fps;
   const PlanResult quiet = plan(humanoid, clip, *mesh, o);
   std::vector<PlanProgress> seen;
   o.progress = [&](const PlanProgress& p) { seen.push_back(p); };
@@ -671,10 +677,8 @@ TEST(Planner, TheProgressCallbackFollowsThePlanAndChangesNothing) {
 TEST(Planner, AKeyThatCollidesItselfIsNamedWithRepairAsTheWay) {
   const Character humanoid = makeHumanoid(34);
   auto mesh = makeMeshBackend(CollisionSetup::create(humanoid, {}));
-  const auto scenarios = humanoidScenarios();
-  const auto s = std::find_if(scenarios.begin(), scenarios.end(), [](const HumanoidScenario& x) { return x.name == "forearms-fold"; });
-  ASSERT_NE(s, scenarios.end());
-  Clip clip = scenarioClip(humanoid, *s);
+  const HumanoidScenario s = humanoidScenario("forearms-fold");
+  Clip clip = scenarioClip(humanoid, s);
   const double end = clip.endTime(), middle = 0.5 * (clip.startTime() + end);
   Pose halfway;
   samplePose(clip, humanoid.skeleton, middle, halfway);
@@ -686,7 +690,7 @@ TEST(Planner, AKeyThatCollidesItselfIsNamedWithRepairAsTheWay) {
     std::copy(v, v + 4, track.values.end() - 4);
   }
   PlannerOptions o;
-  o.fps = s->fps;
+  o.fps = s.fps;
   const PlanResult r = plan(humanoid, clip, *mesh, o);
   ASSERT_FALSE(r.collisionFree());
   EXPECT_NE(r.unsolved.find("the key at t=" + formatNumber(end) + " s collides itself"), std::string::npos) << r.unsolved;
