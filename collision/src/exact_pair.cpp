@@ -46,7 +46,11 @@ bool limbsIntersectExactly(const CollisionSetup& setup, PosedMeshes& posed, int 
 }
 
 size_t intersectingTrianglePairs(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, CollisionStats* stats, size_t stopAt) {
-  const Box ba = limbBounds(setup, posed, a), bb = limbBounds(setup, posed, b);
+  return intersectingTrianglePairs(setup, posed, a, b, limbBounds(setup, posed, a), limbBounds(setup, posed, b), stats, stopAt);
+}
+
+size_t intersectingTrianglePairs(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, const Box& ba, const Box& bb, CollisionStats* stats,
+                                 size_t stopAt) {
   if (!ba.overlaps(bb)) return 0;
   std::vector<Tri> ta, tb;
   collect(setup, posed, a, ta);

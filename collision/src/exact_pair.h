@@ -17,5 +17,9 @@ size_t intersectingTrianglePairs(const CollisionSetup& setup, PosedMeshes& posed
 /// The closed bounds of a limb's triangles: two limbs whose bounds do not overlap do not
 /// intersect, the first thing both tests above check.
 Box limbBounds(const CollisionSetup& setup, PosedMeshes& posed, int limb);
+/// intersectingTrianglePairs with the two limbs' limbBounds already known (the rest-pose test
+/// computes every limb's once).
+size_t intersectingTrianglePairs(const CollisionSetup& setup, PosedMeshes& posed, int a, int b, const Box& ba, const Box& bb, CollisionStats* stats,
+                                 size_t stopAt);
 
 }  // namespace untangle

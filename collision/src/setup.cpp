@@ -121,7 +121,7 @@ std::shared_ptr<const CollisionSetup> CollisionSetup::create(const Character& ch
         } else {
           const bool inBind = skinnedOnly[i] && skinnedOnly[j];
           const std::vector<Box>& bounds = inBind ? bindBounds : restBounds;
-          if (bounds[i].overlaps(bounds[j]) && limbsIntersectExactly(s, inBind ? bind : posed, a, b, nullptr)) r = PairReason::RestPose;
+          if (intersectingTrianglePairs(s, inBind ? bind : posed, a, b, bounds[i], bounds[j], nullptr, 1) > 0) r = PairReason::RestPose;
         }
         s.reasons_[i * n + j] = s.reasons_[j * n + i] = r;
       }

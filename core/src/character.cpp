@@ -46,7 +46,7 @@ int Character::triangleCount() const {
 namespace {
 // limbName(node), given the limbs' flags and how many limbs bear each node name.
 std::string limbNameGiven(const Character& c, int node, const std::vector<bool>& flags, const std::map<std::string, int>& limbsNamed) {
-  const int index = c.sourceIndex.empty() ? node : c.sourceIndex[static_cast<size_t>(node)];
+  const int index = c.fileIndex(node);
   const std::string& nodeName = c.skeleton.node(node).name;
   const std::string suffix = "#" + std::to_string(index);
   if (nodeName.empty()) return suffix;

@@ -15,7 +15,7 @@ std::string worldFault(const Character& c, std::span<const Mat4> world, double t
         if (std::isfinite(x) && std::abs(x) <= kMaxWorldEntry) continue;
         const int i = static_cast<int>(node);
         const std::string& name = c.skeleton.node(i).name;
-        const int index = c.sourceIndex.empty() ? i : c.sourceIndex[node];
+        const int index = c.fileIndex(i);
         const std::string who = name.empty() ? "#" + std::to_string(index) : "'" + name + "'";
         return "the pose at t=" + formatNumber(t) + " s overflows: node " + who + " has a world-matrix entry of " + formatNumber(x, 9) +
                " (allowed: finite, |x| <= " + formatNumber(kMaxWorldEntry) + ")";

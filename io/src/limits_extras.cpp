@@ -95,9 +95,8 @@ Status applyLimitsFile(const std::filesystem::path& file, Character& character) 
     if (!fresh && it->second != node) it->second = -2;
   };
   for (int i = 0; i < character.skeleton.nodeCount(); ++i) {
-    const int index = character.sourceIndex.empty() ? i : character.sourceIndex[static_cast<size_t>(i)];
     add(reported[static_cast<size_t>(i)], i);
-    add(character.skeleton.node(i).name + "#" + std::to_string(index), i);
+    add(character.skeleton.node(i).name + "#" + std::to_string(character.fileIndex(i)), i);
   }
   for (int i = 0; i < character.skeleton.nodeCount(); ++i)  // a plain name a report does not use: its first node
     if (!character.skeleton.node(i).name.empty()) byName.try_emplace(character.skeleton.node(i).name, i);

@@ -64,6 +64,8 @@ struct Character {
   /// `Torso`s, its `Head` node above the `Head` limb).
   std::vector<std::string> jointNames() const;
   std::vector<int> sourceIndex;  ///< skeleton node → index in the source file (may be empty)
+  /// The node's index in the source file (sourceIndex), its skeleton index when that is empty.
+  int fileIndex(int node) const { return sourceIndex.empty() ? node : sourceIndex[static_cast<size_t>(node)]; }
 };
 
 /// A random pose for tests and benchmarks: each limited joint uniform within its limits, each free
