@@ -11,7 +11,6 @@
 
 #include <unistd.h>
 
-#include <embree3/rtcore.h>
 #include <nlohmann/json.hpp>
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/enumerable_thread_specific.h>
@@ -128,32 +127,7 @@ class Context final : public BatchContext {
   std::shared_ptr<CollisionBackend> held_;
 };
 
-// Embree sets oneTBB's process-wide thread limit (tbb::global_control max_allowed_parallelism) to
-// the largest thread count of the devices alive. The mesh backend's devices ask for one thread
-// each (every backend builds its BVHs on the thread that uses it), which alone would limit the
-// whole process, this batch included, to one thread for as long as a backend exists. A device
-// that asks for all threads, alive for the batch, lifts that limit; it builds nothing.
-class TbbUnlimited {
- public:
-  TbbUnlimited() : device_(rtcNewDevice("threads=0")) {}
-  ~TbbUnlimited() {
-    if (device_) rtcReleaseDevice(device_);
-  }
-  TbbUnlimited(const TbbUnlimited&) = delete;
-  TbbUnlimited& operator=(const TbbUnlimited&) = delete;
-
- private:
-  RTCDevice device_;
-};
-
 std::string countText(long long n) { return n < 0 ? "-" : std::to_string(n); }
-
-// --threads: 0 for every core, and never more than there are (oneTBB keeps its workers to the
-// cores and warns about a larger arena; the results are the same on any count).
-int threadCount(int requested) {
-  const int cores = std::max(1, tbb::info::default_concurrency());
-  return requested > 0 ? std::min(requested, cores) : cores;
-}
 
 // Loads paths[i] into `in` and picks its clips.
 void loadOne(const std::string& path, const BatchLoadOptions& options, BatchInput& in) {
@@ -209,6 +183,12 @@ std::vector<BatchJob> jobsOf(const BatchInput& in, size_t file, double samplesPe
 
 }  // namespace
 
+int threadCount(int requested) {
+  // oneTBB keeps its workers to the cores and warns about a larger arena.
+  const int cores = std::max(1, tbb::info::default_concurrency());
+  return requested > 0 ? std::min(requested, cores) : cores;
+}
+
 void addBatchOptions(CLI::App& cmd, BatchArgs& args, CLI::Option* animation) {
   auto* all = cmd.add_flag("--all", args.all, "every animation of each file (default: --animation A, or the first)");
   if (animation) all->excludes(animation);
@@ -257,7 +237,6 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
   // Every load and job runs isolated: where it waits inside (Embree's BVH builds use oneTBB,
   // parallelChunks), its thread runs only work of its own, never another job, which would start
   // that job inside this one (on the same thread's backends) and hold this one up.
-  const TbbUnlimited unlimited;
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::task_group group;
@@ -383,7 +362,6 @@ SampleDetection detectInParallel(const Character& character, const Clip* clip, s
   // thread's share let the threads finish together (eighths left one thread 8 % longer on a dance
   // whose first half collides more).
   const size_t grain = std::max<size_t>(4, times.size() / (64 * static_cast<size_t>(n)) + 1);
-  const TbbUnlimited unlimited;
   tbb::enumerable_thread_specific<std::unique_ptr<CollisionBackend>> backends;
   return detectInChunks(character, clip, times, [&](const auto& fn) {
     tbb::task_arena(n).execute([&] {

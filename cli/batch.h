@@ -152,6 +152,9 @@ struct BatchRun {
   std::string refused;                ///< set when onLoaded refused the run (results incomplete)
 };
 
+/// --threads: 0 for every core, and never more than there are (the results are the same on any count).
+int threadCount(int requested);
+
 /// Loads `paths` and runs perJob for every clip (see above).
 BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& load, const BatchFunction& perJob,
                   const BatchOptions& options);

@@ -10,6 +10,9 @@
 #include <map>
 #include <unordered_map>
 
+#include <oneapi/tbb/task_arena.h>
+
+#include "batch.h"
 #include "commands.h"
 #include "common.h"
 #include "untangle/io/files.h"
@@ -92,6 +95,7 @@ struct PolicyArgs {
   PolicyOptions options;
   bool noClips = false;
   bool fractions = false;
+  int threads = 0;
   InputArgs input;
 };
 
@@ -112,7 +116,8 @@ int run(PolicyArgs& args) {
   args.options.clips = !args.noClips;
   const auto start = std::chrono::steady_clock::now();
   const auto setup = CollisionSetup::create(c, {});
-  const LearnedPolicy policy = learnPolicy(setup, asset.animations, args.options);
+  LearnedPolicy policy;
+  tbb::task_arena(threadCount(args.threads)).execute([&] { policy = learnPolicy(setup, asset.animations, args.options); });
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
   const std::vector<std::string> names = c.limbNames();
@@ -182,6 +187,8 @@ void addPolicy(CLI::App& app, int& exitCode) {
       ->check(CLI::Range(0.5, 1.0) & kFinite);
   cmd->add_flag("--no-clips", args->noClips, "learn from random poses only, not from the key poses of the file's animations");
   cmd->add_flag("--fractions", args->fractions, "print every checked pair's fractions, not only the five largest");
+  cmd->add_option("--threads", args->threads, "the poses run in parallel on this many threads (0: all cores; at most the cores)")
+      ->check(CLI::Range(0, 4096));
   addInputOptions(*cmd, args->input);
   cmd->callback([args, &exitCode] { exitCode = run(*args); });
 }

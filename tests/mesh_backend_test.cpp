@@ -2,6 +2,9 @@
 #include <latch>
 #include <thread>
 
+#include <oneapi/tbb/global_control.h>
+#include <oneapi/tbb/info.h>
+
 #include "support.h"
 #include "untangle/collision/backends.h"
 #include "untangle/core/humanoid.h"
@@ -185,6 +188,21 @@ TEST(MeshBackend, RigidTreesAreBuiltOncePerSetupAndShared) {
   run(*y, {poses1.front()});
   EXPECT_EQ(x->stats().bvhUpdates, 19);
   EXPECT_EQ(y->stats().bvhUpdates, 19);
+}
+
+// A live mesh backend leaves oneTBB all its threads. Embree caps the whole process at the largest
+// thread count of its devices alive: a device asking for one thread made every parallel loop of the
+// caller (a batch's clips, a policy's poses) run on one thread for as long as a backend lived.
+TEST(MeshBackend, LeavesTheProcessAllItsThreads) {
+  const Character c = makeHumanoid(16);
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, {}));
+  const Posed p = posed(c, {{"right_upper_arm", {80, 40, 0}}, {"right_forearm", {120, 0, 0}}});
+  mesh->setPose(p.world, p.pose);
+  std::vector<LimbPair> pairs;
+  mesh->collidingPairs(pairs);
+  ASSERT_EQ(mesh->stats().bvhUpdates, 19);
+  EXPECT_EQ(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism),
+            static_cast<size_t>(tbb::info::default_concurrency()));
 }
 
 }  // namespace

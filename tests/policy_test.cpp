@@ -65,7 +65,8 @@ std::vector<std::vector<std::string>> pairsPerSample(const std::string& out) {
   return samples;
 }
 
-// Same file and seed: the same bytes; the file reads back and is written again to the same bytes;
+// Same file and seed: the same bytes, on all cores and on one thread; the file reads back and is
+// written again to the same bytes;
 // the per-model counts (measured) are what the README states.
 TEST(Policy, StableAndRoundTrips) {
   UNTANGLE_REQUIRE_SHARED();
@@ -81,9 +82,9 @@ TEST(Policy, StableAndRoundTrips) {
     SCOPED_TRACE(file.string());
     const fs::path a = dir / "a.json", b = dir / "b.json", c = dir / "c.json";
     learn(file, a);
-    learn(file, b);
+    learn(file, b, "--threads 1");
     const std::string bytes = test::readText(a);
-    EXPECT_EQ(bytes, test::readText(b)) << "the same seed gave different files";
+    EXPECT_EQ(bytes, test::readText(b)) << "the same seed gave different files on all cores and on one thread";
     const io::PolicyFile p = read(a);
     EXPECT_EQ(io::policyJson(p), bytes) << "read and written again, the file changed";
     EXPECT_EQ(p.file, file.filename().string());

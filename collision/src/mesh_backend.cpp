@@ -497,7 +497,10 @@ class MeshBackend final : public PairBackend {
 };
 
 MeshBackend::MeshBackend(std::shared_ptr<const CollisionSetup> setup) : PairBackend(std::move(setup)), posed_(*setup_) {
-  device_ = rtcNewDevice("threads=1");
+  // "threads=0": a device asking for N threads would cap oneTBB's whole process at N for as long as
+  // it lives (Embree sets max_allowed_parallelism to the largest count of its devices alive), so a
+  // backend would serialize its caller's parallel loops. The builds run in the caller's arena.
+  device_ = rtcNewDevice("threads=0");
   if (!device_) failOnEmbreeError(nullptr, rtcGetDeviceError(nullptr), "rtcNewDevice failed");
   rtcSetDeviceErrorFunction(device_, failOnEmbreeError, nullptr);
   const auto& meshes = setup_->character().meshes;

@@ -4,7 +4,9 @@
 #include <atomic>
 #include <cmath>
 #include <functional>
-#include <thread>
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "untangle/collision/backends.h"
 #include "untangle/core/detect.h"
@@ -72,18 +74,20 @@ LearnedPolicy learnPolicy(std::shared_ptr<const CollisionSetup> setup, std::span
     std::vector<int> randomHits, keyHits;
     int randomPoses = 0, keyPoses = 0, randomFaults = 0;
   };
-  // One mesh backend per thread (backends.h); the counts are integers, summed in thread order.
-  const size_t threads = std::clamp<size_t>(std::min<size_t>(std::thread::hardware_concurrency(), 8), 1, std::max<size_t>(1, jobs / 16));
+  // One mesh backend per worker (backends.h); the counts are integers, summed in worker order. The
+  // workers are the caller's oneTBB arena's threads (a batch's --threads), never more.
+  const size_t threads = std::clamp<size_t>(static_cast<size_t>(tbb::this_task_arena::max_concurrency()), 1, std::max<size_t>(1, jobs / 16));
   std::vector<Tally> tallies(threads);
   std::atomic<size_t> next{0};
   auto work = [&](Tally& tally) {
     tally.randomHits.assign(checked.size(), 0);
     tally.keyHits.assign(checked.size(), 0);
-    auto backend = makeMeshBackend(setup);
+    std::unique_ptr<CollisionBackend> backend;  // made on the first pose: a worker may find none left
     std::vector<Mat4> world(static_cast<size_t>(c.skeleton.nodeCount()));
     std::vector<LimbPair> pairs;
     Pose pose = Pose::rest(c.skeleton);
     for (size_t j; (j = next.fetch_add(1)) < jobs;) {
+      if (!backend) backend = makeMeshBackend(setup);
       const bool isRandom = j < seeds.size();
       double t = 0.0;
       if (isRandom) {
@@ -108,10 +112,10 @@ LearnedPolicy learnPolicy(std::shared_ptr<const CollisionSetup> setup, std::span
       ++(isRandom ? tally.randomPoses : tally.keyPoses);
     }
   };
-  std::vector<std::thread> pool;
-  for (size_t k = 1; k < threads; ++k) pool.emplace_back(work, std::ref(tallies[k]));
-  work(tallies[0]);
-  for (std::thread& t : pool) t.join();
+  // Isolated, so that the thread waiting for the loop's end takes none of the caller's other work.
+  tbb::this_task_arena::isolate([&] {
+    tbb::parallel_for(size_t{0}, threads, [&](size_t k) { work(tallies[k]); });
+  });
   int randomPoses = 0;
   for (const Tally& tally : tallies) {
     for (size_t i = 0; i < checked.size(); ++i) {
