@@ -88,31 +88,43 @@ void batch(benchmark::State& state, const std::string& arguments) {
   state.counters["clips_per_s"] = benchmark::Counter(clips * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-// The speed-up, paired: each iteration runs the command on 1 thread and on 2 back to back (which
-// goes first alternates), so that the machine's drift falls on both (its speed here wanders by up
-// to a third within minutes, and unpaired medians of the two thread counts swing with it); the
-// counters are the medians of the pairs' ratios and of either thread count's wall time.
+// The speed-up, paired: each iteration runs the command on 1 thread, on 2, and as two 1-thread
+// copies side by side, in an order that turns with the iteration, so that the machine's drift
+// falls on all three (its speed here wanders by up to a third within minutes, and unpaired medians
+// of the two thread counts swing with it). The copies side by side measure what two busy cores
+// give here: no program's speed-up can beat bound = 2·T1/T_side. The counters are the medians of
+// the iterations' speed-ups, bounds and speed-up/bound, and of either thread count's wall time.
 void speedup(benchmark::State& state, const std::string& arguments) {
-  std::vector<double> ratios, one, two;
+  const std::string command = q(UNTANGLE_CLI) + " " + arguments + " --threads ";
+  std::vector<double> ratios, bounds, shares, one, two;
   std::string out;
   for (auto _ : state) {
-    for (int k = 0; k < 2; ++k) {
-      const int threads = static_cast<int>((ratios.size() + static_cast<size_t>(k)) % 2) + 1;
+    double ms[3] = {};  // 1 thread, 2 threads, two 1-thread copies
+    for (int k = 0; k < 3; ++k) {
+      const int run = static_cast<int>((ratios.size() + static_cast<size_t>(k)) % 3);
       const auto t0 = std::chrono::steady_clock::now();
-      const int status = runCommand(q(UNTANGLE_CLI) + " " + arguments + " --threads " + std::to_string(threads), out);
-      (threads == 1 ? one : two).push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      const std::string one1 = command + "1 >/dev/null 2>&1";
+      const int status = run == 2 ? std::system(("(" + one1 + ") & (" + one1 + "); wait").c_str())
+                                  : runCommand(command + std::to_string(run + 1), out);
+      ms[run] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) == 2) {
         state.SkipWithError(("failed: " + arguments).c_str());
         return;
       }
     }
-    ratios.push_back(one.back() / two.back());
+    one.push_back(ms[0]);
+    two.push_back(ms[1]);
+    ratios.push_back(ms[0] / ms[1]);
+    bounds.push_back(2.0 * ms[0] / ms[2]);
+    shares.push_back(ratios.back() / bounds.back());
   }
   auto median = [](std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.empty() ? 0.0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
   };
   state.counters["speedup"] = median(ratios);
+  state.counters["bound"] = median(bounds);
+  state.counters["of_bound"] = median(shares);
   state.counters["threads1_ms"] = median(one);
   state.counters["threads2_ms"] = median(two);
 }
