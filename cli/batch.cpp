@@ -48,6 +48,16 @@ class Progress {
     if (enabled_ && terminal_ && drawn_) draw(last_);
     std::fflush(stderr);
   }
+  // A job's status (BatchContext::status), throttled: many jobs may report at once.
+  void status(const std::string& text) {
+    if (!enabled_ || !terminal_) return;
+    std::lock_guard lock(mutex_);
+    const auto now = std::chrono::steady_clock::now();
+    if (now - lastStatus_ < std::chrono::milliseconds(100)) return;
+    lastStatus_ = now;
+    draw(text);
+    std::fflush(stderr);
+  }
   void finished(const BatchResult& r) {
     if (!enabled_) return;
     std::lock_guard lock(mutex_);
@@ -64,13 +74,13 @@ class Progress {
 
  private:
   void draw(const std::string& last) {
-    constexpr size_t kWidth = 30;
+    constexpr size_t kWidth = 20;
     const size_t filled = total_ ? std::min(kWidth, done_ * kWidth / total_) : 0;
     const std::string bar = "[" + std::string(filled, '#') + std::string(kWidth - filled, '.') + "] " + std::to_string(done_) + "/" +
                             std::to_string(total_) + (loadsLeft_ ? "+" : "") + " ";
-    // One row of the terminal: the clip's name keeps its end (the clip, not the folder).
+    // One row of the terminal: the label keeps its end (the clip and its status, not the folder).
     const size_t columns = terminalColumns(2) - 1;
-    const std::string line = bar.size() < columns ? bar + fitColumns(last, std::min<size_t>(60, columns - bar.size()), true) : fitColumns(bar, columns);
+    const std::string line = bar.size() < columns ? bar + fitColumns(last, columns - bar.size(), true) : fitColumns(bar, columns);
     std::fprintf(stderr, "\r\033[K%s", line.c_str());
     drawn_ = true;
   }
@@ -78,6 +88,7 @@ class Progress {
   size_t done_ = 0, total_ = 0, loadsLeft_;
   bool drawn_ = false;
   std::string last_;
+  std::chrono::steady_clock::time_point lastStatus_;
   const bool enabled_, terminal_;
 };
 
@@ -101,8 +112,10 @@ using Backends = tbb::enumerable_thread_specific<ThreadBackends>;
 
 class Context final : public BatchContext {
  public:
-  Context(Backends& backends, const BatchInput& input, size_t file, const std::string& name)
-      : backends_(backends), input_(input), file_(file), name_(name) {}
+  // `label` ("FILE.glb CLIP", the file without its folder) heads the job's status on `progress` (none: statuses are dropped).
+  Context(Backends& backends, const BatchInput& input, size_t file, const std::string& name, Progress* progress = nullptr,
+          std::string label = {})
+      : backends_(backends), input_(input), file_(file), name_(name), progress_(progress), label_(std::move(label)) {}
   const BatchInput& input() const override { return input_; }
   CollisionBackend& backend() override {
     if (!held_) held_ = backends_.local().get(file_, name_, input_.setup);
@@ -118,12 +131,17 @@ class Context final : public BatchContext {
       });
     });
   }
+  void status(const std::string& text) override {
+    if (progress_) progress_->status(label_ + ": " + text);
+  }
 
  private:
   Backends& backends_;
   const BatchInput& input_;
   size_t file_;
   const std::string& name_;
+  Progress* progress_;
+  std::string label_;
   std::shared_ptr<CollisionBackend> held_;
 };
 
@@ -300,7 +318,8 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
       if (!job.asset) {
         r = errorResult(input.error);
       } else {
-        Context context(backends, input, job.file, options.backend);
+        Context context(backends, input, job.file, options.backend, &progress,
+                        std::filesystem::path(input.path).filename().string() + " " + clipLabel(job.asset, job.animation));
         try {
           tbb::this_task_arena::isolate([&] { r = perJob(job, context); });
         } catch (const std::exception& e) {

@@ -126,6 +126,9 @@ class BatchContext {
   /// and any idle one, each with the backend of the thread that runs it (for this job's file);
   /// returns when all are done. fn must write only to its own [first, last) slots.
   virtual void parallelChunks(size_t n, const std::function<void(size_t first, size_t last, CollisionBackend& backend)>& fn) = 0;
+  /// Where the job is ("3 layers, 120 of 340 collisions left"): on a terminal the progress bar
+  /// shows it after the clip's name, at most ten times a second, until a job ends. Thread-safe.
+  virtual void status(const std::string& text) = 0;
 };
 
 using BatchFunction = std::function<BatchResult(const BatchJob& job, BatchContext& context)>;

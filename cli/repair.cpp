@@ -26,6 +26,15 @@ struct RepairArgs {
   BatchArgs batch;
 };
 
+// Where the repair is: "3 layers, 120 of 340 collisions left".
+std::string repairProgressText(const RepairProgress& p) {
+  const std::string layers = std::to_string(p.layers) + (p.layers == 1 ? " layer" : " layers");
+  const std::string left = std::to_string(p.collisions) + " of " + std::to_string(p.collisionsBefore) + " collisions left";
+  if (p.step == RepairProgress::Step::Repairing) return layers + ", " + left;
+  if (p.step == RepairProgress::Step::Simplifying) return "simplifying " + layers;
+  return left + ", looking at what it would take";
+}
+
 int run(const RepairArgs& args) {
   std::vector<std::string> extra;
   for (const auto& f : givenFiles(args.collision)) extra.push_back(f.string());
@@ -65,7 +74,9 @@ int run(const RepairArgs& args) {
     const Clip& clip = job.asset->animations[static_cast<size_t>(job.animation)];
     if (auto times = checkTimes(input.path, &clip, args.fps, args.substeps); !times) return errorResult(times.error().message);
     CollisionBackend& backend = context.backend();
-    RepairResult result = repair(c, clip, backend, options);
+    RepairOptions mine = options;
+    mine.progress = [&context](const RepairProgress& p) { context.status(repairProgressText(p)); };
+    RepairResult result = repair(c, clip, backend, mine);
     if (!result.fault.empty()) return errorResult(input.path + ": animations[" + std::to_string(job.animation) + "]: " + result.fault);
     BatchResult r;
     r.samples = static_cast<long long>(result.times.size());

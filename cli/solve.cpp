@@ -31,6 +31,15 @@ std::vector<std::filesystem::path> outputPaths(const SolveArgs& args) {
   return paths;
 }
 
+// Where the plan is: "2 sub-keyframes, 40 of 121 collisions left".
+std::string planProgressText(const PlanProgress& p) {
+  const std::string keys = std::to_string(p.subkeys) + (p.subkeys == 1 ? " sub-keyframe" : " sub-keyframes");
+  if (p.step == PlanProgress::Step::Correcting)
+    return keys + ", " + std::to_string(p.collisions) + " of " + std::to_string(p.collisionsBefore) + " collisions left";
+  if (p.step == PlanProgress::Step::Simplifying) return "simplifying " + keys;
+  return "polishing sub-keyframe " + std::to_string(p.polished + 1) + " of " + std::to_string(p.subkeys);
+}
+
 // On a terminal, where the plan is, on one line of stderr at most ten times a second (a long clip
 // plans for minutes); clear() takes the line away before the summary.
 class PlanProgressLine {
@@ -41,16 +50,8 @@ class PlanProgressLine {
     if (drawn_ && now - last_ < std::chrono::milliseconds(100)) return;
     last_ = now;
     drawn_ = true;
-    const std::string keys = std::to_string(p.subkeys) + (p.subkeys == 1 ? " sub-keyframe" : " sub-keyframes");
-    std::string text;
-    if (p.step == PlanProgress::Step::Correcting)
-      text = keys + ", " + std::to_string(p.collisions) + " of " + std::to_string(p.collisionsBefore) + " collisions left";
-    else if (p.step == PlanProgress::Step::Simplifying)
-      text = "simplifying " + keys;
-    else
-      text = "polishing sub-keyframe " + std::to_string(p.polished + 1) + " of " + std::to_string(p.subkeys);
     // One row of the terminal, or the rows of every redraw pile up above the summary.
-    const std::string line = fitColumns("solving " + clip_ + ": " + text, terminalColumns(2) - 1);
+    const std::string line = fitColumns("solving " + clip_ + ": " + planProgressText(p), terminalColumns(2) - 1);
     std::fprintf(stderr, "\r\033[K%s", line.c_str());
     std::fflush(stderr);
   }
@@ -224,8 +225,10 @@ int solveBatch(const SolveArgs& args) {
     if (auto times = checkTimes(input.path, &clip, args.fps, args.substeps); !times) return errorResult(times.error().message);
     setInterpolation(clip, args.interpolation);
     CollisionBackend& backend = context.backend();
+    PlannerOptions mine = options;
+    mine.progress = [&context](const PlanProgress& p) { context.status(planProgressText(p)); };
     const auto planStart = std::chrono::steady_clock::now();
-    PlanResult result = plan(c, clip, backend, options);
+    PlanResult result = plan(c, clip, backend, mine);
     const double planMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - planStart).count();
     if (!result.fault.empty()) return errorResult(input.path + ": animations[" + std::to_string(job.animation) + "]: " + result.fault);
     BatchResult r;

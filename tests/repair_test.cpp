@@ -223,6 +223,78 @@ TEST(Repair, TheDiagnosisSearchesTheEightLongestPeriods) {
   }
 }
 
+// RepairOptions::progress sees the repair as it goes and changes nothing of it: the clip's own
+// collisions first, with no layer; a report before each period taken, the layers never fewer than
+// the period before, the collisions never more; then the simplification. A repair that leaves
+// collisions (one layer allowed) ends with the diagnosis.
+TEST(Repair, TheProgressCallbackFollowsTheRepairAndChangesNothing) {
+  UNTANGLE_REQUIRE_SHARED();
+  auto asset = io::load(test::sharedDir() / "models/Fox/Fox.glb");
+  ASSERT_TRUE(asset.ok()) << asset.error().message;
+  const Character& c = asset->character;
+  auto mesh = makeMeshBackend(CollisionSetup::create(c, test::learnedPolicyOptions(c, asset->animations)));
+  const Clip& walk = asset->animations[1];
+  ASSERT_EQ(walk.name, "Walk");
+  RepairOptions o;
+  const RepairResult quiet = repair(c, walk, *mesh, o);
+  std::vector<RepairProgress> seen;
+  o.progress = [&](const RepairProgress& p) { seen.push_back(p); };
+  const RepairResult r = repair(c, walk, *mesh, o);
+  ASSERT_TRUE(r.collisionFree());
+  EXPECT_EQ(r.after, quiet.after);
+  EXPECT_EQ(r.windows.size(), quiet.windows.size());
+  ASSERT_EQ(r.clip.tracks.size(), quiet.clip.tracks.size());
+  for (size_t k = 0; k < r.clip.tracks.size(); ++k) {
+    EXPECT_EQ(r.clip.tracks[k].times, quiet.clip.tracks[k].times);
+    EXPECT_EQ(r.clip.tracks[k].values, quiet.clip.tracks[k].values);
+  }
+  const long long before = collisionCount(r.before);
+  ASSERT_GE(seen.size(), 3u);
+  EXPECT_EQ(seen[0].step, RepairProgress::Step::Repairing);
+  EXPECT_EQ(seen[0].layers, 0);
+  EXPECT_EQ(seen[0].collisions, before);
+  size_t i = 1;
+  for (; i < seen.size() && seen[i].step == RepairProgress::Step::Repairing; ++i) {
+    EXPECT_GE(seen[i].layers, seen[i - 1].layers);
+    EXPECT_LE(seen[i].collisions, seen[i - 1].collisions);
+  }
+  ASSERT_GT(i, 1u);
+  ASSERT_LT(i, seen.size());
+  EXPECT_EQ(seen[i].step, RepairProgress::Step::Simplifying);
+  for (const RepairProgress& p : seen) {
+    EXPECT_EQ(p.collisionsBefore, before);
+    EXPECT_NE(p.step, RepairProgress::Step::Diagnosing) << "the walk ends free: nothing to diagnose";
+  }
+
+  seen.clear();
+  o.maxCorrections = 1;
+  const RepairResult left = repair(c, walk, *mesh, o);
+  ASSERT_FALSE(left.collisionFree());
+  ASSERT_FALSE(seen.empty());
+  EXPECT_EQ(seen.back().step, RepairProgress::Step::Diagnosing);
+  EXPECT_EQ(seen.back().collisions, collisionCount(left.after));
+}
+
+// On a terminal the progress bar shows where the running repair is, after the file and clip; piped,
+// stderr has no such line, and the output is the same either way.
+TEST(Repair, OnATerminalTheBarShowsWhereTheRepairIs) {
+  UNTANGLE_REQUIRE_SHARED();
+  if (test::run("command -v script").exitCode != 0) GTEST_SKIP() << "script (util-linux) is not installed";
+  test::TempDir dir;
+  const std::string in = (test::sharedDir() / "models/Fox/Fox.glb").string();
+  const std::string repairWalk = "repair '" + in + "' --animation Walk --policy learn -o ";
+  const auto piped = test::untangle(repairWalk + "'" + (dir / "piped.glb").string() + "'");
+  ASSERT_EQ(piped.exitCode, 0) << piped.err;
+  EXPECT_EQ(piped.err.find("collisions left"), std::string::npos) << piped.err;
+  const std::string command = "stty cols 100; '" + test::cliPath().string() + "' " + repairWalk + "'" + (dir / "terminal.glb").string() + "'";
+  const auto terminal = test::run("script -qec \"" + command + "\" '" + (dir / "typescript").string() + "'");
+  ASSERT_EQ(terminal.exitCode, 0) << terminal.out << terminal.err;
+  const std::string typescript = test::readText(dir / "typescript");
+  EXPECT_NE(typescript.find("] 0/1 Fox.glb Walk: 0 layers, 214 of 214 collisions left"), std::string::npos) << typescript;
+  EXPECT_NE(typescript.find("\r\033[Kfile "), std::string::npos) << "the bar is cleared before the table";
+  EXPECT_EQ(test::readBytes(dir / "piped.glb"), test::readBytes(dir / "terminal.glb"));
+}
+
 // Through the command line, what a repair leaves is said with what it would take: the Fox's Run
 // keeps its collisions at 0.93-1.0 s within 20° (TEST Repair.Fox), and the command names the
 // pair, the period and the larger --max-turn within which its frame is freed, exits 1, and the

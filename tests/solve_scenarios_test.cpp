@@ -144,6 +144,12 @@ TEST(SolveScenarios, OnATerminalSolveShowsWhereThePlanIs) {
   EXPECT_NE(typescript.find("\r\033[Ksolving robot_haymaker: 0 sub-keyframes, 121 of 121 collisions left"), std::string::npos) << typescript;
   EXPECT_NE(typescript.find("\r\033[K" + in + ": "), std::string::npos) << "the line is cleared before the summary";
   EXPECT_EQ(test::readBytes(dir / "piped.glb"), test::readBytes(dir / "terminal.glb"));
+  // A batch (a folder out) shows the same after the file and clip in its progress bar.
+  std::filesystem::create_directory(dir / "batch");
+  const std::string batch = "stty cols 120; '" + test::cliPath().string() + "' solve '" + in + "' --all -o '" + (dir / "batch").string() + "'";
+  ASSERT_EQ(test::run("script -qec \"" + batch + "\" '" + (dir / "batch-typescript").string() + "'").exitCode, 0);
+  const std::string bar = test::readText(dir / "batch-typescript");
+  EXPECT_NE(bar.find("] 0/1 robot_haymaker.glb robot_haymaker: 0 sub-keyframes, 121 of 121 collisions left"), std::string::npos) << bar;
 
   // On a narrow terminal, with a long clip name of two-byte characters, every redraw still fits
   // one row (else the rows of each redraw pile up above the summary), cut between characters.

@@ -154,6 +154,10 @@ PlannerOptions plannerOptions(const RepairOptions& o, int coneRings) {
 }
 
 // Steps 2–4 of repair.h for one clip.
+void reportProgress(const RepairOptions& o, const RepairResult& r, RepairProgress::Step step) {
+  if (o.progress) o.progress({step, static_cast<int>(r.windows.size()), collisionCount(r.after), collisionCount(r.before)});
+}
+
 class Repairer {
  public:
   Repairer(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o)
@@ -162,6 +166,7 @@ class Repairer {
         originalPeak_(motionFigures(c.skeleton, clip, o.fps, o.substeps).peakAccel), loop_(loopLength(clip)) {}
 
   void run(RepairResult& r);
+  void report(const RepairResult& r, RepairProgress::Step step) const { reportProgress(o_, r, step); }
   /// From now on step 2 frees the whole pose at once, not the period's pair alone first (see repairPeriod).
   void wholePoses() { onePairFirst_ = false; }
 
@@ -457,6 +462,7 @@ void Repairer::run(RepairResult& r) {
       if (!longest || p.length() > longest->length() || (p.length() == longest->length() && p.first < longest->first)) longest = &p;
     }
     if (!longest) break;
+    report(r, RepairProgress::Step::Repairing);
     Correction correction;
     if (repairPeriod(*longest, r, correction) || !r.fault.empty()) continue;
     correction.pair = longest->pair;
@@ -530,6 +536,7 @@ bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double&
 // whole once more at the end, so r.after is that of the clip written.
 void Repairer::prune(RepairResult& r) {
   if (!o_.simplify || r.windows.empty() || !r.fault.empty()) return;
+  report(r, RepairProgress::Step::Simplifying);
   std::vector<size_t> order(r.windows.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   auto cost = [&](size_t i) { return r.windows[i].maxAngleDeg * (r.windows[i].to - r.windows[i].from); };
@@ -666,7 +673,9 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
   // where a second repair from the start took 2.3 s more and ended worse).
   repairer.wholePoses();
   repairer.run(r);
-  if (r.fault.empty()) diagnose(c, clip, backend, o, r);
+  if (!r.fault.empty()) return r;
+  reportProgress(o, r, RepairProgress::Step::Diagnosing);
+  diagnose(c, clip, backend, o, r);
   return r;
 }
 

@@ -31,6 +31,7 @@
 // reaches past one end continues at the other (RepairWindow::loop).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,15 @@
 #include "untangle/core/planner.h"
 
 namespace untangle {
+
+/// Where repair() is, for a progress display (RepairOptions::progress).
+struct RepairProgress {
+  enum class Step { Repairing, Simplifying, Diagnosing };
+  Step step = Step::Repairing;
+  int layers = 0;                  ///< layers kept so far
+  long long collisions = 0;        ///< (sample, limb pair) collisions the clip has now
+  long long collisionsBefore = 0;  ///< those of the clip as given
+};
 
 struct RepairOptions {
   double fps = 30.0;     ///< the frame grid of added keys; detection at fps × substeps
@@ -53,6 +63,9 @@ struct RepairOptions {
   /// paper's candidates frees the period.
   int coneRings = 4;
   bool simplify = true;  ///< step 5
+  /// Called, on the repairing thread, before each period is taken (step 2), when step 5 starts,
+  /// and before the diagnosis of what is left; it must not call back into the repair. Empty: none.
+  std::function<void(const RepairProgress&)> progress;
   /// The search of step 2. Its maxFreeTurn bounds how far a joint without limits turns from the
   /// original clip at the corrected frame: 20° by default, so that repairs stay small; and the
   /// candidates tried per frame are fewer than the planner's (a small turn is found early or not
