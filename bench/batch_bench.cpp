@@ -92,8 +92,9 @@ void batch(benchmark::State& state, const std::string& arguments) {
 // copies side by side, in an order that turns with the iteration, so that the machine's drift
 // falls on all three (its speed here wanders by up to a third within minutes, and unpaired medians
 // of the two thread counts swing with it). The copies side by side measure what two busy cores
-// give here: no program's speed-up can beat bound = 2·T1/T_side. The counters are the medians of
-// the iterations' speed-ups, bounds and speed-up/bound, and of either thread count's wall time.
+// give here on the same work done twice: bound = 2·T1/T_side, the speed-up of a program whose two
+// threads lose nothing to each other. The counters are the medians of the iterations' speed-ups,
+// bounds and speed-up/bound, and of either thread count's wall time.
 void speedup(benchmark::State& state, const std::string& arguments) {
   const std::string command = q(UNTANGLE_CLI) + " " + arguments + " --threads ";
   std::vector<double> ratios, bounds, shares, one, two;
@@ -103,9 +104,10 @@ void speedup(benchmark::State& state, const std::string& arguments) {
     for (int k = 0; k < 3; ++k) {
       const int run = static_cast<int>((ratios.size() + static_cast<size_t>(k)) % 3);
       const auto t0 = std::chrono::steady_clock::now();
+      // The copies' worse exit status (a bare `wait` would give 0 whatever they did).
       const std::string one1 = command + "1 >/dev/null 2>&1";
-      const int status = run == 2 ? std::system(("(" + one1 + ") & (" + one1 + "); wait").c_str())
-                                  : runCommand(command + std::to_string(run + 1), out);
+      const std::string both = one1 + " & p=$!; " + one1 + "; b=$?; wait $p; a=$?; [ $a -gt $b ] && exit $a; exit $b";
+      const int status = run == 2 ? std::system(both.c_str()) : runCommand(command + std::to_string(run + 1), out);
       ms[run] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) == 2) {
         state.SkipWithError(("failed: " + arguments).c_str());

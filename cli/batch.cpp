@@ -27,6 +27,11 @@ namespace {
 
 // Progress on stderr: a redrawn bar on a terminal, else one line per finished job. Load warnings
 // go through it too, so that they never cut a bar in half.
+// A clip on the progress bar: its file without the folder (the row is short), and its name.
+std::string barLabel(const std::string& file, const std::string& clip) {
+  return std::filesystem::path(file).filename().string() + " " + clip;
+}
+
 class Progress {
  public:
   Progress(size_t files, bool enabled) : loadsLeft_(files), enabled_(enabled), terminal_(::isatty(2) == 1) {}
@@ -48,12 +53,13 @@ class Progress {
     if (enabled_ && terminal_ && drawn_) draw(last_);
     std::fflush(stderr);
   }
-  // A job's status (BatchContext::status), throttled: many jobs may report at once.
-  void status(const std::string& text) {
+  // A job's status (BatchContext::status), throttled unless it starts a new step: many jobs may
+  // report at once, and a step's first status may stand for the whole step.
+  void status(const std::string& text, bool newStep) {
     if (!enabled_ || !terminal_) return;
     std::lock_guard lock(mutex_);
     const auto now = std::chrono::steady_clock::now();
-    if (now - lastStatus_ < std::chrono::milliseconds(100)) return;
+    if (!newStep && now - lastStatus_ < std::chrono::milliseconds(100)) return;
     lastStatus_ = now;
     draw(text);
     std::fflush(stderr);
@@ -62,11 +68,11 @@ class Progress {
     if (!enabled_) return;
     std::lock_guard lock(mutex_);
     ++done_;
-    last_ = r.file + " " + r.clip;
     if (terminal_) {
+      last_ = barLabel(r.file, r.clip);
       draw(last_);
     } else {
-      std::fprintf(stderr, "[%zu/%zu%s] %s: %s\n", done_, total_, loadsLeft_ ? "+" : "", last_.c_str(),
+      std::fprintf(stderr, "[%zu/%zu%s] %s %s: %s\n", done_, total_, loadsLeft_ ? "+" : "", r.file.c_str(), r.clip.c_str(),
                    r.exitCode == kBadInput ? "error" : r.result.c_str());
     }
     std::fflush(stderr);
@@ -112,7 +118,7 @@ using Backends = tbb::enumerable_thread_specific<ThreadBackends>;
 
 class Context final : public BatchContext {
  public:
-  // `label` ("FILE.glb CLIP", the file without its folder) heads the job's status on `progress` (none: statuses are dropped).
+  // `label` (barLabel) heads the job's status on `progress` (none: statuses are dropped).
   Context(Backends& backends, const BatchInput& input, size_t file, const std::string& name, Progress* progress = nullptr,
           std::string label = {})
       : backends_(backends), input_(input), file_(file), name_(name), progress_(progress), label_(std::move(label)) {}
@@ -131,8 +137,8 @@ class Context final : public BatchContext {
       });
     });
   }
-  void status(const std::string& text) override {
-    if (progress_) progress_->status(label_ + ": " + text);
+  void status(const std::string& text, bool newStep) override {
+    if (progress_) progress_->status(label_ + ": " + text, newStep);
   }
 
  private:
@@ -201,11 +207,6 @@ std::vector<BatchJob> jobsOf(const BatchInput& in, size_t file, double samplesPe
 
 }  // namespace
 
-int threadCount(int requested) {
-  // oneTBB keeps its workers to the cores and warns about a larger arena.
-  const int cores = std::max(1, tbb::info::default_concurrency());
-  return requested > 0 ? std::min(requested, cores) : cores;
-}
 
 void addBatchOptions(CLI::App& cmd, BatchArgs& args, CLI::Option* animation) {
   auto* all = cmd.add_flag("--all", args.all, "every animation of each file (default: --animation A, or the first)");
@@ -318,8 +319,7 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
       if (!job.asset) {
         r = errorResult(input.error);
       } else {
-        Context context(backends, input, job.file, options.backend, &progress,
-                        std::filesystem::path(input.path).filename().string() + " " + clipLabel(job.asset, job.animation));
+        Context context(backends, input, job.file, options.backend, &progress, barLabel(input.path, clipLabel(job.asset, job.animation)));
         try {
           tbb::this_task_arena::isolate([&] { r = perJob(job, context); });
         } catch (const std::exception& e) {

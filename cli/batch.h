@@ -127,8 +127,9 @@ class BatchContext {
   /// returns when all are done. fn must write only to its own [first, last) slots.
   virtual void parallelChunks(size_t n, const std::function<void(size_t first, size_t last, CollisionBackend& backend)>& fn) = 0;
   /// Where the job is ("3 layers, 120 of 340 collisions left"): on a terminal the progress bar
-  /// shows it after the clip's name, at most ten times a second, until a job ends. Thread-safe.
-  virtual void status(const std::string& text) = 0;
+  /// shows it after the clip's name, at most ten times a second unless `newStep` (the first status
+  /// of a step, which may stand for the whole step), until a job ends. Thread-safe.
+  virtual void status(const std::string& text, bool newStep) = 0;
 };
 
 using BatchFunction = std::function<BatchResult(const BatchJob& job, BatchContext& context)>;
@@ -154,9 +155,6 @@ struct BatchRun {
   std::vector<BatchResult> results;   ///< indexed like jobs
   std::string refused;                ///< set when onLoaded refused the run (results incomplete)
 };
-
-/// --threads: 0 for every core, and never more than there are (the results are the same on any count).
-int threadCount(int requested);
 
 /// Loads `paths` and runs perJob for every clip (see above).
 BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& load, const BatchFunction& perJob,

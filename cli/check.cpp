@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <iostream>
 
+#include <oneapi/tbb/task_arena.h>
+
 #include "batch.h"
 #include "commands.h"
 #include "common.h"
@@ -34,7 +36,8 @@ int run(const CheckArgs& args) {
   if (!args.output.empty())
     if (auto s = io::checkOutputPath(args.output, inputs); !s) return fail(s.error());
   const Character& c = asset.character;
-  auto setup = makeSetup(args.file, c, asset.animations, args.collision);
+  std::shared_ptr<const CollisionSetup> setup;  // on --threads: what `--policy learn` runs on
+  tbb::task_arena(threadCount(args.batch.threads)).execute([&] { setup = makeSetup(args.file, c, asset.animations, args.collision); });
   if (!setup) return kBadInput;
   auto backend = makeBackend(args.collision.backend, setup);
   const Clip* clip = animation >= 0 ? &asset.animations[static_cast<size_t>(animation)] : nullptr;

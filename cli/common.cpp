@@ -1,10 +1,13 @@
 #include "common.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 
 #include <sys/ioctl.h>
+
+#include <oneapi/tbb/info.h>
 
 #include "commands.h"
 #include "policy.h"
@@ -165,6 +168,12 @@ std::string fitColumns(const std::string& text, size_t columns, bool keepEnd) {
   if (!keepEnd) return text.substr(0, starts[columns]);
   if (columns <= 3) return std::string(columns, '.');
   return "..." + text.substr(starts[starts.size() - (columns - 3)]);
+}
+
+int threadCount(int requested) {
+  // oneTBB keeps its workers to the cores and warns about a larger arena.
+  const int cores = std::max(1, tbb::info::default_concurrency());
+  return requested > 0 ? std::min(requested, cores) : cores;
 }
 
 }  // namespace untangle::cli

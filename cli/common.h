@@ -78,4 +78,7 @@ constexpr double kMaxSamples = 2e6;
 io::Result<std::vector<double>> checkTimes(const std::string& file, const Clip* clip, double fps, int substeps,
                                            double from = -INFINITY, double to = INFINITY);
 
+/// --threads: 0 for every core, and never more than there are (the results are the same on any count).
+int threadCount(int requested);
+
 }  // namespace untangle::cli

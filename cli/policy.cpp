@@ -12,7 +12,6 @@
 
 #include <oneapi/tbb/task_arena.h>
 
-#include "batch.h"
 #include "commands.h"
 #include "common.h"
 #include "untangle/io/files.h"

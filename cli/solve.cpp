@@ -8,6 +8,8 @@
 
 #include <unistd.h>
 
+#include <oneapi/tbb/task_arena.h>
+
 #include "solve.h"
 
 #include "batch_output.h"
@@ -147,7 +149,8 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   for (auto& f : givenFiles(args.collision)) reserved.push_back(std::move(f));
   if (auto s = io::checkOutputPaths(outputPaths(args), reserved); !s) return fail(s.error());
   const Character& c = asset.character;
-  auto setup = makeSetup(args.input, c, asset.animations, args.collision);
+  std::shared_ptr<const CollisionSetup> setup;  // on --threads: what `--policy learn` runs on
+  tbb::task_arena(threadCount(args.batch.threads)).execute([&] { setup = makeSetup(args.input, c, asset.animations, args.collision); });
   if (!setup) return kBadInput;
   auto backend = makeBackend(args.collision.backend, setup);
   Clip clip = asset.animations[static_cast<size_t>(animation)];
@@ -226,7 +229,10 @@ int solveBatch(const SolveArgs& args) {
     setInterpolation(clip, args.interpolation);
     CollisionBackend& backend = context.backend();
     PlannerOptions mine = options;
-    mine.progress = [&context](const PlanProgress& p) { context.status(planProgressText(p)); };
+    mine.progress = [&context, step = std::optional<PlanProgress::Step>()](const PlanProgress& p) mutable {
+      context.status(planProgressText(p), step != p.step);
+      step = p.step;
+    };
     const auto planStart = std::chrono::steady_clock::now();
     PlanResult result = plan(c, clip, backend, mine);
     const double planMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - planStart).count();

@@ -1,6 +1,7 @@
 find_package(embree 3 REQUIRED)
 find_package(OpenMesh REQUIRED)
-# oneTBB spreads the rest-pose test of a setup's limb pairs over the cores; Embree already depends on it.
+# oneTBB spreads the rest-pose test of a setup's limb pairs, and a learned policy's poses, over the
+# cores; Embree already depends on it.
 find_package(TBB REQUIRED)
 
 add_library(untangle_collision

@@ -194,6 +194,7 @@ TEST(MeshBackend, RigidTreesAreBuiltOncePerSetupAndShared) {
 // thread count of its devices alive: a device asking for one thread made every parallel loop of the
 // caller (a batch's clips, a policy's poses) run on one thread for as long as a backend lived.
 TEST(MeshBackend, LeavesTheProcessAllItsThreads) {
+  if (tbb::info::default_concurrency() < 2) GTEST_SKIP() << "one core: no cap to see";
   const Character c = makeHumanoid(16);
   auto mesh = makeMeshBackend(CollisionSetup::create(c, {}));
   const Posed p = posed(c, {{"right_upper_arm", {80, 40, 0}}, {"right_forearm", {120, 0, 0}}});

@@ -226,7 +226,7 @@ TEST(Repair, TheDiagnosisSearchesTheEightLongestPeriods) {
 // RepairOptions::progress sees the repair as it goes and changes nothing of it: the clip's own
 // collisions first, with no layer; a report before each period taken, the layers never fewer than
 // the period before, the collisions never more; then the simplification. A repair that leaves
-// collisions (one layer allowed) ends with the diagnosis.
+// collisions (one period taken in each of its two passes) ends with the diagnosis.
 TEST(Repair, TheProgressCallbackFollowsTheRepairAndChangesNothing) {
   UNTANGLE_REQUIRE_SHARED();
   auto asset = io::load(test::sharedDir() / "models/Fox/Fox.glb");

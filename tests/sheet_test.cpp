@@ -1,5 +1,7 @@
 // Contact sheets: size and cells, colliding limbs red and free limbs not, labels drawn and
 // readable, the figure filling the cell's height, the caller's policy, Embree failures reported.
+#include <oneapi/tbb/task_arena.h>
+
 #include "support.h"
 #include "untangle/collision/backends.h"
 #include "untangle/core/detect.h"
@@ -186,6 +188,22 @@ TEST(Sheet, UsesTheCallersPolicy) {
   for (int y = 0; y < img.height; ++y)
     for (int x = 0; x < img.width; ++x) red += isRed(img, x, y);
   EXPECT_EQ(red, 0);
+}
+
+// The sheet's scene builds run on one thread whatever the caller runs on (renderSheet), so the
+// pixels cannot depend on the machine's cores: the same image from arenas of one and two threads.
+TEST(Sheet, TheSameSheetOnAnyNumberOfThreads) {
+  const Character h = makeSkinnedHumanoid(16);
+  const Clip clip = scenarioClip(h, scenario("lotus"));
+  const auto setup = CollisionSetup::create(h, {});
+  auto mesh = makeMeshBackend(setup);
+  const std::vector<SheetRow> rows = {{&clip, {}, {}}};
+  Image one, two;
+  tbb::task_arena(1).execute([&] { one = renderSheet(*setup, *mesh, rows, SheetOptions{}); });
+  tbb::task_arena(2).execute([&] { two = renderSheet(*setup, *mesh, rows, SheetOptions{}); });
+  ASSERT_TRUE(one.ok()) << one.error;
+  ASSERT_TRUE(two.ok()) << two.error;
+  EXPECT_EQ(one.rgb, two.rgb);
 }
 
 TEST(Sheet, AnEmbreeFailureIsAnErrorNotABlankImage) {

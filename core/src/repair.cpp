@@ -153,11 +153,11 @@ PlannerOptions plannerOptions(const RepairOptions& o, int coneRings) {
   return p;
 }
 
-// Steps 2–4 of repair.h for one clip.
 void reportProgress(const RepairOptions& o, const RepairResult& r, RepairProgress::Step step) {
   if (o.progress) o.progress({step, static_cast<int>(r.windows.size()), collisionCount(r.after), collisionCount(r.before)});
 }
 
+// Steps 2–4 of repair.h for one clip.
 class Repairer {
  public:
   Repairer(const Character& c, const Clip& clip, CollisionBackend& backend, const RepairOptions& o)
@@ -673,7 +673,7 @@ RepairResult repair(const Character& c, const Clip& clip, CollisionBackend& back
   // where a second repair from the start took 2.3 s more and ended worse).
   repairer.wholePoses();
   repairer.run(r);
-  if (!r.fault.empty()) return r;
+  if (r.collisionFree() || !r.fault.empty()) return r;
   reportProgress(o, r, RepairProgress::Step::Diagnosing);
   diagnose(c, clip, backend, o, r);
   return r;

@@ -1,6 +1,7 @@
 #include "untangle/render/sheet.h"
 
 #include <embree3/rtcore.h>
+#include <oneapi/tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -216,7 +217,10 @@ Image renderSheet(const CollisionSetup& setup, CollisionBackend& backend, std::s
   img.height = layout.strips * rowCount * h;
 
   std::string embreeError;  // outlives the device that reports into it
-  std::unique_ptr<RTCDeviceTy, DeviceRelease> device(rtcNewDevice(o.device.c_str()));
+  // Made inside a one-thread arena, the device's own arena (where Embree runs every scene build)
+  // has one thread: the same BVH, so the same sheet, on any machine and whatever runs beside it.
+  std::unique_ptr<RTCDeviceTy, DeviceRelease> device;
+  tbb::task_arena(1).execute([&] { device.reset(rtcNewDevice(o.device.c_str())); });
   if (!device) return failed(std::string("Embree: cannot create a device (\"") + o.device + "\"): " + embreeErrorName(rtcGetDeviceError(nullptr)));
   rtcSetDeviceErrorFunction(device.get(), recordEmbreeError, &embreeError);
   img.rgb.assign(static_cast<size_t>(img.width) * static_cast<size_t>(img.height) * 3, 255);

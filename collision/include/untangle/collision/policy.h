@@ -78,7 +78,7 @@ struct LearnedPolicy {
 /// Adjacent and RestPose reasons are rule 5's) with the mesh backend: options.samples random
 /// poses, then every key time of every clip in `clips`. Deterministic: the same character, clips
 /// and options give the same result, on any number of threads. The poses are spread over the
-/// threads of the caller's oneTBB arena. Clip key poses that overflow (worldFault) are skipped and
+/// threads of the caller's oneTBB arena (outside one: all cores). Clip key poses that overflow (worldFault) are skipped and
 /// not counted.
 LearnedPolicy learnPolicy(std::shared_ptr<const CollisionSetup> setup, std::span<const Clip> clips,
                           const PolicyOptions& options = {});

@@ -45,7 +45,9 @@ struct SheetOptions {
   double fps = 30.0;           ///< cells are frames t0 + k/fps (every k-th one beyond maxCells)
   std::string view = "auto";   ///< auto (front three-quarters), front, side, top
   int maxCells = 48;
-  std::string device = "threads=1";  ///< Embree device configuration (one thread: deterministic)
+  /// Embree device configuration. Its scene builds run on one thread whatever it says (renderSheet);
+  /// "threads=0" keeps it from capping the whole process's oneTBB while it lives.
+  std::string device = "threads=0";
 };
 
 /// The layout a sheet uses: which frame times, and how many columns of cells (at most 12, the
