@@ -191,20 +191,39 @@ TEST(Repair, TheSimplificationChangesLessAndStaysFree) {
   EXPECT_TRUE(removedSome);
 }
 
+// The Fox, a mesh backend on it under its learned policy, and its Walk (the setup refers to the
+// character: all live on the heap, together). Null, with a failure, when the file is not that.
+struct Fox {
+  io::Asset asset;
+  std::unique_ptr<CollisionBackend> mesh;
+  const Clip* walk = nullptr;
+};
+std::unique_ptr<Fox> loadFox() {
+  auto loaded = io::load(test::sharedDir() / "models/Fox/Fox.glb");
+  EXPECT_TRUE(loaded.ok()) << (loaded.ok() ? "" : loaded.error().message);
+  if (!loaded.ok() || loaded->animations.size() < 2 || loaded->animations[1].name != "Walk") {
+    ADD_FAILURE() << "Fox.glb: no animation 1 called Walk";
+    return nullptr;
+  }
+  auto fox = std::make_unique<Fox>(Fox{std::move(*loaded), nullptr, nullptr});
+  const Character& c = fox->asset.character;
+  fox->mesh = makeMeshBackend(CollisionSetup::create(c, test::learnedPolicyOptions(c, fox->asset.animations)));
+  fox->walk = &fox->asset.animations[1];
+  return fox;
+}
+
 // The diagnosis of what a repair leaves is bounded: with no layer allowed, every period of the
 // Fox's Walk stays, each is listed (the longest first), and only the eight longest are searched
 // again; a searched one names a bound or says none up to 90° frees it.
 TEST(Repair, TheDiagnosisSearchesTheEightLongestPeriods) {
   UNTANGLE_REQUIRE_SHARED();
-  auto asset = io::load(test::sharedDir() / "models/Fox/Fox.glb");
-  ASSERT_TRUE(asset.ok()) << asset.error().message;
-  const Character& c = asset->character;
-  auto mesh = makeMeshBackend(CollisionSetup::create(c, test::learnedPolicyOptions(c, asset->animations)));
-  const Clip& walk = asset->animations[1];
-  ASSERT_EQ(walk.name, "Walk");
+  const auto fox = loadFox();
+  ASSERT_TRUE(fox);
+  const Character& c = fox->asset.character;
+  const Clip& walk = *fox->walk;
   RepairOptions none;
   none.maxCorrections = 0;
-  const RepairResult r = repair(c, walk, *mesh, none);
+  const RepairResult r = repair(c, walk, *fox->mesh, none);
   const auto periods = intersectionPeriods(r.after);
   ASSERT_GT(periods.size(), 8u);
   ASSERT_EQ(r.unfreed.size(), periods.size());
@@ -229,17 +248,15 @@ TEST(Repair, TheDiagnosisSearchesTheEightLongestPeriods) {
 // collisions (one period taken in each of its two passes) ends with the diagnosis.
 TEST(Repair, TheProgressCallbackFollowsTheRepairAndChangesNothing) {
   UNTANGLE_REQUIRE_SHARED();
-  auto asset = io::load(test::sharedDir() / "models/Fox/Fox.glb");
-  ASSERT_TRUE(asset.ok()) << asset.error().message;
-  const Character& c = asset->character;
-  auto mesh = makeMeshBackend(CollisionSetup::create(c, test::learnedPolicyOptions(c, asset->animations)));
-  const Clip& walk = asset->animations[1];
-  ASSERT_EQ(walk.name, "Walk");
+  const auto fox = loadFox();
+  ASSERT_TRUE(fox);
+  const Character& c = fox->asset.character;
+  const Clip& walk = *fox->walk;
   RepairOptions o;
-  const RepairResult quiet = repair(c, walk, *mesh, o);
+  const RepairResult quiet = repair(c, walk, *fox->mesh, o);
   std::vector<RepairProgress> seen;
   o.progress = [&](const RepairProgress& p) { seen.push_back(p); };
-  const RepairResult r = repair(c, walk, *mesh, o);
+  const RepairResult r = repair(c, walk, *fox->mesh, o);
   ASSERT_TRUE(r.collisionFree());
   EXPECT_EQ(r.after, quiet.after);
   EXPECT_EQ(r.windows.size(), quiet.windows.size());
@@ -268,7 +285,7 @@ TEST(Repair, TheProgressCallbackFollowsTheRepairAndChangesNothing) {
 
   seen.clear();
   o.maxCorrections = 1;
-  const RepairResult left = repair(c, walk, *mesh, o);
+  const RepairResult left = repair(c, walk, *fox->mesh, o);
   ASSERT_FALSE(left.collisionFree());
   ASSERT_FALSE(seen.empty());
   EXPECT_EQ(seen.back().step, RepairProgress::Step::Diagnosing);
@@ -279,17 +296,15 @@ TEST(Repair, TheProgressCallbackFollowsTheRepairAndChangesNothing) {
 // stderr has no such line, and the output is the same either way.
 TEST(Repair, OnATerminalTheBarShowsWhereTheRepairIs) {
   UNTANGLE_REQUIRE_SHARED();
-  if (test::run("command -v script").exitCode != 0) GTEST_SKIP() << "script (util-linux) is not installed";
+  if (!test::haveScript()) GTEST_SKIP() << "script (util-linux) is not installed";
   test::TempDir dir;
   const std::string in = (test::sharedDir() / "models/Fox/Fox.glb").string();
   const std::string repairWalk = "repair '" + in + "' --animation Walk --policy learn -o ";
   const auto piped = test::untangle(repairWalk + "'" + (dir / "piped.glb").string() + "'");
   ASSERT_EQ(piped.exitCode, 0) << piped.err;
   EXPECT_EQ(piped.err.find("collisions left"), std::string::npos) << piped.err;
-  const std::string command = "stty cols 100; '" + test::cliPath().string() + "' " + repairWalk + "'" + (dir / "terminal.glb").string() + "'";
-  const auto terminal = test::run("script -qec \"" + command + "\" '" + (dir / "typescript").string() + "'");
-  ASSERT_EQ(terminal.exitCode, 0) << terminal.out << terminal.err;
-  const std::string typescript = test::readText(dir / "typescript");
+  std::string typescript;
+  ASSERT_EQ(test::onTerminal("'" + test::cliPath().string() + "' " + repairWalk + "'" + (dir / "terminal.glb").string() + "'", 100, typescript), 0);
   EXPECT_NE(typescript.find("] 0/1 Fox.glb Walk: 0 layers, 214 of 214 collisions left"), std::string::npos) << typescript;
   EXPECT_NE(typescript.find("\r\033[Kfile "), std::string::npos) << "the bar is cleared before the table";
   EXPECT_EQ(test::readBytes(dir / "piped.glb"), test::readBytes(dir / "terminal.glb"));
@@ -417,19 +432,16 @@ TEST(Repair, SmoothClipsKeepTheirPeakAcceleration) {
 // the Fox's 0.71 s walk would reach around to itself; before, its ends then parted by 21°).
 TEST(Repair, ALoopStaysALoopAtLowFrameRates) {
   UNTANGLE_REQUIRE_SHARED();
-  auto asset = io::load(test::sharedDir() / "models/Fox/Fox.glb");
-  ASSERT_TRUE(asset.ok()) << asset.error().message;
-  const Character& c = asset->character;
-  const Clip& walk = asset->animations[1];
-  ASSERT_EQ(walk.name, "Walk");
+  const auto fox = loadFox();
+  ASSERT_TRUE(fox);
+  const Character& c = fox->asset.character;
+  const Clip& walk = *fox->walk;
   ASSERT_LE(seam(c, walk), 1e-5) << "the Fox's walk is a loop";
-  const CollisionOptions options = test::learnedPolicyOptions(c, asset->animations);
-  auto mesh = makeMeshBackend(CollisionSetup::create(c, options));
   for (const double fps : {7.0, 8.0, 9.0}) {
     SCOPED_TRACE(fps);
     RepairOptions o;
     o.fps = fps;
-    const RepairResult r = repair(c, walk, *mesh, o);
+    const RepairResult r = repair(c, walk, *fox->mesh, o);
     ASSERT_EQ(r.fault, "");
     EXPECT_LT(collisionCount(r.after), collisionCount(r.before));
     expectLoopKept(c, walk, r.clip);

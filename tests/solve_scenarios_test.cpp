@@ -131,24 +131,22 @@ TEST(SolveScenarios, CapsuleSolutionsRecheckedWithTheMeshBackend) {
 // written file is the same either way. `script` gives the command a terminal.
 TEST(SolveScenarios, OnATerminalSolveShowsWhereThePlanIs) {
   UNTANGLE_REQUIRE_SHARED();
-  if (test::run("command -v script").exitCode != 0) GTEST_SKIP() << "script (util-linux) is not installed";
+  if (!test::haveScript()) GTEST_SKIP() << "script (util-linux) is not installed";
   test::TempDir dir;
   const std::string in = (test::sharedDir() / "scenarios/robot_haymaker.glb").string();
   const auto piped = test::untangle("solve '" + in + "' -o '" + (dir / "piped.glb").string() + "'");
   ASSERT_EQ(piped.exitCode, 0) << piped.err;
   EXPECT_EQ(piped.err.find("solving"), std::string::npos) << piped.err;
-  const std::string command = "'" + test::cliPath().string() + "' solve '" + in + "' -o '" + (dir / "terminal.glb").string() + "'";
-  const auto terminal = test::run("script -qec \"" + command + "\" '" + (dir / "typescript").string() + "'");
-  ASSERT_EQ(terminal.exitCode, 0) << terminal.out << terminal.err;
-  const std::string typescript = test::readText(dir / "typescript");
+  const std::string cli = "'" + test::cliPath().string() + "' ";
+  std::string typescript;
+  ASSERT_EQ(test::onTerminal(cli + "solve '" + in + "' -o '" + (dir / "terminal.glb").string() + "'", 80, typescript), 0);
   EXPECT_NE(typescript.find("\r\033[Ksolving robot_haymaker: 0 sub-keyframes, 121 of 121 collisions left"), std::string::npos) << typescript;
   EXPECT_NE(typescript.find("\r\033[K" + in + ": "), std::string::npos) << "the line is cleared before the summary";
   EXPECT_EQ(test::readBytes(dir / "piped.glb"), test::readBytes(dir / "terminal.glb"));
   // A batch (a folder out) shows the same after the file and clip in its progress bar.
   std::filesystem::create_directory(dir / "batch");
-  const std::string batch = "stty cols 120; '" + test::cliPath().string() + "' solve '" + in + "' --all -o '" + (dir / "batch").string() + "'";
-  ASSERT_EQ(test::run("script -qec \"" + batch + "\" '" + (dir / "batch-typescript").string() + "'").exitCode, 0);
-  const std::string bar = test::readText(dir / "batch-typescript");
+  std::string bar;
+  ASSERT_EQ(test::onTerminal(cli + "solve '" + in + "' --all -o '" + (dir / "batch").string() + "'", 120, bar), 0);
   EXPECT_NE(bar.find("] 0/1 robot_haymaker.glb robot_haymaker: 0 sub-keyframes, 121 of 121 collisions left"), std::string::npos) << bar;
 
   // On a narrow terminal, with a long clip name of two-byte characters, every redraw still fits
@@ -159,10 +157,8 @@ TEST(SolveScenarios, OnATerminalSolveShowsWhereThePlanIs) {
   for (int k = 0; k < 80; ++k) name += "\xC3\xA9";  // é
   j["animations"][0]["name"] = name;
   test::writeBytes(dir / "long-name.glb", test::joinGlb(j.dump(), parts.bin));
-  const std::string narrow = "stty cols 30; '" + test::cliPath().string() + "' solve '" + (dir / "long-name.glb").string() + "' -o '" +
-                             (dir / "long-name-out.glb").string() + "' > /dev/null";
-  ASSERT_EQ(test::run("script -qec \"" + narrow + "\" '" + (dir / "narrow").string() + "'").exitCode, 0);
-  const std::string shown = test::readText(dir / "narrow");
+  std::string shown;
+  ASSERT_EQ(test::onTerminal(cli + "solve '" + (dir / "long-name.glb").string() + "' -o '" + (dir / "long-name-out.glb").string() + "' > /dev/null", 30, shown), 0);
   size_t lines = 0;
   for (size_t at = shown.find("\r\033[K"); at != std::string::npos; at = shown.find("\r\033[K", at + 1)) {
     const size_t begin = at + 4, end = std::min(shown.find('\r', begin), shown.size());

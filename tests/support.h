@@ -104,6 +104,20 @@ inline RunResult run(const std::string& command) {
 /// Runs the untangle executable with `args`.
 inline RunResult untangle(const std::string& args) { return run("'" + cliPath().string() + "' " + args); }
 
+/// Whether script(1) (util-linux) is here to give a command a terminal.
+inline bool haveScript() { return run("command -v script").exitCode == 0; }
+/// Runs `command` (a shell line) on a pseudo-terminal of `columns` columns, through script(1): the
+/// exit status, and in `shown` all the terminal showed (stdout and stderr, control codes kept).
+inline int onTerminal(const std::string& command, int columns, std::string& shown) {
+  static int counter = 0;
+  const fs::path typescript = fs::temp_directory_path() / ("untangle-typescript-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+  const std::string line = "stty cols " + std::to_string(columns) + "; " + command;
+  const int status = run("script -qec \"" + line + "\" '" + typescript.string() + "'").exitCode;
+  shown = readText(typescript);
+  fs::remove(typescript);
+  return status;
+}
+
 /// Why the Khronos glTF-Validator cannot run here, or "" when it can (scripts/setup.sh installs it
 /// into .tools/ when Node.js is present).
 inline std::string validatorMissing() {
