@@ -29,7 +29,7 @@ namespace {
 // go through it too, so that they never cut a bar in half.
 // A clip on the progress bar: its file without the folder (the row is short), and its name.
 std::string barLabel(const std::string& file, const std::string& clip) {
-  return std::filesystem::path(file).filename().string() + " " + clip;
+  return printable(std::filesystem::path(file).filename().string()) + " " + clip;
 }
 
 class Progress {
@@ -72,7 +72,7 @@ class Progress {
       last_ = barLabel(r.file, r.clip);
       draw(last_);
     } else {
-      std::fprintf(stderr, "[%zu/%zu%s] %s %s: %s\n", done_, total_, loadsLeft_ ? "+" : "", r.file.c_str(), r.clip.c_str(),
+      std::fprintf(stderr, "[%zu/%zu%s] %s %s: %s\n", done_, total_, loadsLeft_ ? "+" : "", printable(r.file).c_str(), r.clip.c_str(),
                    r.exitCode == kBadInput ? "error" : r.result.c_str());
     }
     std::fflush(stderr);
@@ -420,7 +420,7 @@ void printTable(std::ostream& out, std::span<const BatchResult> results, const T
   };
   std::vector<Column> table = {{"file", true, {}}, {"clip", true, {}}};
   for (const BatchResult& r : results) {
-    table[0].cells.push_back(r.file);
+    table[0].cells.push_back(printable(r.file));
     table[1].cells.push_back(r.clip);
   }
   auto counts = [&](const char* header, long long BatchResult::*field) {
@@ -442,12 +442,12 @@ void printTable(std::ostream& out, std::span<const BatchResult> results, const T
   table.push_back(std::move(ms));
   std::vector<size_t> widths;
   for (const Column& c : table) {
-    size_t w = c.header.size();
-    for (const std::string& s : c.cells) w = std::max(w, s.size());
+    size_t w = displayWidth(c.header);
+    for (const std::string& s : c.cells) w = std::max(w, displayWidth(s));
     widths.push_back(w);
   }
   auto cell = [&](size_t c, const std::string& s) {
-    const std::string pad(widths[c] - std::min(widths[c], s.size()), ' ');
+    const std::string pad(widths[c] - std::min(widths[c], displayWidth(s)), ' ');
     out << (c ? "  " : "") << (table[c].left ? s + pad : pad + s);
   };
   for (size_t c = 0; c < table.size(); ++c) cell(c, table[c].header);

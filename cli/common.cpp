@@ -160,14 +160,76 @@ size_t terminalColumns(int fd) {
   return ::ioctl(fd, TIOCGWINSZ, &size) == 0 && size.ws_col > 0 ? size.ws_col : 80;
 }
 
+namespace {
+
+// One UTF-8 code point of a text: its bytes [at, at + size) and its value (a malformed byte is a
+// code point of its own, its value the byte).
+struct CodePoint {
+  size_t at, size;
+  char32_t value;
+};
+std::vector<CodePoint> codePoints(std::string_view text) {
+  std::vector<CodePoint> out;
+  for (size_t i = 0; i < text.size();) {
+    const auto b = static_cast<unsigned char>(text[i]);
+    const size_t n = b >= 0xF0 ? 4 : b >= 0xE0 ? 3 : b >= 0xC0 ? 2 : 1;
+    char32_t c = n == 1 ? b : b & (0x7F >> n);
+    size_t k = 1;
+    for (; k < n && i + k < text.size() && (static_cast<unsigned char>(text[i + k]) & 0xC0) == 0x80; ++k)
+      c = (c << 6) | (static_cast<unsigned char>(text[i + k]) & 0x3F);
+    out.push_back(k == n ? CodePoint{i, n, c} : CodePoint{i, 1, b});
+    i += out.back().size;
+  }
+  return out;
+}
+
+// Terminal columns of one code point (as wcwidth would say for the common cases): combining marks,
+// zero-width spaces and joiners and variation selectors 0; East Asian wide and fullwidth forms
+// and emoji 2; the rest 1.
+size_t columnsOf(char32_t c) {
+  auto in = [c](char32_t a, char32_t b) { return c >= a && c <= b; };
+  if (in(0x0300, 0x036F) || in(0x1AB0, 0x1AFF) || in(0x1DC0, 0x1DFF) || in(0x200B, 0x200F) || in(0x20D0, 0x20FF) ||
+      in(0xFE00, 0xFE0F) || in(0xFE20, 0xFE2F) || in(0xE0100, 0xE01EF))
+    return 0;
+  if (in(0x1100, 0x115F) || in(0x2E80, 0x303E) || in(0x3041, 0x33FF) || in(0x3400, 0x4DBF) || in(0x4E00, 0x9FFF) ||
+      in(0xA000, 0xA4CF) || in(0xAC00, 0xD7A3) || in(0xF900, 0xFAFF) || in(0xFE30, 0xFE4F) || in(0xFF00, 0xFF60) ||
+      in(0xFFE0, 0xFFE6) || in(0x1F300, 0x1F64F) || in(0x1F900, 0x1F9FF) || in(0x20000, 0x3FFFD))
+    return 2;
+  return 1;
+}
+
+}  // namespace
+
+std::string printable(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const CodePoint& p : codePoints(text))
+    if (p.value < 0x20 || (p.value >= 0x7F && p.value <= 0x9F)) out += '?';
+    else out.append(text.substr(p.at, p.size));
+  return out;
+}
+
+size_t displayWidth(std::string_view text) {
+  size_t width = 0;
+  for (const CodePoint& p : codePoints(text)) width += columnsOf(p.value);
+  return width;
+}
+
 std::string fitColumns(const std::string& text, size_t columns, bool keepEnd) {
-  std::vector<size_t> starts;  // byte offset of each code point
-  for (size_t i = 0; i < text.size(); ++i)
-    if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) starts.push_back(i);
-  if (starts.size() <= columns) return text;
-  if (!keepEnd) return text.substr(0, starts[columns]);
+  if (displayWidth(text) <= columns) return text;
+  const auto points = codePoints(text);
+  if (!keepEnd) {
+    size_t width = 0, i = 0;
+    for (; i < points.size() && width + columnsOf(points[i].value) <= columns; ++i) width += columnsOf(points[i].value);
+    return text.substr(0, i < points.size() ? points[i].at : text.size());
+  }
   if (columns <= 3) return std::string(columns, '.');
-  return "..." + text.substr(starts[starts.size() - (columns - 3)]);
+  // From the end, whole code points; the kept part starts on one that takes a column (a combining
+  // mark without its base, or half a joined emoji, would be drawn on the dots).
+  size_t width = 0, i = points.size();
+  while (i > 0 && width + columnsOf(points[i - 1].value) <= columns - 3) width += columnsOf(points[--i].value);
+  while (i < points.size() && columnsOf(points[i].value) == 0) ++i;
+  return "..." + text.substr(i < points.size() ? points[i].at : text.size());
 }
 
 int threadCount(int requested) {

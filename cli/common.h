@@ -6,6 +6,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -50,9 +51,16 @@ std::string pairText(std::span<const std::string> names, const LimbPair& pair);
 /// The columns of the terminal on file descriptor `fd` (80 when it does not say): a status line
 /// drawn with "\r\033[K" must fit in one, or its rows pile up on the screen.
 size_t terminalColumns(int fd);
-/// `text` in at most `columns` characters (UTF-8 code points; never cut inside one): its start,
-/// or with `keepEnd` "..." and its end.
+/// `text` in at most `columns` terminal columns (displayWidth; never cut inside a code point): its
+/// start, or with `keepEnd` "..." and its end.
 std::string fitColumns(const std::string& text, size_t columns, bool keepEnd = false);
+/// The columns `text` (UTF-8) takes on a terminal: East Asian wide characters and emoji two,
+/// combining marks and zero-width characters none, the rest one.
+size_t displayWidth(std::string_view text);
+/// `text` with each control character (C0, DEL, C1) shown as '?': a file name may hold escape
+/// sequences, which printed raw would drive the terminal (names inside files are made printable
+/// when loaded, io::printableName).
+std::string printable(std::string_view text);
 
 /// The registered backends' names, and a help text with each one's summary.
 std::vector<std::string> backendNames();

@@ -119,7 +119,7 @@ int run(const RepairArgs& args) {
   if (!files) return fail(files.error());
   printTable(std::cout, run.results, {.changes = "windows"});
   for (const BatchResult& r : run.results)
-    for (const std::string& note : r.notes) std::cout << r.file << " " << r.clip << ": " << note << "\n";
+    for (const std::string& note : r.notes) std::cout << printable(r.file) << " " << r.clip << ": " << note << "\n";
   std::cout << "wrote " << *files << (*files == 1 ? " file" : " files")
             << (args.report.empty() ? std::string() : ", the report to " + args.report)
             << (*files < args.inputs.size() ? " (a file with nothing repaired is not written)" : "") << "\n";

@@ -106,6 +106,43 @@ TEST(Batch, CheckAllGivesOneRowPerClipWithTheFiguresOfOneRunEach) {
   EXPECT_EQ(r.out.find("[1/8]"), std::string::npos);
 }
 
+// Terminal columns of UTF-8 text as the tests' names use it: CJK (three-byte, U+3000 and up) two,
+// other code points one.
+size_t columnsOf(const std::string& text) {
+  size_t n = 0;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const auto b = static_cast<unsigned char>(text[i]);
+    if ((b & 0xC0) == 0x80) continue;
+    n += b == 0xE3 || (b >= 0xE4 && b <= 0xE9) ? 2 : 1;
+  }
+  return n;
+}
+
+// A file name holding an escape sequence and a newline reaches neither the table nor the progress
+// lines raw (they would drive the terminal and split a row), and the table's columns line up on
+// screen with a clip name of wide characters.
+TEST(Batch, FileNamesArePrintedPrintableAndTheTableLinesUpOnScreen) {
+  test::TempDir dir;
+  const fs::path evil = dir / "a\x1b[2Jb\nc.glb", wide = dir / "wide.glb";
+  fs::copy_file(scenarios(), evil);
+  auto parts = test::splitGlb(test::readBytes(scenarios()));
+  json j = json::parse(parts.json);
+  j["animations"][0]["name"] = "日本語の腕";
+  test::writeBytes(wide, test::joinGlb(j.dump(), parts.bin));
+  const test::RunResult r = test::untangle("check " + q(evil) + " " + q(wide) + " --animation 0 --substeps 1 --threads 1");
+  EXPECT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_EQ(r.out.find('\x1b'), std::string::npos) << r.out;
+  EXPECT_EQ(r.err.find('\x1b'), std::string::npos) << r.err;
+  EXPECT_NE(r.out.find((dir / "a?[2Jb?c.glb").string() + "  "), std::string::npos) << r.out;
+  std::vector<std::string> lines;
+  for (size_t at = 0, end; (end = r.out.find('\n', at)) != std::string::npos; at = end + 1) lines.push_back(r.out.substr(at, end - at));
+  ASSERT_GE(lines.size(), 4u) << r.out;  // header, two rows, totals
+  // Every column before the last (`result`, not padded) ends where the header's does.
+  auto beforeResult = [](const std::string& line, const std::string& result) { return columnsOf(line.substr(0, line.rfind("  " + result))); };
+  for (size_t i = 1; i < 3; ++i) EXPECT_EQ(beforeResult(lines[i], "collides"), beforeResult(lines[0], "result")) << lines[0] << "\n" << lines[i];
+  EXPECT_NE(lines[2].find("日本語の腕"), std::string::npos) << lines[2];
+}
+
 TEST(Batch, ExitCodeIsTheWorstRowsAndABadFileIsARowWhileTheOthersRun) {
   test::TempDir dir;
   test::writeText(dir / "broken.glb", "this is not a glTF file");

@@ -149,12 +149,14 @@ TEST(SolveScenarios, OnATerminalSolveShowsWhereThePlanIs) {
   ASSERT_EQ(test::onTerminal(cli + "solve '" + in + "' --all -o '" + (dir / "batch").string() + "'", 120, bar), 0);
   EXPECT_NE(bar.find("] 0/1 robot_haymaker.glb robot_haymaker: 0 sub-keyframes, 121 of 121 collisions left"), std::string::npos) << bar;
 
-  // On a narrow terminal, with a long clip name of two-byte characters, every redraw still fits
-  // one row (else the rows of each redraw pile up above the summary), cut between characters.
+  // On a narrow terminal, with a long clip name of two-byte characters and of wide (two-column)
+  // ones, every redraw still fits one row (else the rows of each redraw pile up above the summary),
+  // cut between characters.
   auto parts = test::splitGlb(test::readBytes(in));
   json j = json::parse(parts.json);
   std::string name;
-  for (int k = 0; k < 80; ++k) name += "\xC3\xA9";  // é
+  for (int k = 0; k < 20; ++k) name += "\xE6\x97\xA5";  // 日, two columns
+  for (int k = 0; k < 40; ++k) name += "\xC3\xA9";  // é
   j["animations"][0]["name"] = name;
   test::writeBytes(dir / "long-name.glb", test::joinGlb(j.dump(), parts.bin));
   std::string shown;
@@ -165,9 +167,9 @@ TEST(SolveScenarios, OnATerminalSolveShowsWhereThePlanIs) {
     const std::string line = shown.substr(begin, end - begin);
     if (line.rfind("solving ", 0) != 0) continue;
     ++lines;
-    size_t characters = 0;
-    for (const unsigned char c : line) characters += (c & 0xC0) != 0x80;
-    EXPECT_LE(characters, 29u) << line;
+    size_t columns = 0;
+    for (const unsigned char c : line) columns += c == 0xE6 ? 2 : (c & 0xC0) != 0x80;
+    EXPECT_LE(columns, 29u) << line;
     EXPECT_NE(static_cast<unsigned char>(line.back()) & 0xE0, 0xC0u) << "a character cut in half: " << line;
   }
   EXPECT_GT(lines, 0u) << shown;
