@@ -14,7 +14,6 @@
 #include <nlohmann/json.hpp>
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/enumerable_thread_specific.h>
-#include <oneapi/tbb/info.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 #include <oneapi/tbb/task_group.h>
@@ -25,13 +24,13 @@
 namespace untangle::cli {
 namespace {
 
-// Progress on stderr: a redrawn bar on a terminal, else one line per finished job. Load warnings
-// go through it too, so that they never cut a bar in half.
 // A clip on the progress bar: its file without the folder (the row is short), and its name.
 std::string barLabel(const std::string& file, const std::string& clip) {
   return printable(std::filesystem::path(file).filename().string()) + " " + clip;
 }
 
+// Progress on stderr: a redrawn bar on a terminal, else one line per finished job. Load warnings
+// go through it too, so that they never cut a bar in half.
 class Progress {
  public:
   Progress(size_t files, bool enabled) : loadsLeft_(files), enabled_(enabled), terminal_(::isatty(2) == 1) {}
@@ -206,7 +205,6 @@ std::vector<BatchJob> jobsOf(const BatchInput& in, size_t file, double samplesPe
 }
 
 }  // namespace
-
 
 void addBatchOptions(CLI::App& cmd, BatchArgs& args, CLI::Option* animation) {
   auto* all = cmd.add_flag("--all", args.all, "every animation of each file (default: --animation A, or the first)");
