@@ -85,7 +85,8 @@ void addCollisionOptions(CLI::App& cmd, CollisionArgs& args, bool backend) {
       ->default_str("");
   cmd.add_option("--policy", args.policy, "pair policy JSON (written by `untangle policy`): the limb pairs it lists are not checked; "
                  "`learn`: learn each file's policy as `untangle policy` would")
-      ->default_str("");
+      ->default_str("")
+      ->check(kPath);
 }
 
 std::vector<std::filesystem::path> givenFiles(const CollisionArgs& args) {

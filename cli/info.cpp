@@ -149,7 +149,8 @@ void addInfo(CLI::App& app, int& exitCode) {
   auto args = std::make_shared<Args>();
   cmd->add_option("FILE", args->file, ".gltf or .glb file")->required();
   cmd->add_option("--animation", args->animation, "only this animation (name or index)");
-  cmd->add_option("--policy", args->policy, "also show the pairs this policy file (`untangle policy`) disables, and why; `learn`: the policy learned from this file");
+  cmd->add_option("--policy", args->policy, "also show the pairs this policy file (`untangle policy`) disables, and why; `learn`: the policy learned from this file")
+      ->check(kPath);
   addInputOptions(*cmd, args->input);
   cmd->callback([args, &exitCode] { exitCode = run(args->file, args->animation, args->input, args->policy); });
 }

@@ -125,6 +125,8 @@ TEST(CliBadInput, SolveWritesNothingWhenAnyOutputIsUnusable) {
   expectBadInput("solve " + in + " -o " + out + " --report " + q(dir.path()), "folder");
   expectBadInput("solve " + in + " -o " + q(dir / "out.gltf"), "name the output .glb");
   expectBadInput("solve " + in + " -o ''", "empty path");
+  expectBadInput("solve " + in + " -o " + out + " --policy ''", "empty path");  // not "no policy"
+  expectBadInput("info " + in + " --policy ''", "empty path");
   expectBadInput("solve " + in + " -o " + q(dir / std::string(300, 'd') / "out.glb"), "out.glb");
   EXPECT_TRUE(fs::is_empty(dir.path()));
 }
