@@ -209,7 +209,9 @@ std::vector<BatchJob> jobsOf(const BatchInput& in, size_t file, double samplesPe
 void addBatchOptions(CLI::App& cmd, BatchArgs& args, CLI::Option* animation) {
   auto* all = cmd.add_flag("--all", args.all, "every animation of each file (default: --animation A, or the first)");
   if (animation) all->excludes(animation);
-  cmd.add_option("--threads", args.threads, "clips, and the samples of a clip, run in parallel on this many threads (0: all cores; at most the cores)")->check(CLI::Range(0, 4096));
+  cmd.add_option("--threads", args.threads, "clips, and the samples of a clip, run in parallel on this many threads (0: all cores; at most the cores)")
+      ->check(kWhole)
+      ->check(CLI::Range(0, 4096));
 }
 
 BatchResult errorResult(const std::string& message) {

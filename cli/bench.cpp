@@ -229,14 +229,14 @@ void addBench(CLI::App& app, int& exitCode) {
       ->delimiter(',')
       ->check(CLI::IsMember(backendNames()));
   cmd->add_option("--animation", args->animation, "time the samples of this animation (name or index) instead of random poses");
-  cmd->add_option("--poses", args->poses, "random poses to time (without --animation)")->check(CLI::Range(1, 100000));
+  cmd->add_option("--poses", args->poses, "random poses to time (without --animation)")->check(kWhole)->check(CLI::Range(1, 100000));
   cmd->add_option("--seed", args->seed, "seed of the random poses");
   cmd->add_option("--amplitude", args->amplitude, "radians a free joint turns from rest, at most, in a random pose")
       ->check(CLI::Range(0.0, 3.14159265) & kFinite);
   cmd->add_option("--fps", args->fps, "with --animation: frame rate of the samples")->check(CLI::Range(0.001, 100000.0) & kFinite);
-  cmd->add_option("--substeps", args->substeps, "with --animation: samples per frame")->check(CLI::Range(1, 1000));
+  cmd->add_option("--substeps", args->substeps, "with --animation: samples per frame")->check(kWhole)->check(CLI::Range(1, 1000));
   cmd->add_option("--subdivide", args->subdivide, "Loop-subdivide every mesh this many times first (4x the triangles each time)")
-      ->check(CLI::Range(0, 6));
+      ->check(kWhole)->check(CLI::Range(0, 6));
   cmd->add_option("--min-time", args->minTime, "seconds each backend is timed, at least (every pose at least once)")
       ->check(CLI::Range(0.0, 3600.0) & kFinite);
   cmd->add_option("-o,--output", args->output, "write the figures as JSON to this file")->check(kPath);

@@ -139,7 +139,7 @@ void addCheck(CLI::App& app, int& exitCode) {
   cmd->add_option("FILE", args->files, ".gltf or .glb files (several, or --all: a summary table)")->required();
   auto* animation = cmd->add_option("--animation", args->animation, "animation name or index (default: the first)");
   cmd->add_option("--fps", args->fps, "frames per second")->check(CLI::Range(0.001, 100000.0) & kFinite);
-  cmd->add_option("--substeps", args->substeps, "samples per frame")->check(CLI::Range(1, 1000));
+  cmd->add_option("--substeps", args->substeps, "samples per frame")->check(kWhole)->check(CLI::Range(1, 1000));
   cmd->add_option("--from", args->from, "sample from this time (s) instead of the first key")->check(kFinite)->default_str("");
   cmd->add_option("--to", args->to, "sample up to this time (s) instead of the last key; --from t --to t checks t alone")
       ->check(kFinite)

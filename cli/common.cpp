@@ -29,6 +29,13 @@ const CLI::Validator kFinite(
     },
     "FINITE");
 
+const CLI::Validator kWhole(
+    [](std::string& value) {
+      long long x = 0;
+      return CLI::detail::lexical_cast(value, x) ? std::string() : "not a whole number: " + value;
+    },
+    "INT");
+
 const CLI::Validator kPath([](std::string& value) { return value.empty() ? std::string("an empty path") : std::string(); }, "PATH");
 
 void addInputOptions(CLI::App& cmd, InputArgs& args) {

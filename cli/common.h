@@ -24,6 +24,8 @@ int fail(const std::string& message);
 extern const CLI::Validator kFinite;
 /// A path that is not empty (`-o ''` is a mistake, not "no output").
 extern const CLI::Validator kPath;
+/// An integer, checked before a range (else "abc" would be "not in range").
+extern const CLI::Validator kWhole;
 
 struct InputArgs {
   bool allowOutsideUris = false;  ///< read buffers and images outside the file's folder

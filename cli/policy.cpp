@@ -178,7 +178,7 @@ void addPolicy(CLI::App& app, int& exitCode) {
   auto args = std::make_shared<PolicyArgs>();
   cmd->add_option("FILE", args->file, ".gltf or .glb file")->required();
   cmd->add_option("-o,--output", args->output, "write the policy (JSON) to this file")->check(kPath);
-  cmd->add_option("--samples", args->options.samples, "random poses to draw")->check(CLI::Range(1, 1000000));
+  cmd->add_option("--samples", args->options.samples, "random poses to draw")->check(kWhole)->check(CLI::Range(1, 1000000));
   cmd->add_option("--seed", args->options.seed, "seed of the random poses");
   cmd->add_option("--amplitude", args->options.amplitude, "radians a free joint turns from rest, at most, in a random pose")
       ->check(CLI::Range(0.0, 3.14159266) & kFinite);
@@ -187,6 +187,7 @@ void addPolicy(CLI::App& app, int& exitCode) {
   cmd->add_flag("--no-clips", args->noClips, "learn from random poses only, not from the key poses of the file's animations");
   cmd->add_flag("--fractions", args->fractions, "print every checked pair's fractions, not only the five largest");
   cmd->add_option("--threads", args->threads, "the poses run in parallel on this many threads (0: all cores; at most the cores)")
+      ->check(kWhole)
       ->check(CLI::Range(0, 4096));
   addInputOptions(*cmd, args->input);
   cmd->callback([args, &exitCode] { exitCode = run(*args); });

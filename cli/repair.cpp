@@ -137,7 +137,7 @@ void addRepair(CLI::App& app, int& exitCode) {
       ->required();
   auto* animation = cmd->add_option("--animation", args->animation, "animation name or index (default: the first)");
   cmd->add_option("--fps", args->fps, "frame rate: keys added inside a window go on frames")->check(CLI::Range(0.001, 100000.0) & kFinite);
-  cmd->add_option("--substeps", args->substeps, "detection samples per frame")->check(CLI::Range(1, 1000));
+  cmd->add_option("--substeps", args->substeps, "detection samples per frame")->check(kWhole)->check(CLI::Range(1, 1000));
   cmd->add_option("--max-turn", args->maxTurn, "degrees a joint without limits may turn from the clip at a corrected frame")
       ->check(CLI::Range(0.1, 180.0) & kFinite);
   cmd->add_option("--report", args->report, "write the report (JSON, {\"runs\": [one per clip]}) to this file")->check(kPath);

@@ -278,10 +278,10 @@ void addSolve(CLI::App& app, int& exitCode) {
       ->required();
   auto* animation = cmd->add_option("--animation", args->animation, "animation name or index (default: the first)");
   cmd->add_option("--fps", args->fps, "frame rate; sub-keyframes go on frames")->check(CLI::Range(0.001, 100000.0) & kFinite);
-  cmd->add_option("--substeps", args->substeps, "detection samples per frame")->check(CLI::Range(1, 1000));
+  cmd->add_option("--substeps", args->substeps, "detection samples per frame")->check(kWhole)->check(CLI::Range(1, 1000));
   cmd->add_option("--interpolation", args->interpolation, "keep the file's, or linear (slerp), or cubic (Catmull-Rom CUBICSPLINE)")
       ->check(CLI::IsMember({"keep", "linear", "cubic"}));
-  cmd->add_option("--max-subkeys", args->maxSubkeys, "at most this many sub-keyframes (0: two per span between the clip's keys, 32 to 10,000)")->check(CLI::Range(0, 10000));
+  cmd->add_option("--max-subkeys", args->maxSubkeys, "at most this many sub-keyframes (0: two per span between the clip's keys, 32 to 10,000)")->check(kWhole)->check(CLI::Range(0, 10000));
   cmd->add_option("--report", args->report, "write the report (JSON) to this file (several clips: one file, {\"runs\": [a report per clip]})")
       ->check(kPath);
   cmd->add_option("--limits", args->limits, "joint limits JSON: {joint name: \"free\" | \"fixed\" | [{axis, min, max}...]}");

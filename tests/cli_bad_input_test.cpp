@@ -32,6 +32,8 @@ TEST(CliBadInput, NumbersThatDoNotFitOrAreNotFinite) {
   expectBadInput("info " + in + " --animation 99999999999999999999", "no animation '99999999999999999999'");
   expectBadInput("info " + in + " --animation 99", "(the file has 8 animations: 0 'arm-behind-back', 1 'forearms-fold'");
   expectBadInput("check " + in + " --fps nan", "not a finite number");
+  expectBadInput("check " + in + " --threads abc", "not a whole number: abc");
+  expectBadInput("check " + in + " --substeps 2.5", "not a whole number: 2.5");
   expectBadInput("check " + in + " --skin nan", "not a finite number");
   expectBadInput("check " + in + " --skin-rel inf", "not a finite number");
   expectBadInput("check " + in + " --from nan", "not a finite number");
