@@ -132,6 +132,16 @@ class BatchContext {
   virtual void status(const std::string& text, bool newStep) = 0;
 };
 
+/// A progress callback (PlannerOptions::progress, RepairOptions::progress) that shows text(p) as
+/// the job's status on `context`, the first status of each step as a new step.
+template <class P>
+std::function<void(const P&)> statusOf(BatchContext& context, std::string (*text)(const P&)) {
+  return [&context, text, step = std::optional<decltype(P::step)>()](const P& p) mutable {
+    context.status(text(p), step != p.step);
+    step = p.step;
+  };
+}
+
 using BatchFunction = std::function<BatchResult(const BatchJob& job, BatchContext& context)>;
 
 struct BatchOptions {

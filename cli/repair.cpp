@@ -75,10 +75,7 @@ int run(const RepairArgs& args) {
     if (auto times = checkTimes(input.path, &clip, args.fps, args.substeps); !times) return errorResult(times.error().message);
     CollisionBackend& backend = context.backend();
     RepairOptions mine = options;
-    mine.progress = [&context, step = std::optional<RepairProgress::Step>()](const RepairProgress& p) mutable {
-      context.status(repairProgressText(p), step != p.step);
-      step = p.step;
-    };
+    mine.progress = statusOf(context, repairProgressText);
     RepairResult result = repair(c, clip, backend, mine);
     if (!result.fault.empty()) return errorResult(input.path + ": animations[" + std::to_string(job.animation) + "]: " + result.fault);
     BatchResult r;

@@ -229,10 +229,7 @@ int solveBatch(const SolveArgs& args) {
     setInterpolation(clip, args.interpolation);
     CollisionBackend& backend = context.backend();
     PlannerOptions mine = options;
-    mine.progress = [&context, step = std::optional<PlanProgress::Step>()](const PlanProgress& p) mutable {
-      context.status(planProgressText(p), step != p.step);
-      step = p.step;
-    };
+    mine.progress = statusOf(context, planProgressText);
     const auto planStart = std::chrono::steady_clock::now();
     PlanResult result = plan(c, clip, backend, mine);
     const double planMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - planStart).count();

@@ -166,7 +166,6 @@ class Repairer {
         originalPeak_(motionFigures(c.skeleton, clip, o.fps, o.substeps).peakAccel), loop_(loopLength(clip)) {}
 
   void run(RepairResult& r);
-  void report(const RepairResult& r, RepairProgress::Step step) const { reportProgress(o_, r, step); }
   /// From now on step 2 frees the whole pose at once, not the period's pair alone first (see repairPeriod).
   void wholePoses() { onePairFirst_ = false; }
 
@@ -462,7 +461,7 @@ void Repairer::run(RepairResult& r) {
       if (!longest || p.length() > longest->length() || (p.length() == longest->length() && p.first < longest->first)) longest = &p;
     }
     if (!longest) break;
-    report(r, RepairProgress::Step::Repairing);
+    reportProgress(o_, r, RepairProgress::Step::Repairing);
     Correction correction;
     if (repairPeriod(*longest, r, correction) || !r.fault.empty()) continue;
     correction.pair = longest->pair;
@@ -536,7 +535,7 @@ bool Repairer::tryTurns(RepairResult& r, size_t layer, LayerTurns turns, double&
 // whole once more at the end, so r.after is that of the clip written.
 void Repairer::prune(RepairResult& r) {
   if (!o_.simplify || r.windows.empty() || !r.fault.empty()) return;
-  report(r, RepairProgress::Step::Simplifying);
+  reportProgress(o_, r, RepairProgress::Step::Simplifying);
   std::vector<size_t> order(r.windows.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   auto cost = [&](size_t i) { return r.windows[i].maxAngleDeg * (r.windows[i].to - r.windows[i].from); };
