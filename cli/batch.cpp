@@ -126,11 +126,11 @@ class Context final : public BatchContext {
     if (!held_) held_ = backends_.local().get(file_, name_, input_.setup);
     return *held_;
   }
-  void parallelChunks(size_t n, const std::function<void(size_t, size_t, CollisionBackend&)>& fn) override {
+  void parallelChunks(size_t n, size_t grain, const std::function<void(size_t, size_t, CollisionBackend&)>& fn) override {
     // Isolated: while this thread waits for the chunks others took, it runs only this job's
     // chunks, never another job (which would delay this one and reuse this thread's backends).
     tbb::this_task_arena::isolate([&] {
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4), [&](const tbb::blocked_range<size_t>& r) {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, n, std::max<size_t>(grain, 1)), [&](const tbb::blocked_range<size_t>& r) {
         const std::shared_ptr<CollisionBackend> b = backends_.local().get(file_, name_, input_.setup);
         fn(r.begin(), r.end(), *b);
       });
@@ -370,27 +370,35 @@ SampleDetection detectInChunks(const Character& character, const Clip* clip, std
 }  // namespace
 
 SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, BatchContext& context) {
-  return detectInChunks(character, clip, times, [&](const auto& fn) { context.parallelChunks(times.size(), fn); });
+  return detectInChunks(character, clip, times, [&](const auto& fn) { context.parallelChunks(times.size(), 4, fn); });
 }
 
 SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, const std::string& backend,
                                  const std::shared_ptr<const CollisionSetup>& setup, int threads) {
-  const int n = threadCount(threads);
   // Runs of consecutive samples keep each backend's incremental updates (a limb that did not move
   // is not refitted): each thread takes the runs of one stretch in order. Runs of 1/64 of a
   // thread's share let the threads finish together (eighths left one thread 8 % longer on a dance
   // whose first half collides more).
-  const size_t grain = std::max<size_t>(4, times.size() / (64 * static_cast<size_t>(n)) + 1);
-  tbb::enumerable_thread_specific<std::unique_ptr<CollisionBackend>> backends;
-  return detectInChunks(character, clip, times, [&](const auto& fn) {
-    tbb::task_arena(n).execute([&] {
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, times.size(), grain), [&](const tbb::blocked_range<size_t>& r) {
-        auto& mine = backends.local();
+  const size_t grain = std::max<size_t>(4, times.size() / (64 * static_cast<size_t>(threadCount(threads))) + 1);
+  const ParallelChunks chunks = parallelOn(backend, setup, threads);
+  return detectInChunks(character, clip, times, [&](const auto& fn) { chunks(times.size(), grain, fn); });
+}
+
+ParallelChunks parallelOn(const std::string& backend, const std::shared_ptr<const CollisionSetup>& setup, int threads) {
+  struct Threads {
+    tbb::task_arena arena;
+    tbb::enumerable_thread_specific<std::unique_ptr<CollisionBackend>> backends;
+  };
+  auto state = std::make_shared<Threads>(Threads{tbb::task_arena(threadCount(threads)), {}});
+  return [state, backend, setup](size_t n, size_t grain, const std::function<void(size_t, size_t, CollisionBackend&)>& fn) {
+    state->arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, n, std::max<size_t>(grain, 1)), [&](const tbb::blocked_range<size_t>& r) {
+        auto& mine = state->backends.local();
         if (!mine) mine = makeBackend(backend, setup);
         fn(r.begin(), r.end(), *mine);
       });
     });
-  });
+  };
 }
 
 std::vector<std::filesystem::path> inputFiles(std::span<const BatchInput> inputs) {

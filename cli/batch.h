@@ -51,6 +51,7 @@
 #include "untangle/core/clip.h"
 #include "untangle/core/collision.h"
 #include "untangle/core/detect.h"
+#include "untangle/core/planner.h"
 #include "untangle/io/gltf.h"
 
 namespace untangle::cli {
@@ -122,10 +123,11 @@ class BatchContext {
   /// This thread's backend for the job's file (built on first use, reused for later clips of
   /// the same file on this thread). Valid until perJob returns.
   virtual CollisionBackend& backend() = 0;
-  /// Calls fn(first, last, backend) over chunks that cover [0, n) exactly once, on this thread
-  /// and any idle one, each with the backend of the thread that runs it (for this job's file);
-  /// returns when all are done. fn must write only to its own [first, last) slots.
-  virtual void parallelChunks(size_t n, const std::function<void(size_t first, size_t last, CollisionBackend& backend)>& fn) = 0;
+  /// Calls fn(first, last, backend) over chunks of at least `grain` items (but the last) that
+  /// cover [0, n) exactly once, on this thread and any idle one, each with the backend of the
+  /// thread that runs it (for this job's file); returns when all are done. fn must write only to
+  /// its own [first, last) slots. A ParallelChunks (PlannerOptions::parallel).
+  virtual void parallelChunks(size_t n, size_t grain, const std::function<void(size_t first, size_t last, CollisionBackend& backend)>& fn) = 0;
   /// Where the job is ("3 layers, 120 of 340 collisions left"): on a terminal the progress bar
   /// shows it after the clip's name, at most ten times a second unless `newStep` (the first status
   /// of a step, which may stand for the whole step), until a job ends. Thread-safe.
@@ -182,6 +184,11 @@ SampleDetection detectInParallel(const Character& character, const Clip* clip, s
                                  const std::shared_ptr<const CollisionSetup>& setup, int threads);
 /// The same inside a batch job: over the threads that are idle (context.parallelChunks).
 SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, BatchContext& context);
+
+/// Chunks over `threads` threads (0: all cores), each thread with a `backend` of its own on
+/// `setup`, made on its first chunk and kept while the function lives: plan()'s
+/// PlannerOptions::parallel outside a batch.
+ParallelChunks parallelOn(const std::string& backend, const std::shared_ptr<const CollisionSetup>& setup, int threads);
 
 /// The name of a clip in tables and progress lines: its name, `#i` when unnamed, or "rest pose".
 std::string clipLabel(const io::Asset* asset, int animation);

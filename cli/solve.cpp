@@ -160,6 +160,7 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   options.fps = args.fps;
   options.substeps = args.substeps;
   options.maxSubkeys = args.maxSubkeys;
+  options.parallel = parallelOn(args.collision.backend, setup, args.batch.threads);
   auto line = std::make_shared<PlanProgressLine>(clipLabel(&asset, animation));
   if (!args.quiet && ::isatty(2) == 1) options.progress = [line](const PlanProgress& p) { (*line)(p); };
   const auto planStart = std::chrono::steady_clock::now();
@@ -230,6 +231,7 @@ int solveBatch(const SolveArgs& args) {
     CollisionBackend& backend = context.backend();
     PlannerOptions mine = options;
     mine.progress = statusOf(context, planProgressText);
+    mine.parallel = [&context](size_t n, size_t grain, const auto& fn) { context.parallelChunks(n, grain, fn); };
     const auto planStart = std::chrono::steady_clock::now();
     PlanResult result = plan(c, clip, backend, mine);
     const double planMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - planStart).count();

@@ -15,6 +15,9 @@
 #include "untangle/core/planner.h"
 #include "untangle/io/gltf.h"
 
+#include <atomic>
+#include <thread>
+
 namespace untangle {
 namespace {
 
@@ -659,16 +662,84 @@ TEST(Planner, TheProgressCallbackFollowsThePlanAndChangesNothing) {
   ASSERT_LT(i, seen.size());
   EXPECT_EQ(seen[i].step, PlanProgress::Step::Simplifying);
   EXPECT_EQ(seen[i].subkeys, seen[i - 1].subkeys);
-  int polished = 0;
-  for (++i; i < seen.size(); ++i) {
+  // The clip's three stretches (between keys of every joint) are planned one after the other
+  // here: the plan polishes once the last one is simplified, the first two already polished.
+  int polished = -1;
+  size_t polishing = 0;
+  for (++i; i < seen.size(); ++i, ++polishing) {
     EXPECT_EQ(seen[i].step, PlanProgress::Step::Polishing);
-    EXPECT_EQ(seen[i].polished, polished++);
+    EXPECT_GT(seen[i].polished, polished);
+    polished = seen[i].polished;
+    EXPECT_LT(seen[i].polished, seen[i].subkeys);
     EXPECT_EQ(seen[i].collisions, 0);
   }
-  // Every sub-keyframe left after step (3) is polished; one whose every key is gone by then is
-  // dropped only afterwards.
-  EXPECT_GE(polished, static_cast<int>(r.subkeyTimes.size()));
-  EXPECT_GT(polished, 0);
+  EXPECT_GT(polishing, 0u);
+}
+
+// Two threads, each with a mesh backend of its own, taking chunks in turn: PlannerOptions::parallel
+// as a caller without oneTBB would give it.
+ParallelChunks onTwoThreads(std::shared_ptr<const CollisionSetup> setup, std::atomic<int>& calls) {
+  return [setup, &calls](size_t n, size_t grain, const std::function<void(size_t, size_t, CollisionBackend&)>& fn) {
+    std::atomic<size_t> next{0};
+    auto work = [&] {
+      const auto backend = makeMeshBackend(setup);
+      for (size_t first; (first = next.fetch_add(grain)) < n; ++calls) fn(first, std::min(n, first + grain), *backend);
+    };
+    std::thread other(work);
+    work();
+    other.join();
+  };
+}
+
+// Beyond the paper: between two key times at which every rotated joint has a key, sub-keyframes
+// change nothing outside, so plan() plans those stretches on their own, and at once when given
+// threads. The same plan either way, for LINEAR and CUBICSPLINE keys, and its collisions are
+// those of the clip it returns, detected afresh: no stretch's keys reach into another.
+TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) {
+  const Character humanoid = makeHumanoid(34);
+  const auto setup = CollisionSetup::create(humanoid, {});
+  auto mesh = makeMeshBackend(setup);
+  std::atomic<int> calls{0};
+  size_t newTracks = 0;
+  struct Case {
+    std::string name;
+    bool cubic, keyedJointsFixed;  // keyedJointsFixed: only joints without a track may turn
+  };
+  for (const Case& test : {Case{"lotus", false, false}, {"lotus", true, false}, {"long-sequence", false, false}, {"long-sequence", true, false},
+                      {"long-sequence", false, true}}) {
+    SCOPED_TRACE(test.name + (test.cubic ? " cubic" : "") + (test.keyedJointsFixed ? " keyed joints fixed" : ""));
+    const HumanoidScenario s = humanoidScenario(test.name);
+    Clip clip = scenarioClip(humanoid, s);
+    if (test.cubic)
+      for (Track& t : clip.tracks) makeCatmullRom(t);
+    Character c = humanoid;
+    if (test.keyedJointsFixed)
+      for (const Track& t : clip.tracks) c.limits[static_cast<size_t>(t.node)] = JointLimits::fixed();
+    PlannerOptions o;
+    o.fps = s.fps;
+    const PlanResult one = plan(c, clip, *mesh, o);
+    o.parallel = onTwoThreads(setup, calls);
+    const PlanResult two = plan(c, clip, *mesh, o);
+    if (!test.keyedJointsFixed) {
+      EXPECT_TRUE(one.collisionFree()) << one.unsolved;
+    }
+    ASSERT_EQ(one.clip.tracks.size(), two.clip.tracks.size());
+    for (size_t k = 0; k < one.clip.tracks.size(); ++k) {
+      const Track &a = one.clip.tracks[k], &b = two.clip.tracks[k];
+      EXPECT_EQ(a.node, b.node);
+      EXPECT_EQ(a.times, b.times);
+      EXPECT_EQ(a.values, b.values);
+      EXPECT_EQ(a.inTangents, b.inTangents);
+      EXPECT_EQ(a.outTangents, b.outTangents);
+    }
+    EXPECT_EQ(one.subkeyTimes, two.subkeyTimes);
+    EXPECT_EQ(one.after, two.after);
+    EXPECT_EQ(one.corrections.size(), two.corrections.size());
+    EXPECT_EQ(detectSamples(humanoid, &one.clip, one.times, *mesh).perSample, one.after);
+    newTracks += one.clip.tracks.size() - clip.tracks.size();
+  }
+  EXPECT_GT(calls.load(), 4) << "the stretches and the first detection ran through `parallel`";
+  EXPECT_GT(newTracks, 0u) << "a joint without a track was keyed in a stretch";
 }
 
 // A clip whose own key collides cannot be freed by sub-keyframes (solve keeps the keys): the plan

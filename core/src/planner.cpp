@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <span>
 
@@ -90,7 +92,7 @@ class Planner {
       : c_(c), s_(c.skeleton), tree_(c.limbTree()), backend_(backend), o_(o), tips_(leafTips(c)),
         subtreeLimbs_(subtreeLimbCounts(c)), world_(static_cast<size_t>(s_.nodeCount())) {}
 
-  PlanResult run(const Clip& clip);
+  PlanResult run(const Clip& clip, std::span<const double> times, std::vector<std::vector<LimbPair>> now, size_t offset, int cap);
   /// Section 4 at one sample of `clip`: leaves the corrected pose in pose_ when it returns true.
   bool correctFrame(const Clip& clip, const FrameCorrector::Context& context, double t, const LimbPair& pair, Correction& correction,
                     Pose& corrected) {
@@ -263,6 +265,11 @@ class Planner {
   void report(PlanProgress::Step step, size_t subkeys, const std::vector<std::vector<LimbPair>>& now, int polished = 0) const {
     if (o_.progress) o_.progress({step, static_cast<int>(subkeys), collisionCount(now), collisionsBefore_, polished});
   }
+  // The first index of times_ that is a frame.
+  size_t firstFrame() const {
+    const size_t k = static_cast<size_t>(o_.substeps);
+    return (k - offset_ % k) % k;
+  }
   const IntersectionPeriod* selectPeriod(const std::vector<IntersectionPeriod>& periods) const;
   int chooseFrame(const IntersectionPeriod& period, const std::vector<int>& excluded) const;
   std::vector<double> framesBetweenKeys(double a, double b, double& middle, double* length = nullptr) const;
@@ -275,7 +282,8 @@ class Planner {
   const PlannerOptions& o_;
   std::vector<Vec3> tips_;
   std::vector<int> subtreeLimbs_;  // per node, the limbs at or below it
-  std::vector<double> times_;
+  std::vector<double> times_;  // the samples planned on: the clip's, or those of one stretch of it (plan())
+  size_t offset_ = 0;          // times_[0]'s index among the clip's samples (a frame every `substeps` of those)
   Clip clip_;
   // What simplify did to sub-keyframes, in order: (from, to) a move or a merge, (from, −1) a removal.
   std::vector<std::pair<double, double>> retimed_;
@@ -1185,7 +1193,7 @@ int Planner::chooseFrame(const IntersectionPeriod& period, const std::vector<int
   const double centre = times_[static_cast<size_t>((period.first + period.last) / 2)];
   const double from = times_[static_cast<size_t>(period.first)] - frameStep, to = times_[static_cast<size_t>(period.last)] + frameStep;
   int best = -1;
-  for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps)) {
+  for (size_t i = firstFrame(); i < times_.size(); i += static_cast<size_t>(o_.substeps)) {
     const double t = times_[i];
     const bool given = std::find(excluded.begin(), excluded.end(), static_cast<int>(i)) != excluded.end();
     if (containsTime(keyTimes, t) || given || t < from || t > to) continue;
@@ -1204,7 +1212,7 @@ std::vector<double> Planner::framesBetweenKeys(double a, double b, double& middl
   const auto above = std::upper_bound(keys.begin(), keys.end(), b + timeTolerance(b));
   const double hi = above == keys.end() ? times_.back() : *above;
   std::vector<double> frames;
-  for (size_t i = 0; i < times_.size(); i += static_cast<size_t>(o_.substeps))
+  for (size_t i = firstFrame(); i < times_.size(); i += static_cast<size_t>(o_.substeps))
     if (times_[i] > lo + timeTolerance(lo) && times_[i] < hi - timeTolerance(hi)) frames.push_back(times_[i]);
   middle = 0.5 * (lo + hi);
   if (length) *length = hi - lo;
@@ -1260,7 +1268,7 @@ void Planner::subkeyAt(int sample, Correction& correction) {
     tried += search.tried;
   }
   correction.time = times_[static_cast<size_t>(sample)];
-  correction.frame = sample / o_.substeps;
+  correction.frame = static_cast<int>(offset_ + static_cast<size_t>(sample)) / o_.substeps;
   correction.candidatesTried = tried;
   if (success) addSubkey(correction.time, correction);
   correction.success = success && !correction.changedJoints.empty();
@@ -1269,27 +1277,22 @@ void Planner::subkeyAt(int sample, Correction& correction) {
                                 : "no collision-free position among the " + std::to_string(tried) + " candidates tried for the member";
 }
 
-PlanResult Planner::run(const Clip& clip) {
+// Section 4.1's loop over one stretch of a clip (plan()): `times` its samples, the first being
+// sample `offset` of the clip's, `now` their collisions under the plain interpolation; at most
+// `cap` sub-keyframes. The result's times, before and after are those of the stretch; `unsolved`
+// and subkeyLimit are left to plan().
+PlanResult Planner::run(const Clip& clip, std::span<const double> times, std::vector<std::vector<LimbPair>> now, size_t offset, int cap) {
   PlanResult result;
   clip_ = clip;
   retimed_.clear();
-  times_ = sampleTimes(clip.startTime(), clip.endTime(), o_.fps, o_.substeps);
+  times_.assign(times.begin(), times.end());
+  offset_ = offset;
   result.times = times_;
-  SampleDetection detected = detectSamples(c_, &clip_, times_, backend_);
-  result.before = detected.perSample;
-  if (!detected.fault.empty()) {  // nothing to plan on: a pose overflows
-    result.fault = detected.fault;
-    result.after = result.before;
-    result.clip = clip_;
-    return result;
-  }
-  std::vector<std::vector<LimbPair>> now = std::move(detected.perSample);
+  result.before = now;
   collisionsBefore_ = collisionCount(now);
   report(PlanProgress::Step::Correcting, 0, now);
   std::vector<int> excluded;  // frames (sample indices) where a correction failed or changed nothing
-  const int spans = std::max(0, static_cast<int>(clip_.keyTimes().size()) - 1);
-  result.subkeyLimit = o_.maxSubkeys > 0 ? o_.maxSubkeys : std::clamp(2 * spans, 32, 10000);
-  while (static_cast<int>(result.subkeyTimes.size()) < result.subkeyLimit) {
+  while (static_cast<int>(result.subkeyTimes.size()) < cap) {
     const auto periods = intersectionPeriods(now);
     if (periods.empty()) break;
     const IntersectionPeriod* longest = selectPeriod(periods);
@@ -1316,7 +1319,7 @@ PlanResult Planner::run(const Clip& clip) {
     }
     const double t = times_[static_cast<size_t>(bestSample)];
     correction.time = t;
-    correction.frame = bestSample / o_.substeps;
+    correction.frame = static_cast<int>(offset_ + static_cast<size_t>(bestSample)) / o_.substeps;
     subkeyAt(bestSample, correction);
     result.corrections.push_back(correction);
     if (!correction.success) {
@@ -1328,8 +1331,7 @@ PlanResult Planner::run(const Clip& clip) {
     if (!result.fault.empty()) break;
     report(PlanProgress::Step::Correcting, result.subkeyTimes.size(), now);
   }
-  result.subkeyLimitReached = result.fault.empty() && static_cast<int>(result.subkeyTimes.size()) >= result.subkeyLimit &&
-                              !intersectionPeriods(now).empty();
+  result.subkeyLimitReached = result.fault.empty() && static_cast<int>(result.subkeyTimes.size()) >= cap && !intersectionPeriods(now).empty();
   if (o_.simplify && result.fault.empty()) {
     simplify(clip, result.subkeyTimes, now);
     for (Correction& k : result.corrections) {
@@ -1347,13 +1349,105 @@ PlanResult Planner::run(const Clip& clip) {
     }
   }
   std::sort(result.subkeyTimes.begin(), result.subkeyTimes.end());
-  result.after = now;
+  result.after = std::move(now);
   result.clip = clip_;
-  if (result.fault.empty() && !result.collisionFree())
-    result.unsolved = result.subkeyLimitReached ? "the sub-keyframe limit (" + std::to_string(result.subkeyLimit) + ") was reached"
-                      : !result.corrections.empty() && !result.corrections.back().inReach ? result.corrections.back().reason
-                                                                                           : "no correction freed the period";
   return result;
+}
+
+// Beyond the paper: a clip's independent stretches. Between two key times at which every rotation
+// track has a key, a sub-keyframe changes no sample outside them (insertKey leaves the keys and
+// tangents around it; a joint without a track gets one keyed at its rest rotation at the stretch's
+// first and last samples), so each stretch is planned on its own, all at once on several threads
+// (PlannerOptions::parallel), with the same plan on any number of them.
+struct Stretch {
+  double from = 0.0, to = 0.0;  // key times (the clip's start and end at the ends)
+  size_t first = 0, last = 0;   // its samples [first, last] among the clip's: those within [from, to]
+};
+
+std::vector<Stretch> stretchesOf(const Clip& clip, std::span<const double> times) {
+  std::vector<const Track*> rotations;
+  for (const Track& t : clip.tracks)
+    if (t.path == TrackPath::Rotation) rotations.push_back(&t);
+  std::vector<double> bounds = {times.front()};
+  if (!rotations.empty())
+    for (const double b : rotations[0]->times) {
+      if (b <= bounds.back() + timeTolerance(b) || b >= times.back() - timeTolerance(b)) continue;
+      if (std::all_of(rotations.begin(), rotations.end(), [&](const Track* t) { return keyAt(*t, b) >= 0; })) bounds.push_back(b);
+    }
+  bounds.push_back(times.back());
+  std::vector<Stretch> stretches;
+  for (size_t k = 0; k + 1 < bounds.size(); ++k) {
+    Stretch s{bounds[k], bounds[k + 1]};
+    s.first = static_cast<size_t>(std::lower_bound(times.begin(), times.end(), s.from - timeTolerance(s.from)) - times.begin());
+    s.last = static_cast<size_t>(std::upper_bound(times.begin(), times.end(), s.to + timeTolerance(s.to)) - times.begin()) - 1;
+    stretches.push_back(s);
+  }
+  return stretches;
+}
+
+// The keys of `clip` that play within [from, to]: those there and the nearest on either side.
+Clip clipWithin(const Clip& clip, double from, double to) {
+  Clip part;
+  part.name = clip.name;
+  for (const Track& t : clip.tracks) {
+    const auto lo = std::lower_bound(t.times.begin(), t.times.end(), from - timeTolerance(from));
+    const auto hi = std::upper_bound(t.times.begin(), t.times.end(), to + timeTolerance(to));
+    const size_t a = static_cast<size_t>(lo - t.times.begin()) - (lo == t.times.begin() ? 0 : 1);
+    const size_t b = static_cast<size_t>(hi - t.times.begin()) + (hi == t.times.end() ? 0 : 1);
+    Track k = t;
+    k.times.assign(t.times.begin() + static_cast<std::ptrdiff_t>(a), t.times.begin() + static_cast<std::ptrdiff_t>(b));
+    const auto n = static_cast<size_t>(t.components);
+    for (std::vector<double>* v : {&k.values, &k.inTangents, &k.outTangents})
+      if (!v->empty()) *v = std::vector<double>(v->begin() + static_cast<std::ptrdiff_t>(a * n), v->begin() + static_cast<std::ptrdiff_t>(b * n));
+    part.tracks.push_back(std::move(k));
+  }
+  return part;
+}
+
+// Appends to `into` the keys of `from` within [lo, hi] (values and tangents as they are), but one
+// at the time of into's last key (a stretch's first key is the one before's last).
+void appendKeys(Track& into, const Track& from, double lo, double hi) {
+  const auto n = static_cast<size_t>(from.components);
+  for (size_t k = 0; k < from.times.size(); ++k) {
+    const double t = from.times[k];
+    if (t < lo - timeTolerance(lo) || t > hi + timeTolerance(hi)) continue;
+    if (!into.times.empty() && std::abs(into.times.back() - t) <= timeTolerance(t)) continue;
+    into.times.push_back(t);
+    into.values.insert(into.values.end(), from.values.begin() + static_cast<std::ptrdiff_t>(k * n), from.values.begin() + static_cast<std::ptrdiff_t>((k + 1) * n));
+    if (!from.inTangents.empty()) {
+      into.inTangents.insert(into.inTangents.end(), from.inTangents.begin() + static_cast<std::ptrdiff_t>(k * n), from.inTangents.begin() + static_cast<std::ptrdiff_t>((k + 1) * n));
+      into.outTangents.insert(into.outTangents.end(), from.outTangents.begin() + static_cast<std::ptrdiff_t>(k * n), from.outTangents.begin() + static_cast<std::ptrdiff_t>((k + 1) * n));
+    }
+  }
+}
+
+// The clip with every stretch's rotation keys: the original's tracks in their order, then those
+// the stretches added, in the order they first appear. parts[s] null: stretch s unchanged.
+Clip mergeStretches(const Clip& original, std::span<const Stretch> stretches, std::span<const PlanResult* const> parts) {
+  Clip merged = original;
+  std::vector<int> nodes;  // the rotation tracks to rebuild, by node: the original's, then new ones
+  for (const Track& t : original.tracks)
+    if (t.path == TrackPath::Rotation) nodes.push_back(t.node);
+  for (const PlanResult* part : parts)
+    if (part)
+      for (const Track& t : part->clip.tracks)
+        if (t.path == TrackPath::Rotation && std::find(nodes.begin(), nodes.end(), t.node) == nodes.end()) {
+          nodes.push_back(t.node);
+          Track empty = t;
+          empty.times.clear(), empty.values.clear(), empty.inTangents.clear(), empty.outTangents.clear();
+          merged.tracks.push_back(std::move(empty));
+        }
+  for (const int node : nodes) {
+    Track& into = merged.tracks[static_cast<size_t>(merged.findTrack(node, TrackPath::Rotation))];
+    const int had = original.findTrack(node, TrackPath::Rotation);
+    if (had >= 0) into.times.clear(), into.values.clear(), into.inTangents.clear(), into.outTangents.clear();
+    for (size_t s = 0; s < stretches.size(); ++s) {
+      const Clip& source = parts[s] ? parts[s]->clip : original;
+      if (const int k = source.findTrack(node, TrackPath::Rotation); k >= 0)
+        appendKeys(into, source.tracks[static_cast<size_t>(k)], stretches[s].from, stretches[s].to);
+    }
+  }
+  return merged;
 }
 
 }  // namespace
@@ -1362,15 +1456,184 @@ bool PlanResult::collisionFree() const {
   return fault.empty() && std::all_of(after.begin(), after.end(), [](const auto& s) { return s.empty(); });
 }
 
-PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options) {
-  PlanResult result = Planner(character, backend, options).run(clip);
+namespace {
+
+// PlannerOptions::progress over a clip's stretches, planned in any order or all at once: one
+// report of the whole plan whenever what it shows changes, one at a time. The plan is correcting
+// while any stretch is, then simplifying, then polishing; the collisions are all the stretches'
+// (a sample where two meet counted once).
+class ProgressOfStretches {
+ public:
+  ProgressOfStretches(const PlannerOptions& o, std::span<const std::vector<LimbPair>> before, std::span<const Stretch> stretches)
+      : o_(o), parts_(stretches.size()), before_(collisionCount(before)) {
+    for (size_t s = 0; s < stretches.size(); ++s) {
+      parts_[s].collisions = collisionCount(before.subspan(stretches[s].first, stretches[s].last + 1 - stretches[s].first));
+      if (s > 0 && stretches[s].first == stretches[s - 1].last) shared_ += static_cast<long long>(before[stretches[s].first].size());
+    }
+    if (o_.progress) o_.progress({PlanProgress::Step::Correcting, 0, before_, before_, 0});
+  }
+  // A stretch's planner's own report.
+  std::function<void(const PlanProgress&)> of(size_t s) {
+    if (!o_.progress) return {};
+    return [this, s](const PlanProgress& p) {
+      std::lock_guard lock(mutex_);
+      Part& part = parts_[s];
+      part.step = p.step;
+      part.collisions = p.collisions;
+      (p.step == PlanProgress::Step::Correcting ? part.found : part.subkeys) = p.subkeys;
+      part.polished = p.polished;
+      emit();
+    };
+  }
+  void finished(size_t s, const PlanResult& r) {
+    std::lock_guard lock(mutex_);
+    parts_[s].done = true;
+    parts_[s].subkeys = parts_[s].polished = static_cast<int>(r.subkeyTimes.size());
+    parts_[s].collisions = collisionCount(r.after);
+  }
+
+ private:
+  struct Part {
+    PlanProgress::Step step = PlanProgress::Step::Correcting;
+    long long collisions = 0;
+    int found = 0, subkeys = 0, polished = 0;
+    bool done = false;
+  };
+  void emit() {
+    std::optional<PlanProgress::Step> step;
+    for (const Part& p : parts_)
+      if (!p.done && (!step || p.step < *step)) step = p.step;
+    if (!step) return;
+    PlanProgress now{*step, 0, -shared_, before_, 0};
+    for (const Part& p : parts_) {
+      now.collisions += p.collisions;
+      now.subkeys += *step == PlanProgress::Step::Correcting ? p.found : p.done || p.step != PlanProgress::Step::Correcting ? p.subkeys : p.found;
+      now.polished += p.done ? p.polished : p.step == PlanProgress::Step::Polishing ? p.polished : 0;
+    }
+    // Correcting: once per sub-keyframe found; then once per step, and per sub-keyframe polished.
+    const bool changed = !last_ || now.step != last_->step ||
+                         (now.step == PlanProgress::Step::Correcting ? now.subkeys != last_->subkeys : now.polished != last_->polished);
+    if (!changed) return;
+    last_ = now;
+    o_.progress(now);
+  }
+  const PlannerOptions& o_;
+  std::vector<Part> parts_;
+  long long before_ = 0, shared_ = 0;
+  std::optional<PlanProgress> last_ = PlanProgress{PlanProgress::Step::Correcting, 0, 0, 0, 0};
+  std::mutex mutex_;
+};
+
+// One stretch planned: the whole-span search first; when its plan is not free, the paper's search
+// alone too, and the better plan kept (the whole-span search changes which frames the later
+// corrections find free).
+PlanResult planStretch(const Character& character, const Clip& clip, std::span<const double> times, const SampleDetection& detected,
+                       const Stretch& stretch, int cap, CollisionBackend& backend, const PlannerOptions& options) {
+  const Clip part = clipWithin(clip, stretch.from, stretch.to);
+  const auto now = [&] {
+    return std::vector<std::vector<LimbPair>>(detected.perSample.begin() + static_cast<std::ptrdiff_t>(stretch.first),
+                                              detected.perSample.begin() + static_cast<std::ptrdiff_t>(stretch.last + 1));
+  };
+  const auto samples = times.subspan(stretch.first, stretch.last + 1 - stretch.first);
+  PlanResult result = Planner(character, backend, options).run(part, samples, now(), stretch.first, cap);
   if (result.collisionFree() || !result.fault.empty() || options.spanCandidates == 0) return result;
-  // The whole-span search changes which frames the later corrections find free; when its plan
-  // is not free, the paper's search alone is planned too and the better plan kept.
   PlannerOptions paperOnly = options;
   paperOnly.spanCandidates = 0;
-  PlanResult other = Planner(character, backend, paperOnly).run(clip);
+  PlanResult other = Planner(character, backend, paperOnly).run(part, samples, now(), stretch.first, cap);
   return other.fault.empty() && collisionCount(other.after) < collisionCount(result.after) ? other : result;
+}
+
+int subkeysFound(const PlanResult& r) {
+  return static_cast<int>(std::count_if(r.corrections.begin(), r.corrections.end(), [](const Correction& c) { return c.success; }));
+}
+
+}  // namespace
+
+PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options) {
+  constexpr size_t kDetectionGrain = 32;  // samples per chunk of the first detection on several threads
+  PlanResult result;
+  result.times = sampleTimes(clip.startTime(), clip.endTime(), options.fps, options.substeps);
+  const std::span<const double> times = result.times;
+  SampleDetection detected;
+  if (options.parallel) {  // chunks in order: each stops at its first fault, the result at the first of all
+    std::vector<SampleDetection> chunks((times.size() + kDetectionGrain - 1) / kDetectionGrain);
+    options.parallel(chunks.size(), 1, [&](size_t first, size_t last, CollisionBackend& b) {
+      for (size_t k = first; k < last; ++k) {
+        const size_t from = k * kDetectionGrain;
+        chunks[k] = detectSamples(character, &clip, times.subspan(from, std::min(kDetectionGrain, times.size() - from)), b);
+      }
+    });
+    for (SampleDetection& d : chunks) {
+      for (auto& s : d.perSample) detected.perSample.push_back(std::move(s));
+      if (!(detected.fault = d.fault).empty()) break;
+    }
+  } else {
+    detected = detectSamples(character, &clip, times, backend);
+  }
+  result.before = detected.perSample;
+  result.clip = clip;
+  const int spans = std::max(0, static_cast<int>(clip.keyTimes().size()) - 1);
+  result.subkeyLimit = options.maxSubkeys > 0 ? options.maxSubkeys : std::clamp(2 * spans, 32, 10000);
+  if (!detected.fault.empty()) {  // nothing to plan on: a pose overflows
+    result.fault = detected.fault;
+    result.after = result.before;
+    return result;
+  }
+
+  // Every stretch that collides planned with the whole limit, in parallel when asked; then, in
+  // time order, one that would take the clip past the limit is planned again with what is left
+  // of it (the same plan on any number of threads).
+  const std::vector<Stretch> stretches = stretchesOf(clip, times);
+  ProgressOfStretches progress(options, result.before, stretches);
+  std::vector<std::optional<PlanResult>> parts(stretches.size());
+  std::vector<PlannerOptions> perStretch(stretches.size(), options);
+  auto planOne = [&](size_t s, int cap, CollisionBackend& b) {
+    const Stretch& st = stretches[s];
+    if (collisionCount(std::span(result.before).subspan(st.first, st.last + 1 - st.first)) == 0) return;
+    perStretch[s].progress = progress.of(s);
+    parts[s] = planStretch(character, clip, times, detected, st, cap, b, perStretch[s]);
+    progress.finished(s, *parts[s]);
+  };
+  if (options.parallel && stretches.size() > 1)
+    options.parallel(stretches.size(), 1, [&](size_t first, size_t last, CollisionBackend& b) {
+      for (size_t s = first; s < last; ++s) planOne(s, result.subkeyLimit, b);
+    });
+  else
+    for (size_t s = 0; s < stretches.size(); ++s) planOne(s, result.subkeyLimit, backend);
+  int used = 0;
+  for (size_t s = 0; s < stretches.size(); ++s) {
+    if (!parts[s]) continue;
+    if (subkeysFound(*parts[s]) > result.subkeyLimit - used) {
+      perStretch[s].progress = {};
+      parts[s] = planStretch(character, clip, times, detected, stretches[s], result.subkeyLimit - used, backend, perStretch[s]);
+    }
+    used += subkeysFound(*parts[s]);
+  }
+
+  // The stretches' results as one plan; a fault ends it where the stretch's detection stopped.
+  result.after = result.before;
+  std::vector<const PlanResult*> planned(stretches.size(), nullptr);
+  for (size_t s = 0; s < stretches.size(); ++s) {
+    if (!parts[s]) continue;
+    const PlanResult& r = *parts[s];
+    planned[s] = &r;
+    std::copy(r.after.begin(), r.after.end(), result.after.begin() + static_cast<std::ptrdiff_t>(stretches[s].first));
+    result.corrections.insert(result.corrections.end(), r.corrections.begin(), r.corrections.end());
+    result.subkeyTimes.insert(result.subkeyTimes.end(), r.subkeyTimes.begin(), r.subkeyTimes.end());
+    result.subkeyLimitReached = result.subkeyLimitReached || r.subkeyLimitReached;
+    if (!r.fault.empty()) {
+      result.fault = r.fault;
+      result.after.resize(stretches[s].first + r.after.size());
+      result.subkeyLimitReached = false;
+      break;
+    }
+    if (result.unsolved.empty() && !r.collisionFree())
+      result.unsolved = !r.corrections.empty() && !r.corrections.back().inReach ? r.corrections.back().reason : "no correction freed the period";
+  }
+  result.clip = mergeStretches(clip, stretches, planned);
+  if (!result.fault.empty()) result.unsolved.clear();
+  else if (result.subkeyLimitReached) result.unsolved = "the sub-keyframe limit (" + std::to_string(result.subkeyLimit) + ") was reached";
+  return result;
 }
 
 struct FrameCorrector::Impl {

@@ -28,6 +28,12 @@ struct PlanProgress {
   int polished = 0;                ///< Polishing: sub-keyframes polished so far, of `subkeys`
 };
 
+/// Calls fn(first, last, backend) over chunks of at least `grain` items (but the last) that cover
+/// [0, n) exactly once, possibly several at once on other threads, each call with a backend no
+/// other running call uses (for the same character and setup as plan()'s); returns when all are
+/// done. The command line's batch runner gives one (cli/batch.h, BatchContext::parallelChunks).
+using ParallelChunks = std::function<void(size_t n, size_t grain, const std::function<void(size_t first, size_t last, CollisionBackend& backend)>& fn)>;
+
 struct PlannerOptions {
   double fps = 30.0;     ///< frame rate: sub-keyframes are placed only at frame times t0 + k/fps
   int substeps = 4;      ///< detection samples per frame
@@ -74,10 +80,15 @@ struct PlannerOptions {
   /// samples and as players that lerp quaternions play them (planner.cpp, Planner::polish; 0:
   /// none). Not on an approximate backend (CollisionBackend::approximate: capsules).
   int polishTries = 150;
-  /// When set, called after the plain interpolation is detected, after every correction, when the
-  /// simplification starts and before each sub-keyframe is polished (a long clip plans for
-  /// minutes). It sees the plan, it does not change it; it must not throw.
+  /// When set, called after the plain interpolation is detected, after every sub-keyframe found,
+  /// when the simplification starts and before each sub-keyframe is polished (a long clip plans
+  /// for minutes). It sees the plan, it does not change it; it must not throw. With `parallel`
+  /// it is called from the threads that plan, one call at a time.
   std::function<void(const PlanProgress&)> progress;
+  /// When set, plan() runs its first detection, and the clip's independent stretches (between
+  /// key times at which every rotated joint has a key), through it: on several threads, each with
+  /// a backend of its own. The plan is the same with or without it.
+  ParallelChunks parallel;
 };
 
 /// One correction (one sub-keyframe), as the report shows it.
