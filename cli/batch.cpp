@@ -343,34 +343,8 @@ BatchRun runBatch(std::span<const std::string> paths, const BatchLoadOptions& lo
   return run;
 }
 
-namespace {
-
-// detectSamples over `times` in chunks: forChunks(fn) calls fn(first, last, backend) over chunks
-// that cover [0, n) exactly once. Each chunk stops at its first faulty pose; the result ends at the
-// first fault of all, as one backend over every sample in order would.
-SampleDetection detectInChunks(const Character& character, const Clip* clip, std::span<const double> times,
-                               const std::function<void(const std::function<void(size_t, size_t, CollisionBackend&)>&)>& forChunks) {
-  std::vector<std::vector<LimbPair>> perSample(times.size());
-  std::vector<std::string> faults(times.size());
-  forChunks([&](size_t first, size_t last, CollisionBackend& backend) {
-    SampleDetection d = detectSamples(character, clip, times.subspan(first, last - first), backend);
-    for (size_t k = 0; k < d.perSample.size(); ++k) perSample[first + k] = std::move(d.perSample[k]);
-    if (!d.fault.empty()) faults[first + d.perSample.size()] = d.fault;
-  });
-  SampleDetection out;
-  const auto fault = std::find_if(faults.begin(), faults.end(), [](const std::string& f) { return !f.empty(); });
-  if (fault != faults.end()) {
-    out.fault = *fault;
-    perSample.resize(static_cast<size_t>(fault - faults.begin()));
-  }
-  out.perSample = std::move(perSample);
-  return out;
-}
-
-}  // namespace
-
 SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, BatchContext& context) {
-  return detectInChunks(character, clip, times, [&](const auto& fn) { context.parallelChunks(times.size(), 4, fn); });
+  return detectSamples(character, clip, times, [&](size_t n, size_t grain, const auto& fn) { context.parallelChunks(n, grain, fn); }, 4);
 }
 
 SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, const std::string& backend,
@@ -380,8 +354,7 @@ SampleDetection detectInParallel(const Character& character, const Clip* clip, s
   // thread's share let the threads finish together (eighths left one thread 8 % longer on a dance
   // whose first half collides more).
   const size_t grain = std::max<size_t>(4, times.size() / (64 * static_cast<size_t>(threadCount(threads))) + 1);
-  const ParallelChunks chunks = parallelOn(backend, setup, threads);
-  return detectInChunks(character, clip, times, [&](const auto& fn) { chunks(times.size(), grain, fn); });
+  return detectSamples(character, clip, times, parallelOn(backend, setup, threads), grain);
 }
 
 ParallelChunks parallelOn(const std::string& backend, const std::shared_ptr<const CollisionSetup>& setup, int threads) {
@@ -391,11 +364,13 @@ ParallelChunks parallelOn(const std::string& backend, const std::shared_ptr<cons
   };
   auto state = std::make_shared<Threads>(Threads{tbb::task_arena(threadCount(threads)), {}});
   return [state, backend, setup](size_t n, size_t grain, const std::function<void(size_t, size_t, CollisionBackend&)>& fn) {
-    state->arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, n, std::max<size_t>(grain, 1)), [&](const tbb::blocked_range<size_t>& r) {
-        auto& mine = state->backends.local();
-        if (!mine) mine = makeBackend(backend, setup);
-        fn(r.begin(), r.end(), *mine);
+    state->arena.execute([&] {  // isolated as BatchContext::parallelChunks is
+      tbb::this_task_arena::isolate([&] {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, std::max<size_t>(grain, 1)), [&](const tbb::blocked_range<size_t>& r) {
+          auto& mine = state->backends.local();
+          if (!mine) mine = makeBackend(backend, setup);
+          fn(r.begin(), r.end(), *mine);
+        });
       });
     });
   };

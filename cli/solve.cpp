@@ -160,11 +160,12 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   options.fps = args.fps;
   options.substeps = args.substeps;
   options.maxSubkeys = args.maxSubkeys;
-  options.parallel = parallelOn(args.collision.backend, setup, args.batch.threads);
+  if (threadCount(args.batch.threads) > 1) options.parallel = parallelOn(args.collision.backend, setup, args.batch.threads);
   auto line = std::make_shared<PlanProgressLine>(clipLabel(&asset, animation));
   if (!args.quiet && ::isatty(2) == 1) options.progress = [line](const PlanProgress& p) { (*line)(p); };
   const auto planStart = std::chrono::steady_clock::now();
   const PlanResult result = plan(c, clip, *backend, options);
+  options.parallel = nullptr;  // its threads' backends
   line->clear();
   const double planMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - planStart).count();
   if (!result.fault.empty()) return fail(args.input + ": animations[" + std::to_string(animation) + "]: " + result.fault);

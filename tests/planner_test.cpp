@@ -674,6 +674,15 @@ TEST(Planner, TheProgressCallbackFollowsThePlanAndChangesNothing) {
     EXPECT_EQ(seen[i].collisions, 0);
   }
   EXPECT_GT(polishing, 0u);
+
+  // The lotus's collisions lie in the last of its four stretches: the others, with nothing to
+  // plan, do not hold the plan's progress at Correcting.
+  const HumanoidScenario lotus = humanoidScenario("lotus");
+  o.fps = lotus.fps;
+  seen.clear();
+  ASSERT_TRUE(plan(humanoid, scenarioClip(humanoid, lotus), *mesh, o).collisionFree());
+  ASSERT_FALSE(seen.empty());
+  EXPECT_EQ(seen.back().step, PlanProgress::Step::Polishing);
 }
 
 // Two threads, each with a mesh backend of its own, taking chunks in turn: PlannerOptions::parallel
@@ -704,14 +713,20 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
   struct Case {
     std::string name;
     bool cubic, keyedJointsFixed;  // keyedJointsFixed: only joints without a track may turn
+    bool nearKey = false;          // a second key 0.5 µs after one at a stretch's end (one key time)
   };
   for (const Case& test : {Case{"lotus", false, false}, {"lotus", true, false}, {"long-sequence", false, false}, {"long-sequence", true, false},
-                      {"long-sequence", false, true}}) {
-    SCOPED_TRACE(test.name + (test.cubic ? " cubic" : "") + (test.keyedJointsFixed ? " keyed joints fixed" : ""));
+                           {"long-sequence", false, true}, {"long-sequence", false, false, true}}) {
+    SCOPED_TRACE(test.name + (test.cubic ? " cubic" : "") + (test.keyedJointsFixed ? " keyed joints fixed" : "") + (test.nearKey ? " near key" : ""));
     const HumanoidScenario s = humanoidScenario(test.name);
     Clip clip = scenarioClip(humanoid, s);
     if (test.cubic)
       for (Track& t : clip.tracks) makeCatmullRom(t);
+    if (test.nearKey) {
+      Track& t = clip.tracks[0];
+      const std::vector<double> value(t.value(1).begin(), t.value(1).end());
+      insertKey(t, t.times[1] + 5e-7, value);
+    }
     Character c = humanoid;
     if (test.keyedJointsFixed)
       for (const Track& t : clip.tracks) c.limits[static_cast<size_t>(t.node)] = JointLimits::fixed();
@@ -737,6 +752,16 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
     EXPECT_EQ(one.corrections.size(), two.corrections.size());
     EXPECT_EQ(detectSamples(humanoid, &one.clip, one.times, *mesh).perSample, one.after);
     newTracks += one.clip.tracks.size() - clip.tracks.size();
+    for (const Track& t : clip.tracks) {  // the animator's keys, every one, as they were
+      const Track& planned = one.clip.tracks[static_cast<size_t>(one.clip.findTrack(t.node, t.path))];
+      EXPECT_TRUE(std::is_sorted(planned.times.begin(), planned.times.end()));
+      for (int k = 0; k < t.keyCount(); ++k) {
+        const auto at = std::find(planned.times.begin(), planned.times.end(), t.times[static_cast<size_t>(k)]);
+        ASSERT_NE(at, planned.times.end()) << "key " << k << " of node " << t.node;
+        const auto v = planned.value(static_cast<int>(at - planned.times.begin()));
+        EXPECT_TRUE(std::equal(v.begin(), v.end(), t.value(k).begin()));
+      }
+    }
   }
   EXPECT_GT(calls.load(), 4) << "the stretches and the first detection ran through `parallel`";
   EXPECT_GT(newTracks, 0u) << "a joint without a track was keyed in a stretch";

@@ -2,6 +2,7 @@
 
 #include "untangle/core/text.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -43,6 +44,24 @@ SampleDetection detectSamples(const Character& c, const Clip* clip, std::span<co
     if (observe) observe(i, pose, world);
     backend.collidingPairs(out.perSample.emplace_back());
   }
+  return out;
+}
+
+SampleDetection detectSamples(const Character& c, const Clip* clip, std::span<const double> times, const ParallelChunks& chunks, size_t grain) {
+  std::vector<std::vector<LimbPair>> perSample(times.size());
+  std::vector<std::string> faults(times.size());  // each chunk stops at its first faulty pose
+  chunks(times.size(), grain, [&](size_t first, size_t last, CollisionBackend& backend) {
+    SampleDetection d = detectSamples(c, clip, times.subspan(first, last - first), backend);
+    for (size_t k = 0; k < d.perSample.size(); ++k) perSample[first + k] = std::move(d.perSample[k]);
+    if (!d.fault.empty()) faults[first + d.perSample.size()] = d.fault;
+  });
+  SampleDetection out;
+  const auto fault = std::find_if(faults.begin(), faults.end(), [](const std::string& f) { return !f.empty(); });
+  if (fault != faults.end()) {
+    out.fault = *fault;
+    perSample.resize(static_cast<size_t>(fault - faults.begin()));
+  }
+  out.perSample = std::move(perSample);
   return out;
 }
 

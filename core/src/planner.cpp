@@ -39,8 +39,9 @@ std::vector<Vec3> leafTips(const Character& c) {
 
 // The index of the key of `track` at time t (to 1 µs), -1 when there is none.
 int keyAt(const Track& track, double t) {
-  for (size_t k = 0; k < track.times.size(); ++k)
-    if (std::abs(track.times[k] - t) < timeTolerance(t)) return static_cast<int>(k);
+  const double tolerance = timeTolerance(t);
+  for (auto k = std::lower_bound(track.times.begin(), track.times.end(), t - tolerance); k != track.times.end() && *k < t + tolerance; ++k)
+    if (std::abs(*k - t) < tolerance) return static_cast<int>(k - track.times.begin());
   return -1;
 }
 
@@ -86,11 +87,19 @@ std::vector<int> subtreeLimbCounts(const Character& c) {
   return count;
 }
 
+// What every planner of one character computes alike (leafTips reads every vertex): once per plan().
+struct PlannerBasis {
+  explicit PlannerBasis(const Character& c) : tree(c.limbTree()), tips(leafTips(c)), subtreeLimbs(subtreeLimbCounts(c)) {}
+  LimbTree tree;
+  std::vector<Vec3> tips;
+  std::vector<int> subtreeLimbs;  // per node, the limbs at or below it
+};
+
 class Planner {
  public:
-  Planner(const Character& c, CollisionBackend& backend, const PlannerOptions& o)
-      : c_(c), s_(c.skeleton), tree_(c.limbTree()), backend_(backend), o_(o), tips_(leafTips(c)),
-        subtreeLimbs_(subtreeLimbCounts(c)), world_(static_cast<size_t>(s_.nodeCount())) {}
+  Planner(const Character& c, const PlannerBasis& basis, CollisionBackend& backend, const PlannerOptions& o)
+      : c_(c), s_(c.skeleton), tree_(basis.tree), backend_(backend), o_(o), tips_(basis.tips), subtreeLimbs_(basis.subtreeLimbs),
+        world_(static_cast<size_t>(s_.nodeCount())) {}
 
   PlanResult run(const Clip& clip, std::span<const double> times, std::vector<std::vector<LimbPair>> now, size_t offset, int cap);
   /// Section 4 at one sample of `clip`: leaves the corrected pose in pose_ when it returns true.
@@ -277,11 +286,11 @@ class Planner {
 
   const Character& c_;
   const Skeleton& s_;
-  LimbTree tree_;
+  const LimbTree& tree_;
   CollisionBackend& backend_;
   const PlannerOptions& o_;
-  std::vector<Vec3> tips_;
-  std::vector<int> subtreeLimbs_;  // per node, the limbs at or below it
+  const std::vector<Vec3>& tips_;
+  const std::vector<int>& subtreeLimbs_;  // per node, the limbs at or below it
   std::vector<double> times_;  // the samples planned on: the clip's, or those of one stretch of it (plan())
   size_t offset_ = 0;          // times_[0]'s index among the clip's samples (a frame every `substeps` of those)
   Clip clip_;
@@ -1364,10 +1373,10 @@ struct Stretch {
   size_t first = 0, last = 0;   // its samples [first, last] among the clip's: those within [from, to]
 };
 
-std::vector<Stretch> stretchesOf(const Clip& clip, std::span<const double> times) {
-  std::vector<const Track*> rotations;
+std::vector<Stretch> stretchesOf(const Clip& clip, std::span<const double> times, const PlannerBasis& basis) {
+  std::vector<const Track*> rotations;  // those the planner may key: of joints that carry limbs
   for (const Track& t : clip.tracks)
-    if (t.path == TrackPath::Rotation) rotations.push_back(&t);
+    if (t.path == TrackPath::Rotation && basis.subtreeLimbs[static_cast<size_t>(t.node)] > 0) rotations.push_back(&t);
   std::vector<double> bounds = {times.front()};
   if (!rotations.empty())
     for (const double b : rotations[0]->times) {
@@ -1377,9 +1386,10 @@ std::vector<Stretch> stretchesOf(const Clip& clip, std::span<const double> times
   bounds.push_back(times.back());
   std::vector<Stretch> stretches;
   for (size_t k = 0; k + 1 < bounds.size(); ++k) {
+    // Exactly within: a sample just before a key (its float time) plays the stretch before it only.
     Stretch s{bounds[k], bounds[k + 1]};
-    s.first = static_cast<size_t>(std::lower_bound(times.begin(), times.end(), s.from - timeTolerance(s.from)) - times.begin());
-    s.last = static_cast<size_t>(std::upper_bound(times.begin(), times.end(), s.to + timeTolerance(s.to)) - times.begin()) - 1;
+    s.first = static_cast<size_t>(std::lower_bound(times.begin(), times.end(), s.from) - times.begin());
+    s.last = static_cast<size_t>(std::upper_bound(times.begin(), times.end(), s.to) - times.begin()) - 1;
     stretches.push_back(s);
   }
   return stretches;
@@ -1394,24 +1404,27 @@ Clip clipWithin(const Clip& clip, double from, double to) {
     const auto hi = std::upper_bound(t.times.begin(), t.times.end(), to + timeTolerance(to));
     const size_t a = static_cast<size_t>(lo - t.times.begin()) - (lo == t.times.begin() ? 0 : 1);
     const size_t b = static_cast<size_t>(hi - t.times.begin()) + (hi == t.times.end() ? 0 : 1);
-    Track k = t;
+    Track& k = part.tracks.emplace_back();
+    k.node = t.node, k.path = t.path, k.interpolation = t.interpolation, k.components = t.components;
     k.times.assign(t.times.begin() + static_cast<std::ptrdiff_t>(a), t.times.begin() + static_cast<std::ptrdiff_t>(b));
     const auto n = static_cast<size_t>(t.components);
-    for (std::vector<double>* v : {&k.values, &k.inTangents, &k.outTangents})
-      if (!v->empty()) *v = std::vector<double>(v->begin() + static_cast<std::ptrdiff_t>(a * n), v->begin() + static_cast<std::ptrdiff_t>(b * n));
-    part.tracks.push_back(std::move(k));
+    const auto slice = [&](const std::vector<double>& v) {
+      return v.empty() ? v : std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(a * n), v.begin() + static_cast<std::ptrdiff_t>(b * n));
+    };
+    k.values = slice(t.values), k.inTangents = slice(t.inTangents), k.outTangents = slice(t.outTangents);
   }
   return part;
 }
 
-// Appends to `into` the keys of `from` within [lo, hi] (values and tangents as they are), but one
-// at the time of into's last key (a stretch's first key is the one before's last).
+// Appends to `into` the keys of `from` within [lo, hi] (values and tangents as they are) that come
+// after into's last key (a stretch's first keys are the one before's last).
 void appendKeys(Track& into, const Track& from, double lo, double hi) {
   const auto n = static_cast<size_t>(from.components);
-  for (size_t k = 0; k < from.times.size(); ++k) {
+  const auto start = std::lower_bound(from.times.begin(), from.times.end(), lo - timeTolerance(lo));
+  for (auto k = static_cast<size_t>(start - from.times.begin()); k < from.times.size(); ++k) {
     const double t = from.times[k];
-    if (t < lo - timeTolerance(lo) || t > hi + timeTolerance(hi)) continue;
-    if (!into.times.empty() && std::abs(into.times.back() - t) <= timeTolerance(t)) continue;
+    if (t > hi + timeTolerance(hi)) break;
+    if (!into.times.empty() && t <= into.times.back()) continue;
     into.times.push_back(t);
     into.values.insert(into.values.end(), from.values.begin() + static_cast<std::ptrdiff_t>(k * n), from.values.begin() + static_cast<std::ptrdiff_t>((k + 1) * n));
     if (!from.inTangents.empty()) {
@@ -1468,6 +1481,7 @@ class ProgressOfStretches {
       : o_(o), parts_(stretches.size()), before_(collisionCount(before)) {
     for (size_t s = 0; s < stretches.size(); ++s) {
       parts_[s].collisions = collisionCount(before.subspan(stretches[s].first, stretches[s].last + 1 - stretches[s].first));
+      parts_[s].done = parts_[s].collisions == 0;  // nothing to plan there
       if (s > 0 && stretches[s].first == stretches[s - 1].last) shared_ += static_cast<long long>(before[stretches[s].first].size());
     }
     if (o_.progress) o_.progress({PlanProgress::Step::Correcting, 0, before_, before_, 0});
@@ -1524,22 +1538,31 @@ class ProgressOfStretches {
   std::mutex mutex_;
 };
 
-// One stretch planned: the whole-span search first; when its plan is not free, the paper's search
-// alone too, and the better plan kept (the whole-span search changes which frames the later
-// corrections find free).
-PlanResult planStretch(const Character& character, const Clip& clip, std::span<const double> times, const SampleDetection& detected,
-                       const Stretch& stretch, int cap, CollisionBackend& backend, const PlannerOptions& options) {
+// One stretch that collides planned, with at most `cap` sub-keyframes: the whole-span search first;
+// when its plan is not free, the paper's search alone too, and the better plan kept (the
+// whole-span search changes which frames the later corrections find free).
+PlanResult planStretch(const Character& character, const PlannerBasis& basis, const Clip& clip, std::span<const double> times,
+                       const SampleDetection& detected, const Stretch& stretch, int cap, CollisionBackend& backend, const PlannerOptions& options) {
   const Clip part = clipWithin(clip, stretch.from, stretch.to);
   const auto now = [&] {
     return std::vector<std::vector<LimbPair>>(detected.perSample.begin() + static_cast<std::ptrdiff_t>(stretch.first),
                                               detected.perSample.begin() + static_cast<std::ptrdiff_t>(stretch.last + 1));
   };
   const auto samples = times.subspan(stretch.first, stretch.last + 1 - stretch.first);
-  PlanResult result = Planner(character, backend, options).run(part, samples, now(), stretch.first, cap);
-  if (result.collisionFree() || !result.fault.empty() || options.spanCandidates == 0) return result;
+  if (cap <= 0) {  // the clip's limit is spent: the stretch plays as it did
+    PlanResult unplanned;
+    unplanned.times.assign(samples.begin(), samples.end());
+    unplanned.before = unplanned.after = now();
+    unplanned.clip = part;
+    unplanned.subkeyLimitReached = true;
+    return unplanned;
+  }
+  PlanResult result = Planner(character, basis, backend, options).run(part, samples, now(), stretch.first, cap);
+  const bool searched = std::any_of(result.corrections.begin(), result.corrections.end(), [](const Correction& c) { return c.inReach; });
+  if (result.collisionFree() || !result.fault.empty() || options.spanCandidates == 0 || !searched) return result;
   PlannerOptions paperOnly = options;
   paperOnly.spanCandidates = 0;
-  PlanResult other = Planner(character, backend, paperOnly).run(part, samples, now(), stretch.first, cap);
+  PlanResult other = Planner(character, basis, backend, paperOnly).run(part, samples, now(), stretch.first, cap);
   return other.fault.empty() && collisionCount(other.after) < collisionCount(result.after) ? other : result;
 }
 
@@ -1550,26 +1573,11 @@ int subkeysFound(const PlanResult& r) {
 }  // namespace
 
 PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& backend, const PlannerOptions& options) {
-  constexpr size_t kDetectionGrain = 32;  // samples per chunk of the first detection on several threads
   PlanResult result;
   result.times = sampleTimes(clip.startTime(), clip.endTime(), options.fps, options.substeps);
   const std::span<const double> times = result.times;
-  SampleDetection detected;
-  if (options.parallel) {  // chunks in order: each stops at its first fault, the result at the first of all
-    std::vector<SampleDetection> chunks((times.size() + kDetectionGrain - 1) / kDetectionGrain);
-    options.parallel(chunks.size(), 1, [&](size_t first, size_t last, CollisionBackend& b) {
-      for (size_t k = first; k < last; ++k) {
-        const size_t from = k * kDetectionGrain;
-        chunks[k] = detectSamples(character, &clip, times.subspan(from, std::min(kDetectionGrain, times.size() - from)), b);
-      }
-    });
-    for (SampleDetection& d : chunks) {
-      for (auto& s : d.perSample) detected.perSample.push_back(std::move(s));
-      if (!(detected.fault = d.fault).empty()) break;
-    }
-  } else {
-    detected = detectSamples(character, &clip, times, backend);
-  }
+  const SampleDetection detected =
+      options.parallel ? detectSamples(character, &clip, times, options.parallel, 4) : detectSamples(character, &clip, times, backend);
   result.before = detected.perSample;
   result.clip = clip;
   const int spans = std::max(0, static_cast<int>(clip.keyTimes().size()) - 1);
@@ -1583,7 +1591,8 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
   // Every stretch that collides planned with the whole limit, in parallel when asked; then, in
   // time order, one that would take the clip past the limit is planned again with what is left
   // of it (the same plan on any number of threads).
-  const std::vector<Stretch> stretches = stretchesOf(clip, times);
+  const PlannerBasis basis(character);
+  const std::vector<Stretch> stretches = stretchesOf(clip, times, basis);
   ProgressOfStretches progress(options, result.before, stretches);
   std::vector<std::optional<PlanResult>> parts(stretches.size());
   std::vector<PlannerOptions> perStretch(stretches.size(), options);
@@ -1591,7 +1600,7 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
     const Stretch& st = stretches[s];
     if (collisionCount(std::span(result.before).subspan(st.first, st.last + 1 - st.first)) == 0) return;
     perStretch[s].progress = progress.of(s);
-    parts[s] = planStretch(character, clip, times, detected, st, cap, b, perStretch[s]);
+    parts[s] = planStretch(character, basis, clip, times, detected, st, cap, b, perStretch[s]);
     progress.finished(s, *parts[s]);
   };
   if (options.parallel && stretches.size() > 1)
@@ -1605,7 +1614,7 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
     if (!parts[s]) continue;
     if (subkeysFound(*parts[s]) > result.subkeyLimit - used) {
       perStretch[s].progress = {};
-      parts[s] = planStretch(character, clip, times, detected, stretches[s], result.subkeyLimit - used, backend, perStretch[s]);
+      parts[s] = planStretch(character, basis, clip, times, detected, stretches[s], result.subkeyLimit - used, backend, perStretch[s]);
     }
     used += subkeysFound(*parts[s]);
   }
@@ -1637,8 +1646,9 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
 }
 
 struct FrameCorrector::Impl {
-  Impl(const Character& c, CollisionBackend& backend, const PlannerOptions& o) : options(o), planner(c, backend, options) {}
+  Impl(const Character& c, CollisionBackend& backend, const PlannerOptions& o) : options(o), basis(c), planner(c, basis, backend, options) {}
   PlannerOptions options;
+  PlannerBasis basis;
   Planner planner;
 };
 

@@ -51,4 +51,17 @@ SampleDetection detectSamples(const Character& character, const Clip* clip, std:
 SampleDetection detectSamples(const Character& character, const Clip* clip, std::span<const double> times,
                               CollisionBackend& backend, const SampleObserver& observe);
 
+/// Calls fn(first, last, backend) over chunks of at least `grain` items (but the last) that cover
+/// [0, n) exactly once, possibly several at once on other threads, each call with a backend no
+/// other running call uses (all for the same character and setup); returns when all are done.
+/// The command line's batch runner gives one (cli/batch.h: BatchContext::parallelChunks,
+/// parallelOn).
+using ParallelChunks = std::function<void(size_t n, size_t grain, const std::function<void(size_t first, size_t last, CollisionBackend& backend)>& fn)>;
+
+/// detectSamples over `times` in chunks of consecutive samples through `chunks` (a run keeps a
+/// backend's incremental updates: a limb that did not move is not refitted): the same result as
+/// one backend over every sample in order, a fault ending perSample at the first faulty sample.
+SampleDetection detectSamples(const Character& character, const Clip* clip, std::span<const double> times, const ParallelChunks& chunks,
+                              size_t grain);
+
 }  // namespace untangle

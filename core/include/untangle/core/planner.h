@@ -15,6 +15,7 @@
 #include "untangle/core/character.h"
 #include "untangle/core/clip.h"
 #include "untangle/core/collision.h"
+#include "untangle/core/detect.h"
 
 namespace untangle {
 
@@ -27,12 +28,6 @@ struct PlanProgress {
   long long collisionsBefore = 0;  ///< those of the plain interpolation
   int polished = 0;                ///< Polishing: sub-keyframes polished so far, of `subkeys`
 };
-
-/// Calls fn(first, last, backend) over chunks of at least `grain` items (but the last) that cover
-/// [0, n) exactly once, possibly several at once on other threads, each call with a backend no
-/// other running call uses (for the same character and setup as plan()'s); returns when all are
-/// done. The command line's batch runner gives one (cli/batch.h, BatchContext::parallelChunks).
-using ParallelChunks = std::function<void(size_t n, size_t grain, const std::function<void(size_t first, size_t last, CollisionBackend& backend)>& fn)>;
 
 struct PlannerOptions {
   double fps = 30.0;     ///< frame rate: sub-keyframes are placed only at frame times t0 + k/fps
@@ -120,7 +115,7 @@ struct PlanResult {
   std::vector<double> times;                  ///< the samples checked
   std::vector<std::vector<LimbPair>> before;  ///< colliding pairs per sample, plain interpolation
   std::vector<std::vector<LimbPair>> after;   ///< and after planning
-  std::vector<Correction> corrections;        ///< in the order they were made (failed last)
+  std::vector<Correction> corrections;        ///< stretch by stretch (plan()), each's in the order they were made
   std::vector<double> subkeyTimes;            ///< sorted
   /// Empty: planning ran to its end. Else why it stopped: a sampled pose overflows (worldFault in
   /// core/detect.h: a non-finite or huge world matrix, naming the node and the time); the pose was
@@ -130,7 +125,7 @@ struct PlanResult {
   /// When collisions remain (and no fault): why planning left them — the sub-keyframe limit
   /// (then `subkeyLimitReached`), or the reason of the last correction, which found no frame.
   std::string unsolved;
-  bool subkeyLimitReached = false;  ///< the loop stopped at `subkeyLimit` with periods left
+  bool subkeyLimitReached = false;  ///< the clip's sub-keyframes reached `subkeyLimit` with periods left
   int subkeyLimit = 0;              ///< the sub-keyframe limit used (PlannerOptions::maxSubkeys, or the automatic one)
   /// No collision at any sample after planning (false when `fault` is set).
   bool collisionFree() const;
