@@ -662,27 +662,16 @@ TEST(Planner, TheProgressCallbackFollowsThePlanAndChangesNothing) {
   ASSERT_LT(i, seen.size());
   EXPECT_EQ(seen[i].step, PlanProgress::Step::Simplifying);
   EXPECT_EQ(seen[i].subkeys, seen[i - 1].subkeys);
-  // The clip's three stretches (between keys of every joint) are planned one after the other
-  // here: the plan polishes once the last one is simplified, the first two already polished.
-  int polished = -1;
-  size_t polishing = 0;
-  for (++i; i < seen.size(); ++i, ++polishing) {
+  int polished = 0;
+  for (++i; i < seen.size(); ++i) {
     EXPECT_EQ(seen[i].step, PlanProgress::Step::Polishing);
-    EXPECT_GT(seen[i].polished, polished);
-    polished = seen[i].polished;
-    EXPECT_LT(seen[i].polished, seen[i].subkeys);
+    EXPECT_EQ(seen[i].polished, polished++);
     EXPECT_EQ(seen[i].collisions, 0);
   }
-  EXPECT_GT(polishing, 0u);
-
-  // The lotus's collisions lie in the last of its four stretches: the others, with nothing to
-  // plan, do not hold the plan's progress at Correcting.
-  const HumanoidScenario lotus = humanoidScenario("lotus");
-  o.fps = lotus.fps;
-  seen.clear();
-  ASSERT_TRUE(plan(humanoid, scenarioClip(humanoid, lotus), *mesh, o).collisionFree());
-  ASSERT_FALSE(seen.empty());
-  EXPECT_EQ(seen.back().step, PlanProgress::Step::Polishing);
+  // Every sub-keyframe left after step (3) is polished; one whose every key is gone by then is
+  // dropped only afterwards.
+  EXPECT_GE(polished, static_cast<int>(r.subkeyTimes.size()));
+  EXPECT_GT(polished, 0);
 }
 
 // Two threads, each with a mesh backend of its own, taking chunks in turn: PlannerOptions::parallel
@@ -700,26 +689,46 @@ ParallelChunks onTwoThreads(std::shared_ptr<const CollisionSetup> setup, std::at
   };
 }
 
-// Beyond the paper: between two key times at which every rotated joint has a key, sub-keyframes
-// change nothing outside, so plan() plans those stretches on their own, and at once when given
-// threads. The same plan either way, for LINEAR and CUBICSPLINE keys, and its collisions are
-// those of the clip it returns, detected afresh: no stretch's keys reach into another.
+// `clip` with every joint that carries a limb keyed at each of its key times (an untracked one at
+// its rest rotation), as keying the whole character in Blender leaves it: the same motion.
+Clip keyedOnEveryJoint(const Character& c, Clip clip) {
+  const std::vector<double> keys = clip.keyTimes();
+  const LimbTree tree = c.limbTree();
+  const std::span<const int> limbs = tree.limbs();
+  for (int node = 0; node < c.skeleton.nodeCount(); ++node) {
+    if (clip.findTrack(node, TrackPath::Rotation) >= 0) continue;
+    if (std::none_of(limbs.begin(), limbs.end(), [&](int l) { return c.skeleton.isAncestorOrSelf(node, l); })) continue;
+    Track& t = clip.tracks.emplace_back();
+    t.node = node;
+    const Quat r = c.skeleton.node(node).rest.rotation;
+    for (const double k : keys) {
+      t.times.push_back(k);
+      t.values.insert(t.values.end(), {r.x, r.y, r.z, r.w});
+    }
+  }
+  return clip;
+}
+
+// Beyond the paper: between two key times at which every joint the planner may turn has a key,
+// sub-keyframes change nothing outside, so plan() plans those stretches on their own, and at once
+// when given threads. The same plan either way, for LINEAR and CUBICSPLINE keys, with the
+// animator's keys as they were, and its collisions are those of the clip it returns, detected
+// afresh: no stretch's keys reach into another. A clip with a joint that may turn and has no
+// track is one stretch: a key on it turns that joint over the whole clip.
 TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) {
   const Character humanoid = makeHumanoid(34);
   const auto setup = CollisionSetup::create(humanoid, {});
   auto mesh = makeMeshBackend(setup);
   std::atomic<int> calls{0};
-  size_t newTracks = 0;
   struct Case {
     std::string name;
-    bool cubic, keyedJointsFixed;  // keyedJointsFixed: only joints without a track may turn
-    bool nearKey = false;          // a second key 0.5 µs after one at a stretch's end (one key time)
+    bool cubic = false;
+    bool nearKey = false;  // a second key 0.5 µs after one at a stretch's end (one key time)
   };
-  for (const Case& test : {Case{"lotus", false, false}, {"lotus", true, false}, {"long-sequence", false, false}, {"long-sequence", true, false},
-                           {"long-sequence", false, true}, {"long-sequence", false, false, true}}) {
-    SCOPED_TRACE(test.name + (test.cubic ? " cubic" : "") + (test.keyedJointsFixed ? " keyed joints fixed" : "") + (test.nearKey ? " near key" : ""));
+  for (const Case& test : {Case{"lotus"}, {"lotus", true}, {"long-sequence"}, {"long-sequence", true}, {"long-sequence", false, true}}) {
+    SCOPED_TRACE(test.name + (test.cubic ? " cubic" : "") + (test.nearKey ? " near key" : ""));
     const HumanoidScenario s = humanoidScenario(test.name);
-    Clip clip = scenarioClip(humanoid, s);
+    Clip clip = keyedOnEveryJoint(humanoid, scenarioClip(humanoid, s));
     if (test.cubic)
       for (Track& t : clip.tracks) makeCatmullRom(t);
     if (test.nearKey) {
@@ -727,18 +736,14 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
       const std::vector<double> value(t.value(1).begin(), t.value(1).end());
       insertKey(t, t.times[1] + 5e-7, value);
     }
-    Character c = humanoid;
-    if (test.keyedJointsFixed)
-      for (const Track& t : clip.tracks) c.limits[static_cast<size_t>(t.node)] = JointLimits::fixed();
     PlannerOptions o;
     o.fps = s.fps;
-    const PlanResult one = plan(c, clip, *mesh, o);
+    const PlanResult one = plan(humanoid, clip, *mesh, o);
     o.parallel = onTwoThreads(setup, calls);
-    const PlanResult two = plan(c, clip, *mesh, o);
-    if (!test.keyedJointsFixed) {
-      EXPECT_TRUE(one.collisionFree()) << one.unsolved;
-    }
-    ASSERT_EQ(one.clip.tracks.size(), two.clip.tracks.size());
+    const PlanResult two = plan(humanoid, clip, *mesh, o);
+    EXPECT_TRUE(one.collisionFree()) << one.unsolved;
+    ASSERT_EQ(one.clip.tracks.size(), clip.tracks.size());
+    ASSERT_EQ(two.clip.tracks.size(), clip.tracks.size());
     for (size_t k = 0; k < one.clip.tracks.size(); ++k) {
       const Track &a = one.clip.tracks[k], &b = two.clip.tracks[k];
       EXPECT_EQ(a.node, b.node);
@@ -751,7 +756,6 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
     EXPECT_EQ(one.after, two.after);
     EXPECT_EQ(one.corrections.size(), two.corrections.size());
     EXPECT_EQ(detectSamples(humanoid, &one.clip, one.times, *mesh).perSample, one.after);
-    newTracks += one.clip.tracks.size() - clip.tracks.size();
     for (const Track& t : clip.tracks) {  // the animator's keys, every one, as they were
       const Track& planned = one.clip.tracks[static_cast<size_t>(one.clip.findTrack(t.node, t.path))];
       EXPECT_TRUE(std::is_sorted(planned.times.begin(), planned.times.end()));
@@ -764,7 +768,28 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
     }
   }
   EXPECT_GT(calls.load(), 4) << "the stretches and the first detection ran through `parallel`";
-  EXPECT_GT(newTracks, 0u) << "a joint without a track was keyed in a stretch";
+
+  // The plain long-sequence leaves the trunk untracked, and a correction may key such a joint over
+  // the whole clip: one stretch, planned as the paper's loop plans a clip (only the first
+  // detection runs in chunks).
+  const HumanoidScenario s = humanoidScenario("long-sequence");
+  PlannerOptions o;
+  o.fps = s.fps;
+  const int before = calls;
+  o.parallel = onTwoThreads(setup, calls);
+  const PlanResult r = plan(humanoid, scenarioClip(humanoid, s), *mesh, o);
+  EXPECT_TRUE(r.collisionFree());
+  EXPECT_EQ(calls - before, static_cast<int>((r.times.size() + 3) / 4));
+
+  // With stretches that have nothing to plan (the lotus's first three), the progress reaches the polish.
+  std::vector<PlanProgress> seen;
+  const HumanoidScenario lotus = humanoidScenario("lotus");
+  PlannerOptions watched;
+  watched.fps = lotus.fps;
+  watched.progress = [&](const PlanProgress& p) { seen.push_back(p); };
+  ASSERT_TRUE(plan(humanoid, keyedOnEveryJoint(humanoid, scenarioClip(humanoid, lotus)), *mesh, watched).collisionFree());
+  ASSERT_FALSE(seen.empty());
+  EXPECT_EQ(seen.back().step, PlanProgress::Step::Polishing);
 }
 
 // A clip whose own key collides cannot be freed by sub-keyframes (solve keeps the keys): the plan

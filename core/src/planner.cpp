@@ -1363,20 +1363,29 @@ PlanResult Planner::run(const Clip& clip, std::span<const double> times, std::ve
   return result;
 }
 
-// Beyond the paper: a clip's independent stretches. Between two key times at which every rotation
-// track has a key, a sub-keyframe changes no sample outside them (insertKey leaves the keys and
-// tangents around it; a joint without a track gets one keyed at its rest rotation at the stretch's
-// first and last samples), so each stretch is planned on its own, all at once on several threads
-// (PlannerOptions::parallel), with the same plan on any number of them.
+// Beyond the paper: a clip's independent stretches. A sub-keyframe's keys change the motion only
+// between the keys around them (insertKey leaves the keys and tangents around it), but a joint
+// without a track gets one keyed at its rest rotation at the clip's start and end, which turns it
+// over the whole clip. So the clip splits at the key times at which every joint the planner may
+// turn (one that can move and carries a limb) has a rotation key: there each stretch is planned
+// on its own, all at once on several threads (PlannerOptions::parallel), with the same plan on
+// any number of them. A clip that leaves such a joint without a track is one stretch.
 struct Stretch {
   double from = 0.0, to = 0.0;  // key times (the clip's start and end at the ends)
   size_t first = 0, last = 0;   // its samples [first, last] among the clip's: those within [from, to]
 };
 
-std::vector<Stretch> stretchesOf(const Clip& clip, std::span<const double> times, const PlannerBasis& basis) {
-  std::vector<const Track*> rotations;  // those the planner may key: of joints that carry limbs
-  for (const Track& t : clip.tracks)
-    if (t.path == TrackPath::Rotation && basis.subtreeLimbs[static_cast<size_t>(t.node)] > 0) rotations.push_back(&t);
+std::vector<Stretch> stretchesOf(const Character& c, const Clip& clip, std::span<const double> times, const PlannerBasis& basis) {
+  std::vector<const Track*> rotations;  // of the joints the planner may turn
+  for (int node = 0; node < c.skeleton.nodeCount(); ++node) {
+    if (basis.subtreeLimbs[static_cast<size_t>(node)] == 0 || c.limits[static_cast<size_t>(node)].dofCount() == 0) continue;
+    const int k = clip.findTrack(node, TrackPath::Rotation);
+    if (k < 0) {
+      rotations.clear();
+      break;
+    }
+    rotations.push_back(&clip.tracks[static_cast<size_t>(k)]);
+  }
   std::vector<double> bounds = {times.front()};
   if (!rotations.empty())
     for (const double b : rotations[0]->times) {
@@ -1592,7 +1601,7 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
   // time order, one that would take the clip past the limit is planned again with what is left
   // of it (the same plan on any number of threads).
   const PlannerBasis basis(character);
-  const std::vector<Stretch> stretches = stretchesOf(clip, times, basis);
+  const std::vector<Stretch> stretches = stretchesOf(character, clip, times, basis);
   ProgressOfStretches progress(options, result.before, stretches);
   std::vector<std::optional<PlanResult>> parts(stretches.size());
   std::vector<PlannerOptions> perStretch(stretches.size(), options);
