@@ -1445,7 +1445,7 @@ void appendKeys(Track& into, const Track& from, double lo, double hi) {
 
 // The clip with every stretch's rotation keys: the original's tracks in their order, then those
 // the stretches added, in the order they first appear. parts[s] null: stretch s unchanged.
-Clip mergeStretches(const Clip& original, std::span<const Stretch> stretches, std::span<const PlanResult* const> parts) {
+Clip mergeClips(const Clip& original, std::span<const Stretch> stretches, std::span<const PlanResult* const> parts) {
   Clip merged = original;
   std::vector<int> nodes;  // the rotation tracks to rebuild, by node: the original's, then new ones
   for (const Track& t : original.tracks)
@@ -1575,6 +1575,34 @@ PlanResult planStretch(const Character& character, const PlannerBasis& basis, co
   return other.fault.empty() && collisionCount(other.after) < collisionCount(result.after) ? other : result;
 }
 
+// The stretches' plans (parts[s] empty: stretch s had nothing to plan) as one, into `result`
+// (its before, subkeyLimit set): `after`, the corrections and sub-keyframes stretch by stretch,
+// the clip with every stretch's keys; a fault ends it where that stretch's detection stopped.
+void mergeStretches(const Clip& clip, std::span<const Stretch> stretches, std::span<const std::optional<PlanResult>> parts, PlanResult& result) {
+  result.after = result.before;
+  std::vector<const PlanResult*> planned(stretches.size(), nullptr);
+  for (size_t s = 0; s < stretches.size(); ++s) {
+    if (!parts[s]) continue;
+    const PlanResult& r = *parts[s];
+    planned[s] = &r;
+    std::copy(r.after.begin(), r.after.end(), result.after.begin() + static_cast<std::ptrdiff_t>(stretches[s].first));
+    result.corrections.insert(result.corrections.end(), r.corrections.begin(), r.corrections.end());
+    result.subkeyTimes.insert(result.subkeyTimes.end(), r.subkeyTimes.begin(), r.subkeyTimes.end());
+    result.subkeyLimitReached = result.subkeyLimitReached || r.subkeyLimitReached;
+    if (!r.fault.empty()) {
+      result.fault = r.fault;
+      result.after.resize(stretches[s].first + r.after.size());
+      result.subkeyLimitReached = false;
+      break;
+    }
+    if (result.unsolved.empty() && !r.collisionFree())
+      result.unsolved = !r.corrections.empty() && !r.corrections.back().inReach ? r.corrections.back().reason : "no correction freed the period";
+  }
+  result.clip = mergeClips(clip, stretches, planned);
+  if (!result.fault.empty()) result.unsolved.clear();
+  else if (result.subkeyLimitReached) result.unsolved = "the sub-keyframe limit (" + std::to_string(result.subkeyLimit) + ") was reached";
+}
+
 int subkeysFound(const PlanResult& r) {
   return static_cast<int>(std::count_if(r.corrections.begin(), r.corrections.end(), [](const Correction& c) { return c.success; }));
 }
@@ -1628,29 +1656,7 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
     used += subkeysFound(*parts[s]);
   }
 
-  // The stretches' results as one plan; a fault ends it where the stretch's detection stopped.
-  result.after = result.before;
-  std::vector<const PlanResult*> planned(stretches.size(), nullptr);
-  for (size_t s = 0; s < stretches.size(); ++s) {
-    if (!parts[s]) continue;
-    const PlanResult& r = *parts[s];
-    planned[s] = &r;
-    std::copy(r.after.begin(), r.after.end(), result.after.begin() + static_cast<std::ptrdiff_t>(stretches[s].first));
-    result.corrections.insert(result.corrections.end(), r.corrections.begin(), r.corrections.end());
-    result.subkeyTimes.insert(result.subkeyTimes.end(), r.subkeyTimes.begin(), r.subkeyTimes.end());
-    result.subkeyLimitReached = result.subkeyLimitReached || r.subkeyLimitReached;
-    if (!r.fault.empty()) {
-      result.fault = r.fault;
-      result.after.resize(stretches[s].first + r.after.size());
-      result.subkeyLimitReached = false;
-      break;
-    }
-    if (result.unsolved.empty() && !r.collisionFree())
-      result.unsolved = !r.corrections.empty() && !r.corrections.back().inReach ? r.corrections.back().reason : "no correction freed the period";
-  }
-  result.clip = mergeStretches(clip, stretches, planned);
-  if (!result.fault.empty()) result.unsolved.clear();
-  else if (result.subkeyLimitReached) result.unsolved = "the sub-keyframe limit (" + std::to_string(result.subkeyLimit) + ") was reached";
+  mergeStretches(clip, stretches, parts, result);
   return result;
 }
 
