@@ -769,6 +769,26 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
   }
   EXPECT_GT(calls.load(), 4) << "the stretches and the first detection ran through `parallel`";
 
+  // The clip's sub-keyframe limit is spent in time order: with one allowed, the first of the three
+  // stretches gets it, the others stay as they were, and the plan says the limit stopped it.
+  {
+    const HumanoidScenario s = humanoidScenario("long-sequence");
+    const Clip keyed = keyedOnEveryJoint(humanoid, scenarioClip(humanoid, s));
+    PlannerOptions o;
+    o.fps = s.fps;
+    o.maxSubkeys = 1;
+    const PlanResult one = plan(humanoid, keyed, *mesh, o);
+    o.parallel = onTwoThreads(setup, calls);
+    const PlanResult two = plan(humanoid, keyed, *mesh, o);
+    ASSERT_EQ(one.subkeyTimes.size(), 1u);
+    EXPECT_LT(one.subkeyTimes[0], 0.9);
+    EXPECT_TRUE(one.subkeyLimitReached);
+    EXPECT_EQ(one.unsolved, "the sub-keyframe limit (1) was reached");
+    EXPECT_EQ(one.subkeyTimes, two.subkeyTimes);
+    EXPECT_EQ(one.after, two.after);
+    EXPECT_EQ(detectSamples(humanoid, &one.clip, one.times, *mesh).perSample, one.after);
+  }
+
   // The plain long-sequence leaves the trunk untracked, and a correction may key such a joint over
   // the whole clip: one stretch, planned as the paper's loop plans a clip (only the first
   // detection runs in chunks).

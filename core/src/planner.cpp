@@ -1429,45 +1429,36 @@ Clip clipWithin(const Clip& clip, double from, double to) {
 // after into's last key (a stretch's first keys are the one before's last).
 void appendKeys(Track& into, const Track& from, double lo, double hi) {
   const auto n = static_cast<size_t>(from.components);
-  const auto start = std::lower_bound(from.times.begin(), from.times.end(), lo - timeTolerance(lo));
-  for (auto k = static_cast<size_t>(start - from.times.begin()); k < from.times.size(); ++k) {
-    const double t = from.times[k];
-    if (t > hi + timeTolerance(hi)) break;
-    if (!into.times.empty() && t <= into.times.back()) continue;
-    into.times.push_back(t);
-    into.values.insert(into.values.end(), from.values.begin() + static_cast<std::ptrdiff_t>(k * n), from.values.begin() + static_cast<std::ptrdiff_t>((k + 1) * n));
-    if (!from.inTangents.empty()) {
-      into.inTangents.insert(into.inTangents.end(), from.inTangents.begin() + static_cast<std::ptrdiff_t>(k * n), from.inTangents.begin() + static_cast<std::ptrdiff_t>((k + 1) * n));
-      into.outTangents.insert(into.outTangents.end(), from.outTangents.begin() + static_cast<std::ptrdiff_t>(k * n), from.outTangents.begin() + static_cast<std::ptrdiff_t>((k + 1) * n));
-    }
+  const auto start = into.times.empty() ? std::lower_bound(from.times.begin(), from.times.end(), lo - timeTolerance(lo))
+                                        : std::upper_bound(from.times.begin(), from.times.end(), std::max(lo - timeTolerance(lo), into.times.back()));
+  for (auto k = static_cast<size_t>(start - from.times.begin()); k < from.times.size() && from.times[k] <= hi + timeTolerance(hi); ++k) {
+    into.times.push_back(from.times[k]);
+    const auto copy = [&](std::vector<double>& to, const std::vector<double>& v) {
+      to.insert(to.end(), v.begin() + static_cast<std::ptrdiff_t>(k * n), v.begin() + static_cast<std::ptrdiff_t>((k + 1) * n));
+    };
+    copy(into.values, from.values);
+    if (!from.inTangents.empty()) copy(into.inTangents, from.inTangents), copy(into.outTangents, from.outTangents);
   }
 }
 
-// The clip with every stretch's rotation keys: the original's tracks in their order, then those
-// the stretches added, in the order they first appear. parts[s] null: stretch s unchanged.
+// The clip with every planned stretch's rotation keys (parts[s] null: stretch s as it was). With
+// more than one stretch every joint the planner turns has a track (stretchesOf), so no stretch
+// added one, and a stretch's clip (clipWithin) lists the original's tracks in their order.
 Clip mergeClips(const Clip& original, std::span<const Stretch> stretches, std::span<const PlanResult* const> parts) {
+  if (stretches.size() == 1) return parts[0] ? parts[0]->clip : original;
   Clip merged = original;
-  std::vector<int> nodes;  // the rotation tracks to rebuild, by node: the original's, then new ones
-  for (const Track& t : original.tracks)
-    if (t.path == TrackPath::Rotation) nodes.push_back(t.node);
-  for (const PlanResult* part : parts)
-    if (part)
-      for (const Track& t : part->clip.tracks)
-        if (t.path == TrackPath::Rotation && std::find(nodes.begin(), nodes.end(), t.node) == nodes.end()) {
-          nodes.push_back(t.node);
-          Track empty = t;
-          empty.times.clear(), empty.values.clear(), empty.inTangents.clear(), empty.outTangents.clear();
-          merged.tracks.push_back(std::move(empty));
-        }
-  for (const int node : nodes) {
-    Track& into = merged.tracks[static_cast<size_t>(merged.findTrack(node, TrackPath::Rotation))];
-    const int had = original.findTrack(node, TrackPath::Rotation);
-    if (had >= 0) into.times.clear(), into.values.clear(), into.inTangents.clear(), into.outTangents.clear();
+  const double start = stretches.front().from, end = stretches.back().to;
+  for (size_t i = 0; i < original.tracks.size(); ++i) {
+    const Track& had = original.tracks[i];
+    if (had.path != TrackPath::Rotation) continue;
+    Track& into = merged.tracks[i];
+    into.times.clear(), into.values.clear(), into.inTangents.clear(), into.outTangents.clear();
     for (size_t s = 0; s < stretches.size(); ++s) {
-      const Clip& source = parts[s] ? parts[s]->clip : original;
-      if (const int k = source.findTrack(node, TrackPath::Rotation); k >= 0)
-        appendKeys(into, source.tracks[static_cast<size_t>(k)], stretches[s].from, stretches[s].to);
+      if (!parts[s]) continue;
+      appendKeys(into, had, start, stretches[s].from);  // the keys since the last stretch planned
+      appendKeys(into, parts[s]->clip.tracks[i], stretches[s].from, stretches[s].to);
     }
+    appendKeys(into, had, start, end);
   }
   return merged;
 }
@@ -1632,12 +1623,12 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
   const std::vector<Stretch> stretches = stretchesOf(character, clip, times, basis);
   ProgressOfStretches progress(options, result.before, stretches);
   std::vector<std::optional<PlanResult>> parts(stretches.size());
-  std::vector<PlannerOptions> perStretch(stretches.size(), options);
   auto planOne = [&](size_t s, int cap, CollisionBackend& b) {
     const Stretch& st = stretches[s];
     if (collisionCount(std::span(result.before).subspan(st.first, st.last + 1 - st.first)) == 0) return;
-    perStretch[s].progress = progress.of(s);
-    parts[s] = planStretch(character, basis, clip, times, detected, st, cap, b, perStretch[s]);
+    PlannerOptions mine = options;
+    mine.progress = progress.of(s);
+    parts[s] = planStretch(character, basis, clip, times, detected, st, cap, b, mine);
     progress.finished(s, *parts[s]);
   };
   if (options.parallel && stretches.size() > 1)
@@ -1650,8 +1641,9 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
   for (size_t s = 0; s < stretches.size(); ++s) {
     if (!parts[s]) continue;
     if (subkeysFound(*parts[s]) > result.subkeyLimit - used) {
-      perStretch[s].progress = {};
-      parts[s] = planStretch(character, basis, clip, times, detected, stretches[s], result.subkeyLimit - used, backend, perStretch[s]);
+      PlannerOptions quiet = options;
+      quiet.progress = nullptr;
+      parts[s] = planStretch(character, basis, clip, times, detected, stretches[s], result.subkeyLimit - used, backend, quiet);
     }
     used += subkeysFound(*parts[s]);
   }
