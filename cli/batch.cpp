@@ -350,7 +350,7 @@ SampleDetection detectInParallel(const Character& character, const Clip* clip, s
 SampleDetection detectInParallel(const Character& character, const Clip* clip, std::span<const double> times, const std::string& backend,
                                  const std::shared_ptr<const CollisionSetup>& setup, int threads) {
   // Runs of consecutive samples keep each backend's incremental updates (a limb that did not move
-  // is not refitted): each thread takes the runs of one stretch in order. Runs of 1/64 of a
+  // is not refitted): each thread takes its runs in order. Runs of 1/64 of a
   // thread's share let the threads finish together (eighths left one thread 8 % longer on a dance
   // whose first half collides more).
   const size_t grain = std::max<size_t>(4, times.size() / (64 * static_cast<size_t>(threadCount(threads))) + 1);

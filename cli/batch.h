@@ -51,7 +51,6 @@
 #include "untangle/core/clip.h"
 #include "untangle/core/collision.h"
 #include "untangle/core/detect.h"
-#include "untangle/core/planner.h"
 #include "untangle/io/gltf.h"
 
 namespace untangle::cli {

@@ -165,7 +165,7 @@ int solveAsset(const io::Asset& asset, int animation, const SolveArgs& args, Sol
   if (!args.quiet && ::isatty(2) == 1) options.progress = [line](const PlanProgress& p) { (*line)(p); };
   const auto planStart = std::chrono::steady_clock::now();
   const PlanResult result = plan(c, clip, *backend, options);
-  options.parallel = nullptr;  // its threads' backends
+  options.parallel = nullptr;  // releases its threads' backends
   line->clear();
   const double planMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - planStart).count();
   if (!result.fault.empty()) return fail(args.input + ": animations[" + std::to_string(animation) + "]: " + result.fault);
