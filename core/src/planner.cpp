@@ -101,7 +101,7 @@ class Planner {
       : c_(c), s_(c.skeleton), tree_(basis.tree), backend_(backend), o_(o), tips_(basis.tips), subtreeLimbs_(basis.subtreeLimbs),
         world_(static_cast<size_t>(s_.nodeCount())) {}
 
-  PlanResult run(const Clip& clip, std::span<const double> times, std::vector<std::vector<LimbPair>> now, size_t offset, int cap);
+  PlanResult run(const Clip& clip, std::span<const double> clipTimes, std::vector<std::vector<LimbPair>> now, size_t offset, int cap);
   /// Section 4 at one sample of `clip`: leaves the corrected pose in pose_ when it returns true.
   bool correctFrame(const Clip& clip, const FrameCorrector::Context& context, double t, const LimbPair& pair, Correction& correction,
                     Pose& corrected) {
@@ -109,6 +109,7 @@ class Planner {
     times_ = sampleTimes(clip.startTime(), clip.endTime(), o_.fps, o_.substeps);
     const auto at = std::lower_bound(times_.begin(), times_.end(), t - 1e-9);
     if (at == times_.end() || std::abs(*at - t) > 1e-9) times_.insert(at, t);  // t need not lie on the grid
+    clipTimes_ = times_;
     Search search = searchAt(static_cast<int>(std::lower_bound(times_.begin(), times_.end(), t - 1e-9) - times_.begin()),
                              context.turnReference);
     search.tolerated.assign(context.tolerated.begin(), context.tolerated.end());
@@ -198,7 +199,7 @@ class Planner {
   }
   std::vector<Mat4> worldAt(double t) const {
     Pose p;
-    samplePose(clip_, s_, std::clamp(t, times_.front(), times_.back()), p);
+    samplePose(clip_, s_, std::clamp(t, clipTimes_.front(), clipTimes_.back()), p);
     std::vector<Mat4> w(static_cast<size_t>(s_.nodeCount()));
     computeWorld(s_, p, w);
     return w;
@@ -293,6 +294,7 @@ class Planner {
   const std::vector<int>& subtreeLimbs_;  // per node, the limbs at or below it
   std::vector<double> times_;  // the samples planned on: the clip's, or those of one stretch of it (plan())
   size_t offset_ = 0;          // times_[0]'s index among the clip's samples (a frame every `substeps` of those)
+  std::span<const double> clipTimes_;  // the clip's samples (times_ but for a stretch): its motion read around the stretch's ends
   Clip clip_;
   // What simplify did to sub-keyframes, in order: (from, to) a move or a merge, (from, −1) a removal.
   std::vector<std::pair<double, double>> retimed_;
@@ -998,8 +1000,10 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
   const long long collisionsBefore = collisionsIn(now, first, last);
   // A key at t changes the figures at those samples, and the turns of the motion two beyond (the
   // keys around t may lie between samples).
-  const size_t from = first > 2 ? first - 2 : 0;
-  const std::span<const double> span = std::span<const double>(times_).subspan(from, std::min(last + 2, times_.size()) - from);
+  // (Of the whole clip: around a stretch's end key, the motion beyond it as it plays, its clip_
+  // holding the keys on either side.)
+  const size_t from = offset_ + first > 2 ? offset_ + first - 2 : 0;
+  const std::span<const double> span = clipTimes_.subspan(from, std::min(offset_ + last + 2, clipTimes_.size()) - from);
   const double startDeviation = figuresOf(joints, &original, span).deviationMeanDeg;
   // Applies a move to the keys at t; false when a joint leaves its limits (free joints: turns
   // more than maxFreeTurn from the plain pose).
@@ -1286,16 +1290,17 @@ void Planner::subkeyAt(int sample, Correction& correction) {
                                 : "no collision-free position among the " + std::to_string(tried) + " candidates tried for the member";
 }
 
-// Section 4.1's loop over one stretch of a clip (plan()): `times` its samples, the first being
-// sample `offset` of the clip's, `now` their collisions under the plain interpolation; at most
+// Section 4.1's loop over one stretch of a clip (plan()): its samples those of `clipTimes` from
+// `offset` on, `now` their collisions under the plain interpolation; at most
 // `cap` sub-keyframes. The result's times, before and after are those of the stretch; `unsolved`
 // and subkeyLimit are left to plan().
-PlanResult Planner::run(const Clip& clip, std::span<const double> times, std::vector<std::vector<LimbPair>> now, size_t offset, int cap) {
+PlanResult Planner::run(const Clip& clip, std::span<const double> clipTimes, std::vector<std::vector<LimbPair>> now, size_t offset, int cap) {
   PlanResult result;
   clip_ = clip;
   retimed_.clear();
-  times_.assign(times.begin(), times.end());
+  times_.assign(clipTimes.begin() + static_cast<std::ptrdiff_t>(offset), clipTimes.begin() + static_cast<std::ptrdiff_t>(offset + now.size()));
   offset_ = offset;
+  clipTimes_ = clipTimes;
   result.times = times_;
   result.before = now;
   collisionsBefore_ = collisionCount(now);
@@ -1557,12 +1562,12 @@ PlanResult planStretch(const Character& character, const PlannerBasis& basis, co
     unplanned.subkeyLimitReached = true;
     return unplanned;
   }
-  PlanResult result = Planner(character, basis, backend, options).run(part, samples, now(), stretch.first, cap);
+  PlanResult result = Planner(character, basis, backend, options).run(part, times, now(), stretch.first, cap);
   const bool searched = std::any_of(result.corrections.begin(), result.corrections.end(), [](const Correction& c) { return c.inReach; });
   if (result.collisionFree() || !result.fault.empty() || options.spanCandidates == 0 || !searched) return result;
   PlannerOptions paperOnly = options;
   paperOnly.spanCandidates = 0;
-  PlanResult other = Planner(character, basis, backend, paperOnly).run(part, samples, now(), stretch.first, cap);
+  PlanResult other = Planner(character, basis, backend, paperOnly).run(part, times, now(), stretch.first, cap);
   return other.fault.empty() && collisionCount(other.after) < collisionCount(result.after) ? other : result;
 }
 
