@@ -767,7 +767,7 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
       }
     }
   }
-  EXPECT_GT(calls.load(), 4) << "the stretches and the first detection ran through `parallel`";
+  EXPECT_GT(calls.load(), 4) << "the stretches ran through `parallel`";
 
   // The clip's sub-keyframe limit is spent in time order: with one allowed, the first of the three
   // stretches gets it, the others stay as they were, and the plan says the limit stopped it.
@@ -790,8 +790,7 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
   }
 
   // The plain long-sequence leaves the trunk untracked, and a correction may key such a joint over
-  // the whole clip: one stretch, planned as the paper's loop plans a clip (only the first
-  // detection runs in chunks).
+  // the whole clip: one stretch, planned as the paper's loop plans a clip, on the backend given.
   const HumanoidScenario s = humanoidScenario("long-sequence");
   PlannerOptions o;
   o.fps = s.fps;
@@ -799,7 +798,7 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
   o.parallel = onTwoThreads(setup, calls);
   const PlanResult r = plan(humanoid, scenarioClip(humanoid, s), *mesh, o);
   EXPECT_TRUE(r.collisionFree());
-  EXPECT_EQ(calls - before, static_cast<int>((r.times.size() + 3) / 4));
+  EXPECT_EQ(calls, before);
 
   // With stretches that have nothing to plan (the lotus's first three), the progress reaches the polish.
   std::vector<PlanProgress> seen;

@@ -1609,8 +1609,9 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
   PlanResult result;
   result.times = sampleTimes(clip.startTime(), clip.endTime(), options.fps, options.substeps);
   const std::span<const double> times = result.times;
-  const SampleDetection detected =
-      options.parallel ? detectSamples(character, &clip, times, options.parallel, 4) : detectSamples(character, &clip, times, backend);
+  // On one backend: split over threads, each refits its skinned limbs for every run of samples
+  // it takes, and a one-clip solve of cesium_lotus gained nothing on two threads.
+  const SampleDetection detected = detectSamples(character, &clip, times, backend);
   result.before = detected.perSample;
   result.clip = clip;
   const int spans = std::max(0, static_cast<int>(clip.keyTimes().size()) - 1);

@@ -80,8 +80,8 @@ struct PlannerOptions {
   /// for minutes). It sees the plan, it does not change it; it must not throw. With `parallel`
   /// it is called from the threads that plan, one call at a time.
   std::function<void(const PlanProgress&)> progress;
-  /// When set, plan() runs its first detection, and the clip's independent stretches, through it:
-  /// on several threads, each with a backend of its own (core/detect.h). A clip splits where every
+  /// When set, plan() plans the clip's independent stretches through it: on several threads,
+  /// each with a backend of its own (core/detect.h). A clip splits where every
   /// joint the planner may turn has a track with a key at the same time (keys on the whole
   /// character); one that leaves such a joint untracked is one stretch. The plan is the same with
   /// or without it.
