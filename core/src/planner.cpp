@@ -1378,6 +1378,10 @@ PlanResult Planner::run(const Clip& clip, std::span<const double> clipTimes, std
 struct Stretch {
   double from = 0.0, to = 0.0;  // key times (the clip's start and end at the ends)
   size_t first = 0, last = 0;   // its samples [first, last] among the clip's: those within [from, to]
+  template <class T>
+  std::span<const T> of(std::span<const T> perSample) const {  // the entries of its samples
+    return perSample.subspan(first, last + 1 - first);
+  }
 };
 
 std::vector<Stretch> stretchesOf(const Character& c, const Clip& clip, std::span<const double> times, const PlannerBasis& basis) {
@@ -1485,7 +1489,7 @@ class ProgressOfStretches {
   ProgressOfStretches(const PlannerOptions& o, std::span<const std::vector<LimbPair>> before, std::span<const Stretch> stretches)
       : o_(o), parts_(stretches.size()), before_(collisionCount(before)) {
     for (size_t s = 0; s < stretches.size(); ++s) {
-      parts_[s].collisions = collisionCount(before.subspan(stretches[s].first, stretches[s].last + 1 - stretches[s].first));
+      parts_[s].collisions = collisionCount(stretches[s].of(before));
       parts_[s].done = parts_[s].collisions == 0;  // nothing to plan there
       if (s > 0 && stretches[s].first == stretches[s - 1].last) shared_ += static_cast<long long>(before[stretches[s].first].size());
     }
@@ -1530,8 +1534,8 @@ class ProgressOfStretches {
       now.polished += p.done ? p.polished : p.step == PlanProgress::Step::Polishing ? p.polished : 0;
     }
     // Correcting: once per sub-keyframe found; then once per step, and per sub-keyframe polished.
-    const bool changed = !last_ || now.step != last_->step ||
-                         (now.step == PlanProgress::Step::Correcting ? now.subkeys != last_->subkeys : now.polished != last_->polished);
+    const bool changed = now.step != last_.step ||
+                         (now.step == PlanProgress::Step::Correcting ? now.subkeys != last_.subkeys : now.polished != last_.polished);
     if (!changed) return;
     last_ = now;
     o_.progress(now);
@@ -1539,7 +1543,7 @@ class ProgressOfStretches {
   const PlannerOptions& o_;
   std::vector<Part> parts_;
   long long before_ = 0, shared_ = 0;
-  std::optional<PlanProgress> last_ = PlanProgress{PlanProgress::Step::Correcting, 0, 0, 0, 0};
+  PlanProgress last_;  // the last report: the constructor's
   std::mutex mutex_;
 };
 
@@ -1550,10 +1554,10 @@ PlanResult planStretch(const Character& character, const PlannerBasis& basis, co
                        const SampleDetection& detected, const Stretch& stretch, int cap, CollisionBackend& backend, const PlannerOptions& options) {
   const Clip part = clipWithin(clip, stretch.from, stretch.to);
   const auto now = [&] {
-    return std::vector<std::vector<LimbPair>>(detected.perSample.begin() + static_cast<std::ptrdiff_t>(stretch.first),
-                                              detected.perSample.begin() + static_cast<std::ptrdiff_t>(stretch.last + 1));
+    const auto mine = stretch.of(std::span(detected.perSample));
+    return std::vector<std::vector<LimbPair>>(mine.begin(), mine.end());
   };
-  const auto samples = times.subspan(stretch.first, stretch.last + 1 - stretch.first);
+  const auto samples = stretch.of(times);
   if (cap <= 0) {  // the clip's limit is spent: the stretch plays as it did
     PlanResult unplanned;
     unplanned.times.assign(samples.begin(), samples.end());
@@ -1631,7 +1635,7 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
   std::vector<std::optional<PlanResult>> parts(stretches.size());
   auto planOne = [&](size_t s, int cap, CollisionBackend& b) {
     const Stretch& st = stretches[s];
-    if (collisionCount(std::span(result.before).subspan(st.first, st.last + 1 - st.first)) == 0) return;
+    if (collisionCount(st.of(std::span<const std::vector<LimbPair>>(result.before))) == 0) return;
     PlannerOptions mine = options;
     mine.progress = progress.of(s);
     parts[s] = planStretch(character, basis, clip, times, detected, st, cap, b, mine);
