@@ -4,12 +4,15 @@
 //   check/shared-models    check FILES --all --substeps 4 over every model of ../shared/models
 //   check/shared-characters   the same without RecursiveSkeletons (a skinning stress test, not a
 //                             character: 84 skins on one mesh, 1.5 s of collision setup on one thread)
+//   solve/shared-scenarios    solve FILES -o DIR over the scenarios of ../shared/scenarios (5 files
+//                             of other people's characters, a clip each)
 //   solve/humanoid-scenarios  solve models/humanoid-scenarios.glb --all -o DIR (8 clips)
 //   repair/shared-characters  repair CesiumMan, Fox and RobotExpressive --all --policy learn -o DIR
 //                             (18 clips, 13 colliding)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -17,24 +20,71 @@
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
+#include <spawn.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+using Args = std::vector<std::string>;
 
-// Runs the command line; its stdout (the summary table) in `out`; the exit status.
-int runCommand(const std::string& command, std::string& out) {
+// Starts `untangle ARGS` itself, not through a shell (whose own start, 1–2 ms here, would count
+// as the command's serial time), its stderr to /dev/null and its stdout to `out` (or /dev/null).
+pid_t start(const Args& args, int* out) {
+  std::vector<char*> argv = {const_cast<char*>(UNTANGLE_CLI)};
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  int pipe[2] = {-1, -1};
+  if (out && ::pipe2(pipe, O_CLOEXEC) != 0) return -1;
+  posix_spawn_file_actions_t actions;
+  ::posix_spawn_file_actions_init(&actions);
+  ::posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  if (out) ::posix_spawn_file_actions_adddup2(&actions, pipe[1], 1);
+  else ::posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  if (::posix_spawn(&pid, UNTANGLE_CLI, &actions, nullptr, argv.data(), environ) != 0) pid = -1;
+  ::posix_spawn_file_actions_destroy(&actions);
+  if (out) {
+    ::close(pipe[1]);
+    *out = pipe[0];
+  }
+  return pid;
+}
+
+// The exit code of a started command (2 for one that did not start or ended on a signal: a failure).
+int finish(pid_t pid) {
+  int status = 0;
+  if (pid < 0 || ::waitpid(pid, &status, 0) != pid || !WIFEXITED(status)) return 2;
+  return WEXITSTATUS(status);
+}
+
+// Runs `untangle ARGS`; its stdout (the summary table) in `out`; its exit code.
+int runCommand(const Args& args, std::string& out) {
   out.clear();
-  FILE* pipe = ::popen((command + " 2>/dev/null").c_str(), "r");
-  if (!pipe) return -1;
+  int fd = -1;
+  const pid_t pid = start(args, &fd);
+  if (pid < 0) return 2;
   char buffer[4096];
-  size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
-  return ::pclose(pipe);
+  for (ssize_t n; (n = ::read(fd, buffer, sizeof buffer)) != 0;)
+    if (n > 0) out.append(buffer, static_cast<size_t>(n));
+    else if (errno != EINTR) break;
+  ::close(fd);
+  return finish(pid);
+}
+
+// Two copies of `untangle ARGS` side by side; the worse exit code.
+int runSideBySide(const Args& args) {
+  const pid_t a = start(args, nullptr), b = start(args, nullptr);
+  return std::max(finish(a), finish(b));
+}
+
+Args with(Args args, std::initializer_list<std::string> more) {
+  args.insert(args.end(), more);
+  return args;
 }
 
 // The clip count from the table's totals line ("N clips in M files: ...").
@@ -65,8 +115,8 @@ double childrenSeconds() {
   return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-void batch(benchmark::State& state, const std::string& arguments) {
-  const std::string command = q(UNTANGLE_CLI) + " " + arguments + " --threads " + std::to_string(state.range(0));
+void batch(benchmark::State& state, const Args& arguments) {
+  const Args command = with(arguments, {"--threads", std::to_string(state.range(0))});
   std::string out;
   double clips = 0.0, others = 0.0, wall = 0.0;
   for (auto _ : state) {
@@ -75,8 +125,8 @@ void batch(benchmark::State& state, const std::string& arguments) {
     const int status = runCommand(command, out);
     wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     others += std::max(0.0, (machineBusySeconds() - busy0) - (childrenSeconds() - child0));
-    if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) == 2) {
-      state.SkipWithError(("failed: " + command).c_str());
+    if (status == 2) {
+      state.SkipWithError("the command failed (exit code 2)");
       return;
     }
     clips = clipsOf(out);
@@ -95,8 +145,8 @@ void batch(benchmark::State& state, const std::string& arguments) {
 // give here on the same work done twice: bound = 2·T1/T_side, the speed-up of a program whose two
 // threads lose nothing to each other. The counters are the medians of the iterations' speed-ups,
 // bounds and speed-up/bound, and of either thread count's wall time.
-void speedup(benchmark::State& state, const std::string& arguments) {
-  const std::string command = q(UNTANGLE_CLI) + " " + arguments + " --threads ";
+void speedup(benchmark::State& state, const Args& arguments) {
+  const Args oneThread = with(arguments, {"--threads", "1"}), twoThreads = with(arguments, {"--threads", "2"});
   std::vector<double> ratios, bounds, shares, one, two;
   std::string out;
   for (auto _ : state) {
@@ -104,13 +154,10 @@ void speedup(benchmark::State& state, const std::string& arguments) {
     for (int k = 0; k < 3; ++k) {
       const int run = static_cast<int>((ratios.size() + static_cast<size_t>(k)) % 3);
       const auto t0 = std::chrono::steady_clock::now();
-      // The copies' worse exit status (a bare `wait` would give 0 whatever they did).
-      const std::string one1 = command + "1 >/dev/null 2>&1";
-      const std::string both = one1 + " & p=$!; " + one1 + "; b=$?; wait $p; a=$?; [ $a -gt $b ] && exit $a; exit $b";
-      const int status = run == 2 ? std::system(both.c_str()) : runCommand(command + std::to_string(run + 1), out);
+      const int status = run == 2 ? runSideBySide(oneThread) : runCommand(run == 0 ? oneThread : twoThreads, out);
       ms[run] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) == 2) {
-        state.SkipWithError(("failed: " + arguments).c_str());
+      if (status == 2) {
+        state.SkipWithError("the command failed (exit code 2)");
         return;
       }
     }
@@ -132,38 +179,50 @@ void speedup(benchmark::State& state, const std::string& arguments) {
 }
 
 // A batch row: its throughput on 1 and on 2 threads, and its paired speed-up (`pairs` iterations).
-void registerRow(const std::string& name, const std::string& arguments, int pairs) {
+void registerRow(const std::string& name, const Args& arguments, int pairs) {
   benchmark::RegisterBenchmark(name.c_str(), batch, arguments)->Arg(1)->Arg(2)->ArgName("threads")->UseRealTime()->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark((name + "/speedup").c_str(), speedup, arguments)->Iterations(pairs)->UseRealTime()->Unit(benchmark::kMillisecond);
 }
 
+// The .glb and .gltf files in `folder`, or in its subfolders with `nested`, sorted.
+std::vector<std::string> filesIn(const fs::path& folder, bool nested) {
+  std::vector<std::string> found;
+  if (!fs::is_directory(folder)) return found;
+  auto add = [&](const fs::path& f) {
+    if (f.extension() == ".glb" || f.extension() == ".gltf") found.push_back(f.string());
+  };
+  for (const auto& entry : fs::directory_iterator(folder))
+    if (!nested) add(entry.path());
+    else if (entry.is_directory())
+      for (const auto& f : fs::directory_iterator(entry.path())) add(f.path());
+  std::sort(found.begin(), found.end());
+  return found;
+}
+
 void registerAll() {
-  const fs::path models = fs::path(UNTANGLE_SHARED_DIR) / "models";
-  std::string files, characters;
-  if (fs::is_directory(models)) {
-    std::vector<fs::path> found;
-    for (const auto& dir : fs::directory_iterator(models))
-      if (dir.is_directory())
-        for (const auto& f : fs::directory_iterator(dir.path()))
-          if (f.path().extension() == ".glb" || f.path().extension() == ".gltf") found.push_back(f.path());
-    std::sort(found.begin(), found.end());
-    for (const fs::path& f : found) {
-      files += " " + q(f);
-      if (f.stem() != "RecursiveSkeletons") characters += " " + q(f);
-    }
+  const fs::path shared(UNTANGLE_SHARED_DIR), models = shared / "models";
+  Args files = {"check"}, characters = {"check"};
+  for (const std::string& f : filesIn(models, true)) {
+    files.push_back(f);
+    if (fs::path(f).stem() != "RecursiveSkeletons") characters.push_back(f);
   }
-  for (const auto& [name, list] : {std::pair{"batch/check/shared-models", files}, std::pair{"batch/check/shared-characters", characters}})
-    if (!list.empty()) registerRow(name, "check" + list + " --all --substeps 4", 10);
+  if (files.size() > 1) {
+    registerRow("batch/check/shared-models", with(files, {"--all", "--substeps", "4"}), 10);
+    registerRow("batch/check/shared-characters", with(characters, {"--all", "--substeps", "4"}), 10);
+  }
   // One long clip: its samples spread over the threads (cli/batch.h, detectInParallel).
   if (const fs::path robot = models / "RobotExpressive/RobotExpressive.glb"; fs::is_regular_file(robot))
-    registerRow("batch/check/one-clip", "check " + q(robot) + " --animation Dance --substeps 32", 20);
+    registerRow("batch/check/one-clip", {"check", robot.string(), "--animation", "Dance", "--substeps", "32"}, 20);
   static const fs::path out = fs::temp_directory_path() / ("untangle-batch-bench-" + std::to_string(::getpid()));
   fs::create_directories(out);
-  std::string baked;
+  Args baked = {"repair"};
   for (const char* name : {"CesiumMan/CesiumMan.glb", "Fox/Fox.glb", "RobotExpressive/RobotExpressive.glb"})
-    if (fs::is_regular_file(models / name)) baked += " " + q(models / name);
-  if (!baked.empty()) registerRow("batch/repair/shared-characters", "repair" + baked + " --all --policy learn -o " + q(out), 8);
-  registerRow("batch/solve/humanoid-scenarios", "solve " + q(fs::path(UNTANGLE_SOURCE_DIR) / "models" / "humanoid-scenarios.glb") + " --all -o " + q(out), 30);
+    if (fs::is_regular_file(models / name)) baked.push_back((models / name).string());
+  if (baked.size() > 1) registerRow("batch/repair/shared-characters", with(baked, {"--all", "--policy", "learn", "-o", out.string()}), 8);
+  Args scenarios = {"solve"};
+  for (const std::string& f : filesIn(shared / "scenarios", false)) scenarios.push_back(f);
+  if (scenarios.size() > 1) registerRow("batch/solve/shared-scenarios", with(scenarios, {"-o", out.string()}), 10);
+  registerRow("batch/solve/humanoid-scenarios", {"solve", (fs::path(UNTANGLE_SOURCE_DIR) / "models" / "humanoid-scenarios.glb").string(), "--all", "-o", out.string()}, 30);
 }
 
 }  // namespace

@@ -680,13 +680,32 @@ ParallelChunks onTwoThreads(std::shared_ptr<const CollisionSetup> setup, std::at
   return [setup, &calls](size_t n, size_t grain, const std::function<void(size_t, size_t, CollisionBackend&)>& fn) {
     std::atomic<size_t> next{0};
     auto work = [&] {
-      const auto backend = makeMeshBackend(setup);
-      for (size_t first; (first = next.fetch_add(grain)) < n; ++calls) fn(first, std::min(n, first + grain), *backend);
+      std::unique_ptr<CollisionBackend> backend;
+      for (size_t first; (first = next.fetch_add(grain)) < n; ++calls) {
+        if (!backend) backend = makeMeshBackend(setup);
+        fn(first, std::min(n, first + grain), *backend);
+      }
     };
     std::thread other(work);
     work();
     other.join();
   };
+}
+
+// The same plan, to the bit: keys, sub-keyframes, collisions after.
+void expectSamePlan(const PlanResult& one, const PlanResult& two) {
+  ASSERT_EQ(one.clip.tracks.size(), two.clip.tracks.size());
+  for (size_t k = 0; k < one.clip.tracks.size(); ++k) {
+    const Track &a = one.clip.tracks[k], &b = two.clip.tracks[k];
+    EXPECT_EQ(a.node, b.node);
+    EXPECT_EQ(a.times, b.times);
+    EXPECT_EQ(a.values, b.values);
+    EXPECT_EQ(a.inTangents, b.inTangents);
+    EXPECT_EQ(a.outTangents, b.outTangents);
+  }
+  EXPECT_EQ(one.subkeyTimes, two.subkeyTimes);
+  EXPECT_EQ(one.after, two.after);
+  EXPECT_EQ(one.corrections.size(), two.corrections.size());
 }
 
 // `clip` with every joint that carries a limb keyed at each of its key times (an untracked one at
@@ -743,18 +762,7 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
     const PlanResult two = plan(humanoid, clip, *mesh, o);
     EXPECT_TRUE(one.collisionFree()) << one.unsolved;
     ASSERT_EQ(one.clip.tracks.size(), clip.tracks.size());
-    ASSERT_EQ(two.clip.tracks.size(), clip.tracks.size());
-    for (size_t k = 0; k < one.clip.tracks.size(); ++k) {
-      const Track &a = one.clip.tracks[k], &b = two.clip.tracks[k];
-      EXPECT_EQ(a.node, b.node);
-      EXPECT_EQ(a.times, b.times);
-      EXPECT_EQ(a.values, b.values);
-      EXPECT_EQ(a.inTangents, b.inTangents);
-      EXPECT_EQ(a.outTangents, b.outTangents);
-    }
-    EXPECT_EQ(one.subkeyTimes, two.subkeyTimes);
-    EXPECT_EQ(one.after, two.after);
-    EXPECT_EQ(one.corrections.size(), two.corrections.size());
+    expectSamePlan(one, two);
     EXPECT_EQ(detectSamples(humanoid, &one.clip, one.times, *mesh).perSample, one.after);
     for (const Track& t : clip.tracks) {  // the animator's keys, every one, as they were
       const Track& planned = one.clip.tracks[static_cast<size_t>(one.clip.findTrack(t.node, t.path))];
@@ -790,15 +798,21 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
   }
 
   // The plain long-sequence leaves the trunk untracked, and a correction may key such a joint over
-  // the whole clip: one stretch, planned as the paper's loop plans a clip, on the backend given.
+  // the whole clip: one stretch, planned as the paper's loop plans a clip (`parallel` serves its
+  // polish only, PolishTriesItsMovesOnThreadsWithTheSamePlan).
   const HumanoidScenario s = humanoidScenario("long-sequence");
   PlannerOptions o;
   o.fps = s.fps;
-  const int before = calls;
+  const PlanResult alone = plan(humanoid, scenarioClip(humanoid, s), *mesh, o);
+  std::vector<PlanProgress> steps;
   o.parallel = onTwoThreads(setup, calls);
+  o.progress = [&](const PlanProgress& p) { steps.push_back(p); };
   const PlanResult r = plan(humanoid, scenarioClip(humanoid, s), *mesh, o);
   EXPECT_TRUE(r.collisionFree());
-  EXPECT_EQ(calls, before);
+  expectSamePlan(alone, r);
+  ASSERT_FALSE(steps.empty());
+  for (size_t i = 1; i < steps.size(); ++i)  // one stretch: its progress alone, in order
+    EXPECT_LE(static_cast<int>(steps[i - 1].step), static_cast<int>(steps[i].step));
 
   // With stretches that have nothing to plan (the lotus's first three), the progress reaches the polish.
   std::vector<PlanProgress> seen;
@@ -809,6 +823,39 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
   ASSERT_TRUE(plan(humanoid, keyedOnEveryJoint(humanoid, scenarioClip(humanoid, lotus)), *mesh, watched).collisionFree());
   ASSERT_FALSE(seen.empty());
   EXPECT_EQ(seen.back().step, PlanProgress::Step::Polishing);
+}
+
+// Beyond the paper: polish (simplify's last step) scores its moves and checks them for
+// collisions on the threads `parallel` gives, the samples of one move at once and then the next,
+// in a clip that is one stretch too; the same plan as on one thread. A skinned character whose
+// polish turns several joints (robot_haymaker; a copy of a backend's clip that kept an earlier
+// round's keys gave it another plan) and the humanoid's lotus.
+TEST(Planner, PolishTriesItsMovesOnThreadsWithTheSamePlan) {
+  UNTANGLE_REQUIRE_SHARED();
+  const auto robot = loadSharedScenario("robot_haymaker");
+  ASSERT_TRUE(robot);
+  const Character humanoid = makeHumanoid(34);
+  const HumanoidScenario lotus = humanoidScenario("lotus");
+  const Clip lotusClip = scenarioClip(humanoid, lotus);
+  struct Case {
+    const Character& c;
+    const Clip& clip;
+    double fps;
+  };
+  for (const Case& test : {Case{robot->c(), robot->clip(), 30.0}, Case{humanoid, lotusClip, lotus.fps}}) {
+    SCOPED_TRACE(test.clip.name);
+    const auto setup = CollisionSetup::create(test.c, {});
+    auto mesh = makeMeshBackend(setup);
+    PlannerOptions o;
+    o.fps = test.fps;
+    const PlanResult one = plan(test.c, test.clip, *mesh, o);
+    ASSERT_TRUE(one.collisionFree()) << one.unsolved;
+    std::atomic<int> calls{0};
+    o.parallel = onTwoThreads(setup, calls);
+    const PlanResult two = plan(test.c, test.clip, *mesh, o);
+    expectSamePlan(one, two);
+    EXPECT_GT(calls.load(), 0) << "polish ran through `parallel`";
+  }
 }
 
 // A clip whose own key collides cannot be freed by sub-keyframes (solve keeps the keys): the plan

@@ -1,9 +1,12 @@
 #include "untangle/core/planner.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <span>
@@ -244,6 +247,26 @@ class Planner {
   void polish(const Clip& original, double t, std::vector<std::vector<LimbPair>>& now);
   std::vector<int> polishJoints(double t) const;
   bool freeAt(std::vector<double>& times, std::vector<int>& limbs, RotationBlend blend);
+  bool hitAt(const Clip& clip, CollisionBackend& backend, std::vector<Mat4>& world, double time, std::vector<int>& limbs, RotationBlend blend) const;
+  // Calls work(i, backend) for i = 0, 1, ... while it returns true, on backend_ in order; with
+  // o_.parallel, on its threads, each taking the next item when free (items are taken in order,
+  // so every item before the one that returned false was taken), each call on a backend no other
+  // running call uses. polish() scores and checks its moves so.
+  template <typename Work>
+  void onThreads(size_t items, const Work& work) {
+    if (!o_.parallel) {
+      for (size_t i = 0; i < items && work(i, backend_); ++i) {}
+      return;
+    }
+    std::atomic<size_t> next{0};
+    std::atomic<bool> stop{false};
+    o_.parallel(kPolishThreads, 1, [&](size_t, size_t, CollisionBackend& backend) {
+      for (size_t i; !stop && (i = next++) < items;)
+        if (!work(i, backend)) stop = true;
+    });
+  }
+  static constexpr size_t kPolishThreads = 8;  // at most this many threads take part
+  class MoveChecks;
   // The effort (motion_quality.h) of the rotation tracks of `joints` alone: what a change to those
   // tracks changes of the clip's.
   double effortOf(const std::vector<int>& joints) const { return figuresOf(joints, nullptr).effort; }
@@ -261,9 +284,12 @@ class Planner {
   // The figures of the rotation tracks of `joints` alone, with `original` their deviation from its.
   // Over `times` only when given (motionFiguresAt), else over the clip.
   MotionFigures figuresOf(const std::vector<int>& joints, const Clip* original, std::span<const double> times = {}) const {
+    return figuresIn(clip_, joints, original, times);
+  }
+  MotionFigures figuresIn(const Clip& clip, const std::vector<int>& joints, const Clip* original, std::span<const double> times) const {
     Clip some, reference;
     for (const int node : joints) {
-      some.tracks.push_back(clip_.tracks[static_cast<size_t>(clip_.findTrack(node, TrackPath::Rotation))]);
+      some.tracks.push_back(clip.tracks[static_cast<size_t>(clip.findTrack(node, TrackPath::Rotation))]);
       if (const int k = original ? original->findTrack(node, TrackPath::Rotation) : -1; k >= 0)
         reference.tracks.push_back(original->tracks[static_cast<size_t>(k)]);
     }
@@ -930,24 +956,132 @@ std::vector<int> Planner::polishJoints(double t) const {
 // True when none of `limbs` collides in the motion at any of `times`, played with `blend`. A time
 // and a limb that collide move to the front of their lists: the next try likely collides there.
 bool Planner::freeAt(std::vector<double>& times, std::vector<int>& limbs, RotationBlend blend) {
-  Pose p;
-  for (size_t o = 0; o < times.size(); ++o) {
-    samplePose(clip_, s_, times[o], p, blend);
-    computeWorld(s_, p, world_);
-    bool hit = !worldFault(c_, world_, times[o]).empty();
-    if (!hit) {
-      backend_.setPose(world_, p);
-      const auto limb = std::find_if(limbs.begin(), limbs.end(), [&](int l) { return backend_.collides(l); });
-      if (limb != limbs.end()) std::rotate(limbs.begin(), limb, limb + 1);
-      hit = limb != limbs.end();
-    }
-    if (hit) {
+  for (size_t o = 0; o < times.size(); ++o)
+    if (hitAt(clip_, backend_, world_, times[o], limbs, blend)) {
       std::rotate(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(o), times.begin() + static_cast<std::ptrdiff_t>(o) + 1);
       return false;
     }
-  }
   return true;
 }
+
+// True when one of `limbs` collides (or the pose faults) at `time` in `clip`, played with `blend`,
+// on `backend`; the limb that collides moves to the front of the list.
+bool Planner::hitAt(const Clip& clip, CollisionBackend& backend, std::vector<Mat4>& world, double time, std::vector<int>& limbs,
+                    RotationBlend blend) const {
+  Pose p;
+  samplePose(clip, s_, time, p, blend);
+  computeWorld(s_, p, world);
+  if (!worldFault(c_, world, time).empty()) return true;
+  backend.setPose(world, p);
+  const auto limb = std::find_if(limbs.begin(), limbs.end(), [&](int l) { return backend.collides(l); });
+  if (limb == limbs.end()) return false;
+  std::rotate(limbs.begin(), limb, limb + 1);
+  return true;
+}
+
+// polish()'s checks of its moves for collisions. Without PlannerOptions::parallel, on clip_ and
+// backend_ as freeAt checks. With it, on its threads: per backend (one thread at a time uses
+// one), a trial holding a copy of clip_ (which changes only in the keys polish moves until it
+// ends), what those keys hold (which call and move), and the limbs list hitAt reorders (the order
+// only speeds up the checks).
+class Planner::MoveChecks {
+ public:
+  using SetKeys = std::function<void(Clip&, const std::vector<Quat>&)>;
+  using Apply = std::function<bool(Clip&, const PolishMove&)>;
+  MoveChecks(Planner& planner, SetKeys setKeys, Apply apply, std::vector<int>& limbs)
+      : p_(planner), setKeys_(std::move(setKeys)), apply_(std::move(apply)), limbs_(limbs) {}
+
+  // The clip a move is scored on, with `b` (clip_, or b's trial).
+  Clip& clipFor(CollisionBackend& b) { return p_.o_.parallel ? trialOn(b).clip : p_.clip_; }
+
+  // The first of moves[0, count), each applied to the keys `base` (no moves: `base` itself,
+  // count 1), under which no limb collides at any of `times` played with `blend`: its index, or
+  // count; as freeAt checks them, a sample that collides moves to the front of `times`. With
+  // threads, the moves are checked at times.front() a few at once (in order, on whichever thread
+  // is free); the first that passes there at its other samples at once; a collision there puts
+  // that sample in front and the search goes on after that move. The same answer as checking
+  // them in order.
+  size_t firstFree(const std::vector<Quat>& base, const PolishMove* moves, size_t count, std::vector<double>& times, RotationBlend blend) {
+    if (!p_.o_.parallel || times.empty()) {
+      size_t c = 0;
+      for (; c < count; ++c) {
+        setKeys_(p_.clip_, base);
+        if ((!moves || apply_(p_.clip_, moves[c])) && p_.freeAt(times, limbs_, blend)) break;
+      }
+      setKeys_(p_.clip_, base);
+      return c;
+    }
+    const size_t call = ++calls_;
+    std::vector<std::atomic<bool>> failed(count);
+    for (size_t c = 0; c < count;) {
+      std::atomic<size_t> passed{count};  // the first move free at times.front()
+      p_.onThreads(count - c, [&](size_t k, CollisionBackend& b) {
+        const size_t m = c + k;
+        if (m >= passed) return false;
+        if (failed[m]) return true;
+        Trial& x = trialWith(b, call, base, moves, m);
+        if (!x.within || p_.hitAt(x.clip, b, x.world, times.front(), x.limbs, blend)) {
+          failed[m] = true;
+          return true;
+        }
+        lowerTo(passed, m);
+        return false;
+      });
+      if (passed == count) return count;
+      const size_t m = passed;
+      std::atomic<size_t> hit{times.size()};  // a sample where moves[m] collides
+      p_.onThreads(times.size() - 1, [&](size_t k, CollisionBackend& b) {
+        if (hit < times.size()) return false;
+        Trial& x = trialWith(b, call, base, moves, m);
+        if (!p_.hitAt(x.clip, b, x.world, times[k + 1], x.limbs, blend)) return true;
+        lowerTo(hit, k + 1);
+        return false;
+      });
+      if (hit == times.size()) return m;
+      failed[m] = true;
+      const auto at = times.begin() + static_cast<std::ptrdiff_t>(hit.load());
+      std::rotate(times.begin(), at, at + 1);
+      c = m + 1;
+    }
+    return count;
+  }
+
+ private:
+  struct Trial {
+    Clip clip;
+    std::vector<Mat4> world;
+    std::vector<int> limbs;
+    size_t call = 0, move = 0;
+    bool within = true;
+  };
+  Trial& trialOn(CollisionBackend& b) {
+    std::lock_guard lock(mutex_);
+    auto& x = trials_[&b];
+    if (!x) x = std::make_unique<Trial>(Trial{p_.clip_, p_.world_, limbs_});
+    return *x;
+  }
+  // b's trial, holding `base` with moves[m] applied (no moves: `base`), for firstFree's call `call`.
+  Trial& trialWith(CollisionBackend& b, size_t call, const std::vector<Quat>& base, const PolishMove* moves, size_t m) {
+    Trial& x = trialOn(b);
+    if (x.call != call || x.move != m) {
+      setKeys_(x.clip, base);
+      x.within = !moves || apply_(x.clip, moves[m]);
+      x.call = call, x.move = m;
+    }
+    return x;
+  }
+  static void lowerTo(std::atomic<size_t>& a, size_t v) {
+    for (size_t f = a; v < f && !a.compare_exchange_weak(f, v);) {}
+  }
+
+  Planner& p_;
+  SetKeys setKeys_;
+  Apply apply_;
+  std::vector<int>& limbs_;
+  size_t calls_ = 0;
+  std::mutex mutex_;
+  std::map<const CollisionBackend*, std::unique_ptr<Trial>> trials_;
+};
 
 // Beyond the paper, step (4) of simplify: a pattern search over one sub-keyframe's pose that
 // lowers the effort of its motion, as an animator nudges a breakdown until the motion flows (the
@@ -993,10 +1127,6 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
   }
   for (std::vector<double>* times : {&samples, &midpoints})
     std::stable_sort(times->begin(), times->end(), [&](double a, double b) { return std::abs(a - t) < std::abs(b - t); });
-  if (!freeAt(samples, moved, RotationBlend::Slerp)) {
-    clip_ = start;
-    return;
-  }
   const long long collisionsBefore = collisionsIn(now, first, last);
   // A key at t changes the figures at those samples, and the turns of the motion two beyond (the
   // keys around t may lie between samples).
@@ -1005,14 +1135,14 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
   const size_t from = offset_ + first > 2 ? offset_ + first - 2 : 0;
   const std::span<const double> span = clipTimes_.subspan(from, std::min(offset_ + last + 2, clipTimes_.size()) - from);
   const double startDeviation = figuresOf(joints, &original, span).deviationMeanDeg;
-  // Applies a move to the keys at t; false when a joint leaves its limits (free joints: turns
-  // more than maxFreeTurn from the plain pose).
-  auto apply = [&](const PolishMove& m) {
+  // Applies a move to the keys at t in `clip`; false when a joint leaves its limits (free joints:
+  // turns more than maxFreeTurn from the plain pose).
+  auto applyIn = [&](Clip& clip, const PolishMove& m) {
     bool within = true;
     for (size_t j = 0; j < n && within; ++j) {
       if (m.pulls[j] == 0.0 && m.turns[j] == Quat(1, 0, 0, 0)) continue;
       const size_t node = static_cast<size_t>(joints[j]);
-      Track& track = clip_.tracks[tracks[j]];
+      Track& track = clip.tracks[tracks[j]];
       const int k = keyAt(track, t);
       const Quat was = rotationKey(track, k);
       Quat q = was;
@@ -1030,15 +1160,22 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
     }
     return within;
   };
-  // The keys at t of `joints`, and setting them back (the values are the file's floats already).
+  // The keys at t of `joints`, and setting them back (the values are the file's floats already,
+  // so setting them restores the clip bit for bit).
   auto keys = [&] {
     std::vector<Quat> q(n);
     for (size_t j = 0; j < n; ++j) q[j] = rotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t));
     return q;
   };
-  auto setKeys = [&](const std::vector<Quat>& q) {
-    for (size_t j = 0; j < n; ++j) setRotationKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t), q[j]);
+  auto setKeysIn = [&](Clip& clip, const std::vector<Quat>& q) {
+    for (size_t j = 0; j < n; ++j) setRotationKey(clip.tracks[tracks[j]], keyAt(clip.tracks[tracks[j]], t), q[j]);
   };
+  auto setKeys = [&](const std::vector<Quat>& q) { setKeysIn(clip_, q); };
+  MoveChecks checks(*this, setKeysIn, applyIn, moved);
+  if (checks.firstFree(keys(), nullptr, 1, samples, RotationBlend::Slerp) != 0) {
+    clip_ = start;
+    return;
+  }
   std::vector<std::vector<Quat>> path;  // the keys of the poses moved through that stray no farther than the start
   double effort = figuresOf(joints, nullptr, span).effort;
   int tries = 0;
@@ -1047,23 +1184,32 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
   for (double h = radians(8.0); h >= radians(0.5) && tries < o_.polishTries;) {
     std::vector<PolishMove> moves = polishMoves(n, h, random, kept);
     const std::vector<Quat> before = keys();
-    for (PolishMove& m : moves) {
-      m.effort = apply(m) ? figuresOf(joints, nullptr, span).effort : std::numeric_limits<double>::infinity();
-      setKeys(before);
-    }
+    onThreads(moves.size(), [&](size_t i, CollisionBackend& b) {
+      Clip& clip = checks.clipFor(b);
+      setKeysIn(clip, before);  // a copy may hold other keys (firstFree sets its own)
+      moves[i].effort = applyIn(clip, moves[i]) ? figuresIn(clip, joints, nullptr, span).effort : std::numeric_limits<double>::infinity();
+      setKeysIn(clip, before);
+      return true;
+    });
     std::stable_sort(moves.begin(), moves.end(), [](const PolishMove& x, const PolishMove& y) { return x.effort < y.effort; });
+    // The moves that lower the effort, in that order, as many as the tries left; the first that
+    // keeps the motion free is kept (on threads, those after it that were checked meanwhile
+    // count for nothing: the same move on any number of threads).
+    size_t lower = 0;
+    while (lower < moves.size() && moves[lower].effort < effort) ++lower;
+    const size_t left = static_cast<size_t>(o_.polishTries - tries), count = std::min(lower, left);
     kept.reset();
-    for (const PolishMove& m : moves) {
-      if (m.effort >= effort || tries++ >= o_.polishTries) break;
-      if (apply(m) && freeAt(samples, moved, RotationBlend::Slerp)) {
-        effort = m.effort;
-        kept = m;
-        if (figuresOf(joints, &original, span).deviationMeanDeg <= startDeviation) path.push_back(keys());
-        break;
-      }
-      setKeys(before);
+    if (const size_t found = checks.firstFree(before, moves.data(), count, samples, RotationBlend::Slerp); found < count) {
+      const PolishMove& m = moves[found];
+      tries += static_cast<int>(found + 1);
+      applyIn(clip_, m);
+      effort = m.effort;
+      kept = m;
+      if (figuresOf(joints, &original, span).deviationMeanDeg <= startDeviation) path.push_back(keys());
+    } else {
+      tries += static_cast<int>(count) + (lower > left ? 1 : 0);  // as a loop over them counts its last try
+      h *= 0.5;
     }
-    if (!kept) h *= 0.5;
   }
   // A newer pose of the way that is also free halfway between the samples and as players that
   // lerp quaternions play it: of the last 8, the newest; beyond them, galloping back (16, 32, ...
@@ -1071,9 +1217,9 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
   // those that pass come before those that fail), so a long way costs a few checks. A joint the
   // pose kept did not move loses the key it was given.
   auto passes = [&](size_t i) {
-    setKeys(path[i]);
-    return freeAt(midpoints, moved, RotationBlend::Slerp) && freeAt(samples, moved, RotationBlend::Nlerp) &&
-           freeAt(midpoints, moved, RotationBlend::Nlerp);
+    return checks.firstFree(path[i], nullptr, 1, midpoints, RotationBlend::Slerp) == 0 &&
+           checks.firstFree(path[i], nullptr, 1, samples, RotationBlend::Nlerp) == 0 &&
+           checks.firstFree(path[i], nullptr, 1, midpoints, RotationBlend::Nlerp) == 0;
   };
   std::vector<size_t> backs;  // how far back from the newest pose each check looks
   for (size_t back = 1; back <= path.size(); back = back < 8 ? back + 1 : 2 * back) backs.push_back(back);
