@@ -232,7 +232,8 @@ int solveBatch(const SolveArgs& args) {
     CollisionBackend& backend = context.backend();
     PlannerOptions mine = options;
     mine.progress = statusOf(context, planProgressText);
-    mine.parallel = [&context](size_t n, size_t grain, const auto& fn) { context.parallelChunks(n, grain, fn); };
+    if (threadCount(args.batch.threads) > 1)
+      mine.parallel = [&context](size_t n, size_t grain, const auto& fn) { context.parallelChunks(n, grain, fn); };
     const auto planStart = std::chrono::steady_clock::now();
     PlanResult result = plan(c, clip, backend, mine);
     const double planMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - planStart).count();

@@ -687,7 +687,12 @@ ParallelChunks onTwoThreads(std::shared_ptr<const CollisionSetup> setup, std::at
       }
     };
     std::thread other(work);
-    work();
+    try {
+      work();
+    } catch (...) {
+      other.join();
+      throw;
+    }
     other.join();
   };
 }

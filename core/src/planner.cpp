@@ -247,20 +247,21 @@ class Planner {
   void polish(const Clip& original, double t, std::vector<std::vector<LimbPair>>& now);
   std::vector<int> polishJoints(double t) const;
   bool freeAt(std::vector<double>& times, std::vector<int>& limbs, RotationBlend blend);
-  bool hitAt(const Clip& clip, CollisionBackend& backend, std::vector<Mat4>& world, double time, std::vector<int>& limbs, RotationBlend blend) const;
+  bool hitAt(const Clip& clip, CollisionBackend& backend, Pose& p, std::vector<Mat4>& world, double time, std::vector<int>& limbs,
+             RotationBlend blend) const;
   // Calls work(i, backend) for i = 0, 1, ... while it returns true, on backend_ in order; with
-  // o_.parallel, on its threads, each taking the next item when free (items are taken in order,
+  // o_.parallel (and more than one item), on its threads, each taking the next item when free (items are taken in order,
   // so every item before the one that returned false was taken), each call on a backend no other
   // running call uses. polish() scores and checks its moves so.
   template <typename Work>
   void onThreads(size_t items, const Work& work) {
-    if (!o_.parallel) {
+    if (!o_.parallel || items <= 1) {
       for (size_t i = 0; i < items && work(i, backend_); ++i) {}
       return;
     }
     std::atomic<size_t> next{0};
     std::atomic<bool> stop{false};
-    o_.parallel(kPolishThreads, 1, [&](size_t, size_t, CollisionBackend& backend) {
+    o_.parallel(std::min(items, kPolishThreads), 1, [&](size_t, size_t, CollisionBackend& backend) {
       for (size_t i; !stop && (i = next++) < items;)
         if (!work(i, backend)) stop = true;
     });
@@ -956,8 +957,9 @@ std::vector<int> Planner::polishJoints(double t) const {
 // True when none of `limbs` collides in the motion at any of `times`, played with `blend`. A time
 // and a limb that collide move to the front of their lists: the next try likely collides there.
 bool Planner::freeAt(std::vector<double>& times, std::vector<int>& limbs, RotationBlend blend) {
+  Pose p;
   for (size_t o = 0; o < times.size(); ++o)
-    if (hitAt(clip_, backend_, world_, times[o], limbs, blend)) {
+    if (hitAt(clip_, backend_, p, world_, times[o], limbs, blend)) {
       std::rotate(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(o), times.begin() + static_cast<std::ptrdiff_t>(o) + 1);
       return false;
     }
@@ -965,10 +967,9 @@ bool Planner::freeAt(std::vector<double>& times, std::vector<int>& limbs, Rotati
 }
 
 // True when one of `limbs` collides (or the pose faults) at `time` in `clip`, played with `blend`,
-// on `backend`; the limb that collides moves to the front of the list.
-bool Planner::hitAt(const Clip& clip, CollisionBackend& backend, std::vector<Mat4>& world, double time, std::vector<int>& limbs,
+// on `backend` (p and world: scratch); the limb that collides moves to the front of the list.
+bool Planner::hitAt(const Clip& clip, CollisionBackend& backend, Pose& p, std::vector<Mat4>& world, double time, std::vector<int>& limbs,
                     RotationBlend blend) const {
-  Pose p;
   samplePose(clip, s_, time, p, blend);
   computeWorld(s_, p, world);
   if (!worldFault(c_, world, time).empty()) return true;
@@ -999,8 +1000,9 @@ class Planner::MoveChecks {
   // count; as freeAt checks them, a sample that collides moves to the front of `times`. With
   // threads, the moves are checked at times.front() a few at once (in order, on whichever thread
   // is free); the first that passes there at its other samples at once; a collision there puts
-  // that sample in front and the search goes on after that move. The same answer as checking
-  // them in order.
+  // that sample in front (one of them, whichever a thread met first: the order only speeds up
+  // the checks) and the search goes on after that move. The same answer as checking them in
+  // order.
   size_t firstFree(const std::vector<Quat>& base, const PolishMove* moves, size_t count, std::vector<double>& times, RotationBlend blend) {
     if (!p_.o_.parallel || times.empty()) {
       size_t c = 0;
@@ -1020,7 +1022,7 @@ class Planner::MoveChecks {
         if (m >= passed) return false;
         if (failed[m]) return true;
         Trial& x = trialWith(b, call, base, moves, m);
-        if (!x.within || p_.hitAt(x.clip, b, x.world, times.front(), x.limbs, blend)) {
+        if (!x.within || p_.hitAt(x.clip, b, x.pose, x.world, times.front(), x.limbs, blend)) {
           failed[m] = true;
           return true;
         }
@@ -1033,7 +1035,7 @@ class Planner::MoveChecks {
       p_.onThreads(times.size() - 1, [&](size_t k, CollisionBackend& b) {
         if (hit < times.size()) return false;
         Trial& x = trialWith(b, call, base, moves, m);
-        if (!p_.hitAt(x.clip, b, x.world, times[k + 1], x.limbs, blend)) return true;
+        if (!p_.hitAt(x.clip, b, x.pose, x.world, times[k + 1], x.limbs, blend)) return true;
         lowerTo(hit, k + 1);
         return false;
       });
@@ -1051,13 +1053,14 @@ class Planner::MoveChecks {
     Clip clip;
     std::vector<Mat4> world;
     std::vector<int> limbs;
+    Pose pose;
     size_t call = 0, move = 0;
     bool within = true;
   };
   Trial& trialOn(CollisionBackend& b) {
     std::lock_guard lock(mutex_);
     auto& x = trials_[&b];
-    if (!x) x = std::make_unique<Trial>(Trial{p_.clip_, p_.world_, limbs_});
+    if (!x) x = std::make_unique<Trial>(Trial{p_.clip_, p_.world_, limbs_, Pose(), 0, 0, true});
     return *x;
   }
   // b's trial, holding `base` with moves[m] applied (no moves: `base`), for firstFree's call `call`.
@@ -1127,14 +1130,6 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
   }
   for (std::vector<double>* times : {&samples, &midpoints})
     std::stable_sort(times->begin(), times->end(), [&](double a, double b) { return std::abs(a - t) < std::abs(b - t); });
-  const long long collisionsBefore = collisionsIn(now, first, last);
-  // A key at t changes the figures at those samples, and the turns of the motion two beyond (the
-  // keys around t may lie between samples).
-  // (Of the whole clip: around a stretch's end key, the motion beyond it as it plays, its clip_
-  // holding the keys on either side.)
-  const size_t from = offset_ + first > 2 ? offset_ + first - 2 : 0;
-  const std::span<const double> span = clipTimes_.subspan(from, std::min(offset_ + last + 2, clipTimes_.size()) - from);
-  const double startDeviation = figuresOf(joints, &original, span).deviationMeanDeg;
   // Applies a move to the keys at t in `clip`; false when a joint leaves its limits (free joints:
   // turns more than maxFreeTurn from the plain pose).
   auto applyIn = [&](Clip& clip, const PolishMove& m) {
@@ -1170,12 +1165,19 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
   auto setKeysIn = [&](Clip& clip, const std::vector<Quat>& q) {
     for (size_t j = 0; j < n; ++j) setRotationKey(clip.tracks[tracks[j]], keyAt(clip.tracks[tracks[j]], t), q[j]);
   };
-  auto setKeys = [&](const std::vector<Quat>& q) { setKeysIn(clip_, q); };
   MoveChecks checks(*this, setKeysIn, applyIn, moved);
   if (checks.firstFree(keys(), nullptr, 1, samples, RotationBlend::Slerp) != 0) {
     clip_ = start;
     return;
   }
+  const long long collisionsBefore = collisionsIn(now, first, last);
+  // A key at t changes the figures at those samples, and the turns of the motion two beyond (the
+  // keys around t may lie between samples).
+  // (Of the whole clip: around a stretch's end key, the motion beyond it as it plays, its clip_
+  // holding the keys on either side.)
+  const size_t from = offset_ + first > 2 ? offset_ + first - 2 : 0;
+  const std::span<const double> span = clipTimes_.subspan(from, std::min(offset_ + last + 2, clipTimes_.size()) - from);
+  const double startDeviation = figuresOf(joints, &original, span).deviationMeanDeg;
   std::vector<std::vector<Quat>> path;  // the keys of the poses moved through that stray no farther than the start
   double effort = figuresOf(joints, nullptr, span).effort;
   int tries = 0;
@@ -1196,7 +1198,7 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
     // keeps the motion free is kept (on threads, those after it that were checked meanwhile
     // count for nothing: the same move on any number of threads).
     size_t lower = 0;
-    while (lower < moves.size() && moves[lower].effort < effort) ++lower;
+    while (lower < moves.size() && !(moves[lower].effort >= effort)) ++lower;
     const size_t left = static_cast<size_t>(o_.polishTries - tries), count = std::min(lower, left);
     kept.reset();
     if (const size_t found = checks.firstFree(before, moves.data(), count, samples, RotationBlend::Slerp); found < count) {
@@ -1207,7 +1209,7 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
       kept = m;
       if (figuresOf(joints, &original, span).deviationMeanDeg <= startDeviation) path.push_back(keys());
     } else {
-      tries += static_cast<int>(count) + (lower > left ? 1 : 0);  // as a loop over them counts its last try
+      tries += static_cast<int>(count);
       h *= 0.5;
     }
   }
@@ -1239,7 +1241,7 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
     else failed = mid;
   }
   if (found) {
-    setKeys(path[*found]);
+    setKeysIn(clip_, path[*found]);
     for (size_t j = 0; j < n; ++j)
       if (inserted[j] && angleBetween(path[*found][j], targets[j]) < 1e-6) eraseKey(clip_.tracks[tracks[j]], keyAt(clip_.tracks[tracks[j]], t));
     if (redetect(now, t, joints).empty() && collisionsIn(now, first, last) <= collisionsBefore) return;

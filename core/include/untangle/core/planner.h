@@ -84,8 +84,9 @@ struct PlannerOptions {
   /// each with a backend of its own (core/detect.h). A clip splits where every
   /// joint the planner may turn has a track with a key at the same time (keys on the whole
   /// character); one that leaves such a joint untracked is one stretch. Each stretch's polish
-  /// scores its moves and checks them for collisions through it too (the samples of one move at
-  /// once, then the next). The plan is the same with or without it.
+  /// scores its moves through it too, checks them a few at once at the sample where the last one
+  /// collided, and the first that passes there at its other samples at once. The plan is the
+  /// same with or without it.
   ParallelChunks parallel;
 };
 
