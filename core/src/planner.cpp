@@ -250,9 +250,9 @@ class Planner {
   bool hitAt(const Clip& clip, CollisionBackend& backend, Pose& p, std::vector<Mat4>& world, double time, std::vector<int>& limbs,
              RotationBlend blend) const;
   // Calls work(i, backend) for i = 0, 1, ... while it returns true, on backend_ in order; with
-  // o_.parallel (and more than one item), on its threads, each taking the next item when free (items are taken in order,
-  // so every item before the one that returned false was taken), each call on a backend no other
-  // running call uses. polish() scores and checks its moves so.
+  // o_.parallel and more than one item, on its threads, each taking the next item when free
+  // (items are taken in order, so every item before the one that returned false was taken),
+  // each call on a backend no other running call uses. polish() scores and checks its moves so.
   template <typename Work>
   void onThreads(size_t items, const Work& work) {
     if (!o_.parallel || items <= 1) {
@@ -266,7 +266,7 @@ class Planner {
         if (!work(i, backend)) stop = true;
     });
   }
-  static constexpr size_t kPolishThreads = 8;  // at most this many threads take part
+  static constexpr size_t kPolishThreads = 8;  // at most this many threads take part in onThreads
   class MoveChecks;
   // The effort (motion_quality.h) of the rotation tracks of `joints` alone: what a change to those
   // tracks changes of the clip's.
