@@ -804,7 +804,7 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
 
   // The plain long-sequence leaves the trunk untracked, and a correction may key such a joint over
   // the whole clip: one stretch, planned as the paper's loop plans a clip (`parallel` serves its
-  // polish only, PolishTriesItsMovesOnThreadsWithTheSamePlan).
+  // checks only, ChecksOnThreadsGiveTheSamePlan).
   const HumanoidScenario s = humanoidScenario("long-sequence");
   PlannerOptions o;
   o.fps = s.fps;
@@ -830,15 +830,16 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
   EXPECT_EQ(seen.back().step, PlanProgress::Step::Polishing);
 }
 
-// Beyond the paper: polish (simplify's last step) scores its moves and checks them for
-// collisions on the threads `parallel` gives, the samples of one move at once and then the next,
-// in a clip that is one stretch too; the same plan as on one thread. A skinned character whose
-// polish turns several joints (robot_haymaker; a copy of a backend's clip that kept an earlier
-// round's keys gave it another plan) and the humanoid's lotus.
-TEST(Planner, PolishTriesItsMovesOnThreadsWithTheSamePlan) {
+// Beyond the paper: given `parallel`, a plan checks on its threads what it would check one by
+// one: a candidate pose's samples around its frame (aroundIsFree), and the polish's moves (scored
+// at once, checked a few at once at the last colliding sample, the first that passes there at
+// its other samples at once), in a clip that is one stretch too; the same plan as on one thread.
+// Skinned characters whose polish turns several joints (robot_haymaker; a copy of a backend's
+// clip that kept an earlier round's keys gave it another plan), CesiumMan, and the humanoid's lotus.
+TEST(Planner, ChecksOnThreadsGiveTheSamePlan) {
   UNTANGLE_REQUIRE_SHARED();
-  const auto robot = loadSharedScenario("robot_haymaker");
-  ASSERT_TRUE(robot);
+  const auto robot = loadSharedScenario("robot_haymaker"), cesium = loadSharedScenario("cesium_arm_behind_back");
+  ASSERT_TRUE(robot && cesium);
   const Character humanoid = makeHumanoid(34);
   const HumanoidScenario lotus = humanoidScenario("lotus");
   const Clip lotusClip = scenarioClip(humanoid, lotus);
@@ -847,7 +848,7 @@ TEST(Planner, PolishTriesItsMovesOnThreadsWithTheSamePlan) {
     const Clip& clip;
     double fps;
   };
-  for (const Case& test : {Case{robot->c(), robot->clip(), 30.0}, Case{humanoid, lotusClip, lotus.fps}}) {
+  for (const Case& test : {Case{robot->c(), robot->clip(), 30.0}, Case{cesium->c(), cesium->clip(), 30.0}, Case{humanoid, lotusClip, lotus.fps}}) {
     SCOPED_TRACE(test.clip.name);
     const auto setup = CollisionSetup::create(test.c, {});
     auto mesh = makeMeshBackend(setup);
@@ -859,7 +860,7 @@ TEST(Planner, PolishTriesItsMovesOnThreadsWithTheSamePlan) {
     o.parallel = onTwoThreads(setup, calls);
     const PlanResult two = plan(test.c, test.clip, *mesh, o);
     expectSamePlan(one, two);
-    EXPECT_GT(calls.load(), 0) << "polish ran through `parallel`";
+    EXPECT_GT(calls.load(), 0) << "the checks ran through `parallel`";
   }
 }
 

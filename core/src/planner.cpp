@@ -157,7 +157,8 @@ class Planner {
   // `now` ends before it and the fault is returned.
   std::string redetect(std::vector<std::vector<LimbPair>>& now, double t, const std::vector<int>& joints) {
     const auto [offset, end] = samplesAround(t, joints);
-    SampleDetection d = detectSamples(c_, &clip_, std::span<const double>(times_).subspan(offset, end - offset), backend_);
+    const std::span<const double> around = std::span<const double>(times_).subspan(offset, end - offset);
+    SampleDetection d = o_.parallel ? detectSamples(c_, &clip_, around, o_.parallel, 8) : detectSamples(c_, &clip_, around, backend_);
     for (size_t i = 0; i < d.perSample.size(); ++i) now[offset + i] = std::move(d.perSample[i]);
     if (!d.fault.empty()) now.resize(offset + d.perSample.size());
     return d.fault;
@@ -183,11 +184,12 @@ class Planner {
     return std::find(search.tolerated.begin(), search.tolerated.end(), p) != search.tolerated.end();
   }
   // backend_.collides(limb), not counting the contacts in search.tolerated.
-  bool collides(const Search& search, int limb) {
-    if (search.tolerated.empty()) return backend_.collides(limb);
+  bool collides(const Search& search, int limb) { return collidesOn(backend_, search, limb); }
+  static bool collidesOn(CollisionBackend& backend, const Search& search, int limb) {
+    if (search.tolerated.empty()) return backend.collides(limb);
     std::vector<int> others;
     partnersIn(search.tolerated, limb, others);
-    return backend_.collidesExcept(limb, others);
+    return backend.collidesExcept(limb, others);
   }
   // The other limb of each pair in `pairs` that `limb` is in, appended to `out`.
   static void partnersIn(std::span<const LimbPair> pairs, int limb, std::vector<int>& out) {
@@ -252,7 +254,8 @@ class Planner {
   // Calls work(i, backend) for i = 0, 1, ... while it returns true, on backend_ in order; with
   // o_.parallel and more than one item, on its threads, each taking the next item when free
   // (items are taken in order, so every item before the one that returned false was taken),
-  // each call on a backend no other running call uses. polish() scores and checks its moves so.
+  // each call on a backend no other running call uses. aroundIsFree and keepIfNoWorse check
+  // their samples so, and polish() scores and checks its moves.
   template <typename Work>
   void onThreads(size_t items, const Work& work) {
     if (!o_.parallel || items <= 1) {
@@ -590,19 +593,25 @@ bool Planner::aroundIsFree(const Search& search, const std::vector<int>& member)
     Correction scratch;
     addSubkey(search.time, scratch);
   }
-  Pose p;
-  bool free = true;
-  // Outward from the frame: a collision the new key causes shows nearest it first.
-  for (int d = 1; d <= std::max(at - lo, hi - at) && free; ++d)
-    for (const int i : {at - d, at + d}) {
-      if (i < lo || i > hi || !free) continue;
-      samplePose(clip_, s_, times_[static_cast<size_t>(i)], p);
-      for (const auto& [node, turn] : turns) p.rotations[static_cast<size_t>(node)] = turn * p.rotations[static_cast<size_t>(node)];
-      computeWorld(s_, p, world_);
-      backend_.setPose(world_, p);
-      for (size_t m = 0; m < member.size() && free; ++m) free = !collides(search, member[m]);
-      for (size_t m = 0; m < search.carried.size() && free; ++m) free = !collides(search, search.carried[m]);
-    }
+  // Outward from the frame: a collision the new key causes shows nearest it first. On
+  // o_.parallel's threads, which read clip_ as it stands (onThreads).
+  std::vector<size_t> order;
+  for (int d = 1; d <= std::max(at - lo, hi - at); ++d)
+    for (const int i : {at - d, at + d})
+      if (i >= lo && i <= hi) order.push_back(static_cast<size_t>(i));
+  std::atomic<bool> free{true};
+  onThreads(order.size(), [&](size_t o, CollisionBackend& b) {
+    if (!free) return false;
+    Pose p;
+    samplePose(clip_, s_, times_[order[o]], p);
+    for (const auto& [node, turn] : turns) p.rotations[static_cast<size_t>(node)] = turn * p.rotations[static_cast<size_t>(node)];
+    std::vector<Mat4> world(world_.size());
+    computeWorld(s_, p, world);
+    b.setPose(world, p);
+    const auto hit = [&](int limb) { return collidesOn(b, search, limb); };
+    if (std::any_of(member.begin(), member.end(), hit) || std::any_of(search.carried.begin(), search.carried.end(), hit)) free = false;
+    return static_cast<bool>(free);
+  });
   if (keep) clip_ = std::move(*keep);
   apply();
   return free;
@@ -775,25 +784,24 @@ bool Planner::keepIfNoWorse(double t, const std::vector<int>& joints, const Clip
   for (size_t i = first; i < last; ++i) allowed += static_cast<long long>(now[i].size()), order.push_back(i);
   // The samples nearest the edited key first: a collision it causes shows there first.
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return std::abs(times_[a] - t) < std::abs(times_[b] - t); });
+  // On o_.parallel's threads, which read clip_ as it stands (onThreads): a fault or a count past
+  // `allowed` met by any of them is one the whole count meets.
   std::vector<std::vector<LimbPair>> fresh(last - first);
-  long long count = 0;
-  Pose p;
-  bool keep = true;
-  for (size_t i : order) {
+  std::atomic<long long> count{0};
+  std::atomic<bool> keep{true};
+  onThreads(order.size(), [&](size_t o, CollisionBackend& b) {
+    if (!keep) return false;
+    const size_t i = order[o];
+    Pose p;
     samplePose(clip_, s_, times_[i], p);
-    computeWorld(s_, p, world_);
-    if (!worldFault(c_, world_, times_[i]).empty()) {
-      keep = false;
-      break;
-    }
-    backend_.setPose(world_, p);
-    backend_.collidingPairs(fresh[i - first]);
-    count += static_cast<long long>(fresh[i - first].size());
-    if (count > allowed) {
-      keep = false;
-      break;
-    }
-  }
+    std::vector<Mat4> world(world_.size());
+    computeWorld(s_, p, world);
+    if (!worldFault(c_, world, times_[i]).empty()) return keep = false;
+    b.setPose(world, p);
+    b.collidingPairs(fresh[i - first]);
+    if ((count += static_cast<long long>(fresh[i - first].size())) > allowed) return keep = false;
+    return true;
+  });
   if (!keep) {
     clip_ = before;
     return false;
