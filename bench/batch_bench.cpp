@@ -6,6 +6,7 @@
 //                             character: 84 skins on one mesh, 1.5 s of collision setup on one thread)
 //   solve/shared-scenarios    solve FILES -o DIR over the scenarios of ../shared/scenarios (5 files
 //                             of other people's characters, a clip each)
+//   solve/one-clip            solve cesium_lotus.glb -o OUT (one clip: its plan's checks on the threads)
 //   solve/humanoid-scenarios  solve models/humanoid-scenarios.glb --all -o DIR (8 clips)
 //   repair/shared-characters  repair CesiumMan, Fox and RobotExpressive --all --policy learn -o DIR
 //                             (18 clips, 13 colliding)
@@ -222,6 +223,9 @@ void registerAll() {
   Args scenarios = {"solve"};
   for (const std::string& f : filesIn(shared / "scenarios", false)) scenarios.push_back(f);
   if (scenarios.size() > 1) registerRow("batch/solve/shared-scenarios", with(scenarios, {"-o", out.string()}), 10);
+  // One clip: a plan's checks over many samples spread over the threads (core/src/planner.cpp, onThreads).
+  if (const fs::path lotus = shared / "scenarios" / "cesium_lotus.glb"; fs::is_regular_file(lotus))
+    registerRow("batch/solve/one-clip", {"solve", lotus.string(), "-o", (out / "one-clip.glb").string()}, 10);
   registerRow("batch/solve/humanoid-scenarios", {"solve", (fs::path(UNTANGLE_SOURCE_DIR) / "models" / "humanoid-scenarios.glb").string(), "--all", "-o", out.string()}, 30);
 }
 

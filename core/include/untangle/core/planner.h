@@ -83,10 +83,9 @@ struct PlannerOptions {
   /// When set, plan() plans the clip's independent stretches through it: on several threads,
   /// each with a backend of its own (core/detect.h). A clip splits where every
   /// joint the planner may turn has a track with a key at the same time (keys on the whole
-  /// character); one that leaves such a joint untracked is one stretch. Each stretch's polish
-  /// scores its moves through it too, checks them a few at once at the sample where the last one
-  /// collided, and the first that passes there at its other samples at once. The plan is the
-  /// same with or without it.
+  /// character); one that leaves such a joint untracked is one stretch. Within a stretch, the
+  /// checks over many samples run through it too (a candidate's samples around its frame, those
+  /// around an edited key, the polish's moves). The plan is the same with or without it.
   ParallelChunks parallel;
 };
 
