@@ -831,9 +831,11 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
 }
 
 // Beyond the paper: given `parallel`, a plan checks on its threads what it would check one by
-// one: a candidate pose's samples around its frame (aroundIsFree), and the polish's moves (scored
-// at once, checked a few at once at the last colliding sample, the first that passes there at
-// its other samples at once), in a clip that is one stretch too; the same plan as on one thread.
+// one: a candidate pose's samples around its frame (aroundIsFree), the samples around an edited
+// key (keepIfNoWorse), the detection after a sub-keyframe (redetect), and the polish's moves
+// (scored at once, checked a few at once at the last colliding sample, the first that passes
+// there at its other samples at once), in a clip that is one stretch too; the same plan as on
+// one thread, with and without the polish.
 // Skinned characters whose polish turns several joints (robot_haymaker; a copy of a backend's
 // clip that kept an earlier round's keys gave it another plan), CesiumMan, and the humanoid's lotus.
 TEST(Planner, ChecksOnThreadsGiveTheSamePlan) {
@@ -852,15 +854,19 @@ TEST(Planner, ChecksOnThreadsGiveTheSamePlan) {
     SCOPED_TRACE(test.clip.name);
     const auto setup = CollisionSetup::create(test.c, {});
     auto mesh = makeMeshBackend(setup);
-    PlannerOptions o;
-    o.fps = test.fps;
-    const PlanResult one = plan(test.c, test.clip, *mesh, o);
-    ASSERT_TRUE(one.collisionFree()) << one.unsolved;
-    std::atomic<int> calls{0};
-    o.parallel = onTwoThreads(setup, calls);
-    const PlanResult two = plan(test.c, test.clip, *mesh, o);
-    expectSamePlan(one, two);
-    EXPECT_GT(calls.load(), 0) << "the checks ran through `parallel`";
+    for (const int polishTries : {150, 0}) {
+      SCOPED_TRACE("polishTries " + std::to_string(polishTries));
+      PlannerOptions o;
+      o.fps = test.fps;
+      o.polishTries = polishTries;
+      const PlanResult one = plan(test.c, test.clip, *mesh, o);
+      ASSERT_TRUE(one.collisionFree()) << one.unsolved;
+      std::atomic<int> calls{0};
+      o.parallel = onTwoThreads(setup, calls);
+      const PlanResult two = plan(test.c, test.clip, *mesh, o);
+      expectSamePlan(one, two);
+      EXPECT_GT(calls.load(), 0) << "the checks ran through `parallel`";
+    }
   }
 }
 

@@ -158,7 +158,7 @@ class Planner {
   std::string redetect(std::vector<std::vector<LimbPair>>& now, double t, const std::vector<int>& joints) {
     const auto [offset, end] = samplesAround(t, joints);
     const std::span<const double> around = std::span<const double>(times_).subspan(offset, end - offset);
-    SampleDetection d = o_.parallel ? detectSamples(c_, &clip_, around, o_.parallel, 8) : detectSamples(c_, &clip_, around, backend_);
+    SampleDetection d = o_.parallel ? detectSamples(c_, &clip_, around, o_.parallel, kDetectGrain) : detectSamples(c_, &clip_, around, backend_);
     for (size_t i = 0; i < d.perSample.size(); ++i) now[offset + i] = std::move(d.perSample[i]);
     if (!d.fault.empty()) now.resize(offset + d.perSample.size());
     return d.fault;
@@ -264,12 +264,13 @@ class Planner {
     }
     std::atomic<size_t> next{0};
     std::atomic<bool> stop{false};
-    o_.parallel(std::min(items, kPolishThreads), 1, [&](size_t, size_t, CollisionBackend& backend) {
+    o_.parallel(std::min(items, kCheckThreads), 1, [&](size_t, size_t, CollisionBackend& backend) {
       for (size_t i; !stop && (i = next++) < items;)
         if (!work(i, backend)) stop = true;
     });
   }
-  static constexpr size_t kPolishThreads = 8;  // at most this many threads take part in onThreads
+  static constexpr size_t kCheckThreads = 8;  // at most this many threads take part in onThreads
+  static constexpr size_t kDetectGrain = 8;   // redetect's samples per chunk on o_.parallel's threads
   class MoveChecks;
   // The effort (motion_quality.h) of the rotation tracks of `joints` alone: what a change to those
   // tracks changes of the clip's.
