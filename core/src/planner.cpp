@@ -256,17 +256,25 @@ class Planner {
   // (items are taken in order, so every item before the one that returned false was taken),
   // each call on a backend no other running call uses. aroundIsFree and keepIfNoWorse check
   // their samples so, and polish() scores and checks its moves.
+  // work(i, backend, scratch) gets a pose and world transforms of its own to sample into, kept
+  // from one item to the next on the same call.
+  struct Scratch {
+    Pose pose;
+    std::vector<Mat4> world;
+  };
   template <typename Work>
   void onThreads(size_t items, const Work& work) {
     if (!o_.parallel || items <= 1) {
-      for (size_t i = 0; i < items && work(i, backend_); ++i) {}
+      Scratch scratch{Pose(), std::vector<Mat4>(world_.size())};
+      for (size_t i = 0; i < items && work(i, backend_, scratch); ++i) {}
       return;
     }
     std::atomic<size_t> next{0};
     std::atomic<bool> stop{false};
     o_.parallel(std::min(items, kCheckThreads), 1, [&](size_t, size_t, CollisionBackend& backend) {
+      Scratch scratch{Pose(), std::vector<Mat4>(world_.size())};
       for (size_t i; !stop && (i = next++) < items;)
-        if (!work(i, backend)) stop = true;
+        if (!work(i, backend, scratch)) stop = true;
     });
   }
   static constexpr size_t kCheckThreads = 8;  // at most this many threads take part in onThreads
@@ -601,14 +609,13 @@ bool Planner::aroundIsFree(const Search& search, const std::vector<int>& member)
     for (const int i : {at - d, at + d})
       if (i >= lo && i <= hi) order.push_back(static_cast<size_t>(i));
   std::atomic<bool> free{true};
-  onThreads(order.size(), [&](size_t o, CollisionBackend& b) {
+  onThreads(order.size(), [&](size_t o, CollisionBackend& b, Scratch& x) {
     if (!free) return false;
-    Pose p;
+    Pose& p = x.pose;
     samplePose(clip_, s_, times_[order[o]], p);
     for (const auto& [node, turn] : turns) p.rotations[static_cast<size_t>(node)] = turn * p.rotations[static_cast<size_t>(node)];
-    std::vector<Mat4> world(world_.size());
-    computeWorld(s_, p, world);
-    b.setPose(world, p);
+    computeWorld(s_, p, x.world);
+    b.setPose(x.world, p);
     const auto hit = [&](int limb) { return collidesOn(b, search, limb); };
     if (std::any_of(member.begin(), member.end(), hit) || std::any_of(search.carried.begin(), search.carried.end(), hit)) free = false;
     return static_cast<bool>(free);
@@ -790,15 +797,13 @@ bool Planner::keepIfNoWorse(double t, const std::vector<int>& joints, const Clip
   std::vector<std::vector<LimbPair>> fresh(last - first);
   std::atomic<long long> count{0};
   std::atomic<bool> keep{true};
-  onThreads(order.size(), [&](size_t o, CollisionBackend& b) {
+  onThreads(order.size(), [&](size_t o, CollisionBackend& b, Scratch& x) {
     if (!keep) return false;
     const size_t i = order[o];
-    Pose p;
-    samplePose(clip_, s_, times_[i], p);
-    std::vector<Mat4> world(world_.size());
-    computeWorld(s_, p, world);
-    if (!worldFault(c_, world, times_[i]).empty()) return keep = false;
-    b.setPose(world, p);
+    samplePose(clip_, s_, times_[i], x.pose);
+    computeWorld(s_, x.pose, x.world);
+    if (!worldFault(c_, x.world, times_[i]).empty()) return keep = false;
+    b.setPose(x.world, x.pose);
     b.collidingPairs(fresh[i - first]);
     if ((count += static_cast<long long>(fresh[i - first].size())) > allowed) return keep = false;
     return true;
@@ -993,7 +998,7 @@ bool Planner::hitAt(const Clip& clip, CollisionBackend& backend, Pose& p, std::v
 // backend_ as freeAt checks. With it, on its threads: per backend (one thread at a time uses
 // one), a trial holding a copy of clip_ (which changes only in the keys polish moves until it
 // ends), what those keys hold (which call and move), and the limbs list hitAt reorders (the order
-// only speeds up the checks).
+// only speeds up the checks); onThreads gives each call its scratch pose.
 class Planner::MoveChecks {
  public:
   using SetKeys = std::function<void(Clip&, const std::vector<Quat>&)>;
@@ -1026,12 +1031,12 @@ class Planner::MoveChecks {
     std::vector<std::atomic<bool>> failed(count);
     for (size_t c = 0; c < count;) {
       std::atomic<size_t> passed{count};  // the first move free at times.front()
-      p_.onThreads(count - c, [&](size_t k, CollisionBackend& b) {
+      p_.onThreads(count - c, [&](size_t k, CollisionBackend& b, Scratch& scratch) {
         const size_t m = c + k;
         if (m >= passed) return false;
         if (failed[m]) return true;
         Trial& x = trialWith(b, call, base, moves, m);
-        if (!x.within || p_.hitAt(x.clip, b, x.pose, x.world, times.front(), x.limbs, blend)) {
+        if (!x.within || p_.hitAt(x.clip, b, scratch.pose, scratch.world, times.front(), x.limbs, blend)) {
           failed[m] = true;
           return true;
         }
@@ -1041,10 +1046,10 @@ class Planner::MoveChecks {
       if (passed == count) return count;
       const size_t m = passed;
       std::atomic<size_t> hit{times.size()};  // a sample where moves[m] collides
-      p_.onThreads(times.size() - 1, [&](size_t k, CollisionBackend& b) {
+      p_.onThreads(times.size() - 1, [&](size_t k, CollisionBackend& b, Scratch& scratch) {
         if (hit < times.size()) return false;
         Trial& x = trialWith(b, call, base, moves, m);
-        if (!p_.hitAt(x.clip, b, x.pose, x.world, times[k + 1], x.limbs, blend)) return true;
+        if (!p_.hitAt(x.clip, b, scratch.pose, scratch.world, times[k + 1], x.limbs, blend)) return true;
         lowerTo(hit, k + 1);
         return false;
       });
@@ -1060,16 +1065,14 @@ class Planner::MoveChecks {
  private:
   struct Trial {
     Clip clip;
-    std::vector<Mat4> world;
     std::vector<int> limbs;
-    Pose pose;
     size_t call = 0, move = 0;
     bool within = true;
   };
   Trial& trialOn(CollisionBackend& b) {
     std::lock_guard lock(mutex_);
     auto& x = trials_[&b];
-    if (!x) x = std::make_unique<Trial>(Trial{p_.clip_, p_.world_, limbs_, Pose(), 0, 0, true});
+    if (!x) x = std::make_unique<Trial>(Trial{p_.clip_, limbs_, 0, 0, true});
     return *x;
   }
   // b's trial, holding `base` with moves[m] applied (no moves: `base`), for firstFree's call `call`.
@@ -1195,7 +1198,7 @@ void Planner::polish(const Clip& original, double t, std::vector<std::vector<Lim
   for (double h = radians(8.0); h >= radians(0.5) && tries < o_.polishTries;) {
     std::vector<PolishMove> moves = polishMoves(n, h, random, kept);
     const std::vector<Quat> before = keys();
-    onThreads(moves.size(), [&](size_t i, CollisionBackend& b) {
+    onThreads(moves.size(), [&](size_t i, CollisionBackend& b, Scratch&) {
       Clip& clip = checks.clipFor(b);
       setKeysIn(clip, before);  // a copy may hold other keys (firstFree sets its own)
       moves[i].effort = applyIn(clip, moves[i]) ? figuresIn(clip, joints, nullptr, span).effort : std::numeric_limits<double>::infinity();
