@@ -836,12 +836,16 @@ TEST(Planner, TheStretchesBetweenKeysOfEveryJointArePlannedOnTheirOwnAndAtOnce) 
 // (scored at once, checked a few at once at the last colliding sample, the first that passes
 // there at its other samples at once), in a clip that is one stretch too; the same plan as on
 // one thread, with and without the polish.
+// The correction search checks its candidate turns a few at once too (firstFreeTurn).
 // Skinned characters whose polish turns several joints (robot_haymaker; a copy of a backend's
-// clip that kept an earlier round's keys gave it another plan), CesiumMan, and the humanoid's lotus.
+// clip that kept an earlier round's keys gave it another plan), CesiumMan, and the humanoid's
+// lotus; and figure_arms_fold_swap, whose search checks a limb's children after the turn found for
+// it on another thread (left unapplied on the planner's own backend, that gave it another plan).
 TEST(Planner, ChecksOnThreadsGiveTheSamePlan) {
   UNTANGLE_REQUIRE_SHARED();
-  const auto robot = loadSharedScenario("robot_haymaker"), cesium = loadSharedScenario("cesium_arm_behind_back");
-  ASSERT_TRUE(robot && cesium);
+  const auto robot = loadSharedScenario("robot_haymaker"), cesium = loadSharedScenario("cesium_arm_behind_back"),
+             figure = loadSharedScenario("figure_arms_fold_swap");
+  ASSERT_TRUE(robot && cesium && figure);
   const Character humanoid = makeHumanoid(34);
   const HumanoidScenario lotus = humanoidScenario("lotus");
   const Clip lotusClip = scenarioClip(humanoid, lotus);
@@ -850,7 +854,8 @@ TEST(Planner, ChecksOnThreadsGiveTheSamePlan) {
     const Clip& clip;
     double fps;
   };
-  for (const Case& test : {Case{robot->c(), robot->clip(), 30.0}, Case{cesium->c(), cesium->clip(), 30.0}, Case{humanoid, lotusClip, lotus.fps}}) {
+  for (const Case& test : {Case{robot->c(), robot->clip(), 30.0}, Case{cesium->c(), cesium->clip(), 30.0}, Case{figure->c(), figure->clip(), 30.0},
+                           Case{humanoid, lotusClip, lotus.fps}}) {
     SCOPED_TRACE(test.clip.name);
     const auto setup = CollisionSetup::create(test.c, {});
     auto mesh = makeMeshBackend(setup);

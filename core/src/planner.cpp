@@ -98,6 +98,8 @@ struct PlannerBasis {
   std::vector<int> subtreeLimbs;  // per node, the limbs at or below it
 };
 
+constexpr size_t kDetectGrain = 8;  // a detection's samples per chunk on PlannerOptions::parallel's threads
+
 class Planner {
  public:
   Planner(const Character& c, const PlannerBasis& basis, CollisionBackend& backend, const PlannerOptions& o)
@@ -237,6 +239,7 @@ class Planner {
   Choice choose(const Search& search, const LimbPair& pair, const std::vector<LimbPair>& now, int otherThan = -1);
   std::vector<std::pair<int, Quat>> positionsOf(const Search& search, const std::vector<int>& member, int start);
   bool move(Search& search, const std::vector<int>& member, int fixed, int start);
+  size_t firstFreeTurn(const Search& search, const std::vector<Quat>& saved, int limb, std::span<const std::pair<int, Quat>> turns);
   bool reduceOverlap(Search& search, const LimbPair& pair, const std::vector<LimbPair>& colliding);
   bool aroundIsFree(const Search& search, const std::vector<int>& member);
   // The `nearest` first of them only (by distance, then ordered by candidateWeight).
@@ -278,7 +281,6 @@ class Planner {
     });
   }
   static constexpr size_t kCheckThreads = 8;  // at most this many threads take part in onThreads
-  static constexpr size_t kDetectGrain = 8;   // redetect's samples per chunk on o_.parallel's threads
   class MoveChecks;
   // The effort (motion_quality.h) of the rotation tracks of `joints` alone: what a change to those
   // tracks changes of the clip's.
@@ -551,12 +553,18 @@ bool Planner::move(Search& search, const std::vector<int>& member, int fixed, in
   const int limb = member[static_cast<size_t>(start)];
   const std::vector<Quat> saved = pose_.rotations;
   const std::vector<std::pair<int, Quat>> positions = positionsOf(search, member, start);
-  for (const auto& [joint, q] : positions) {
-    if (++search.tried > search.budget) break;
-    pose_.rotations = saved;
-    pose_.rotations[static_cast<size_t>(joint)] = q;
-    apply();
-    if (collides(search, limb)) continue;
+  for (size_t k = 0; k < positions.size();) {
+    // Each position tried counts against the budget, up to the first one free for `limb`.
+    if (search.tried >= search.budget) {  // the next one would pass it
+      ++search.tried;
+      break;
+    }
+    const size_t end = k + std::min(positions.size() - k, static_cast<size_t>(search.budget - search.tried));
+    const size_t at = k + firstFreeTurn(search, saved, limb, std::span(positions).subspan(k, end - k));
+    search.tried += static_cast<int>(std::min(at + 1, end) - k);
+    k = std::min(at + 1, end);
+    if (at == end) continue;
+    const int joint = positions[at].first;
     if (search.depth == 0) search.carried = search.widened ? limbsCarried(joint, member) : std::vector<int>{};
     bool free = true;
     for (size_t i = static_cast<size_t>(start) + 1; i < member.size() && free; ++i) {
@@ -577,6 +585,40 @@ bool Planner::move(Search& search, const std::vector<int>& member, int fixed, in
   apply();
   if (start - 1 <= fixed || search.tried > search.budget) return false;
   return move(search, member, fixed, start - 1);
+}
+
+// The index in `turns` of the first one with which `limb` is free, each turning its joint from the
+// rotations `saved` (turns.size() if none), leaving pose_ at that turn, applied. On o_.parallel's
+// threads a few turns at once (onThreads): the same index, since every turn before the first free
+// one found was checked.
+size_t Planner::firstFreeTurn(const Search& search, const std::vector<Quat>& saved, int limb, std::span<const std::pair<int, Quat>> turns) {
+  auto turn = [&](Pose& p, size_t i) {
+    p.rotations = saved;
+    p.rotations[static_cast<size_t>(turns[i].first)] = turns[i].second;
+  };
+  if (!o_.parallel || turns.size() <= 1) {
+    for (size_t i = 0; i < turns.size(); ++i) {
+      turn(pose_, i);
+      apply();
+      if (!collides(search, limb)) return i;
+    }
+    return turns.size();
+  }
+  std::atomic<size_t> first{turns.size()};
+  onThreads(turns.size(), [&](size_t i, CollisionBackend& b, Scratch& x) {
+    x.pose = pose_;
+    turn(x.pose, i);
+    computeWorld(s_, x.pose, x.world);
+    b.setPose(x.world, x.pose);
+    if (collidesOn(b, search, limb)) return true;
+    for (size_t seen = first; i < seen && !first.compare_exchange_weak(seen, i);) {}
+    return false;
+  });
+  if (first < turns.size()) {
+    turn(pose_, first);
+    apply();
+  }
+  return first;
 }
 
 // True when, with the current pose inserted as a sub-keyframe (search.asLayer: with its turns from
@@ -1773,9 +1815,10 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
   PlanResult result;
   result.times = sampleTimes(clip.startTime(), clip.endTime(), options.fps, options.substeps);
   const std::span<const double> times = result.times;
-  // On one backend: split over threads, each refits its skinned limbs for every run of samples
-  // it takes, and a one-clip solve of cesium_lotus gained nothing on two threads.
-  const SampleDetection detected = detectSamples(character, &clip, times, backend);
+  // In runs of consecutive samples on the threads, when given: each backend refits its skinned
+  // limbs once per run it takes, not per sample.
+  const SampleDetection detected =
+      options.parallel ? detectSamples(character, &clip, times, options.parallel, kDetectGrain) : detectSamples(character, &clip, times, backend);
   result.before = detected.perSample;
   result.clip = clip;
   const int spans = std::max(0, static_cast<int>(clip.keyTimes().size()) - 1);
