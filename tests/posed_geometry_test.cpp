@@ -2,8 +2,11 @@
 // loop (core/detect.h), against expectations worked out by hand.
 #include "untangle/core/posed_geometry.h"
 
+#include <atomic>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -259,6 +262,23 @@ TEST(DetectSamples, PlannerStopsWithTheFault) {
   EXPECT_TRUE(r.corrections.empty());
   EXPECT_TRUE(r.subkeyTimes.empty());
   EXPECT_FALSE(r.collisionFree());
+
+  // On two threads (the first detection in chunks, each stopping at its first faulty pose, the
+  // later chunk's too): the same fault, and nothing detected from it on.
+  options.parallel = [&](size_t n, size_t grain, const std::function<void(size_t, size_t, CollisionBackend&)>& fn) {
+    std::atomic<size_t> next{0};
+    auto work = [&] {
+      const auto backend = makeMeshBackend(f.setup);
+      for (size_t first; (first = next.fetch_add(grain)) < n;) fn(first, std::min(n, first + grain), *backend);
+    };
+    std::thread other(work);
+    work();
+    other.join();
+  };
+  const PlanResult two = plan(f.humanoid, clip, *f.mesh, options);
+  EXPECT_EQ(two.fault, r.fault);
+  EXPECT_EQ(two.before, r.before);
+  EXPECT_TRUE(two.corrections.empty());
 }
 
 }  // namespace

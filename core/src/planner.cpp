@@ -606,7 +606,7 @@ size_t Planner::firstFreeTurn(const Search& search, const std::vector<Quat>& sav
   }
   std::atomic<size_t> first{turns.size()};
   onThreads(turns.size(), [&](size_t i, CollisionBackend& b, Scratch& x) {
-    x.pose = pose_;
+    if (x.pose.rotations.empty()) x.pose = pose_;  // the frame's translations, scales and weights
     turn(x.pose, i);
     computeWorld(s_, x.pose, x.world);
     b.setPose(x.world, x.pose);
