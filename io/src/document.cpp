@@ -180,9 +180,9 @@ bool noImageDecoding(tinygltf::Image*, const int, std::string*, std::string*, in
   return true;  // images are kept as bytes in the document; we never need their pixels
 }
 
-// Splits a GLB into its JSON text and BIN chunk, checking the container (glTF 2.0, section 4.4).
-Status splitGlb(const Document& doc, const std::vector<uint8_t>& bytes, std::string& json,
-                std::vector<uint8_t>& bin) {
+// Splits a GLB into its JSON text and where its BIN chunk lies in `bytes` (`bin`: offset and
+// length, {0, 0} when it has none), checking the container (glTF 2.0, section 4.4).
+Status splitGlb(const Document& doc, const std::vector<uint8_t>& bytes, std::string& json, std::pair<size_t, size_t>& bin) {
   if (bytes.size() < 12) return doc.error("GLB header", "truncated: " + std::to_string(bytes.size()) + " bytes, a header needs 12");
   if (readU32(bytes, 0) != kGlbMagic) return doc.error("GLB header", "wrong magic (not a binary glTF file)");
   if (readU32(bytes, 4) != 2) return doc.error("GLB header", "version " + std::to_string(readU32(bytes, 4)) + ", only 2 is supported");
@@ -200,7 +200,7 @@ Status splitGlb(const Document& doc, const std::vector<uint8_t>& bytes, std::str
     const uint8_t* data = bytes.data() + at + 8;
     if (chunk == 0 && type != kChunkJson) return doc.error(name, "the first chunk must be JSON");
     if (chunk == 0) json.assign(reinterpret_cast<const char*>(data), chunkLength);
-    if (chunk == 1 && type == kChunkBin) bin.assign(data, data + chunkLength);
+    if (chunk == 1 && type == kChunkBin) bin = {at + 8, chunkLength};
     at += 8 + chunkLength;  // chunks of unknown type are skipped, as the specification says
   }
   if (json.empty()) return doc.error("GLB", "no JSON chunk");
@@ -484,8 +484,9 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
   // A .glb, or anything starting with the GLB magic, is read as a binary container.
   doc->binary = path.extension() == ".glb" || (bytes->size() >= 4 && readU32(*bytes, 0) == kGlbMagic);
   std::string json;
+  std::pair<size_t, size_t> bin{0, 0};  // the BIN chunk's offset and length in content
   if (doc->binary) {
-    if (auto s = splitGlb(*doc, *bytes, json, doc->bin); !s) return s.error();
+    if (auto s = splitGlb(*doc, *bytes, json, bin); !s) return s.error();
   } else {
     json.assign(bytes->begin(), bytes->end());
   }
@@ -530,6 +531,10 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
     if (line.empty() || !seen.insert(line).second) continue;
     doc->warnings.push_back(doc->file + ": glTF parser: " + parserLine(line));
   }
+  // The BIN chunk kept in content's own pages, moved to its front: no copy of its size to touch.
+  content.erase(content.begin(), content.begin() + static_cast<std::ptrdiff_t>(bin.first));
+  content.resize(bin.second);
+  doc->bin = std::move(content);
   return doc;
 }
 

@@ -156,7 +156,11 @@ Result<OutputFile> saveFile(const Asset& asset, std::span<const ClipChange> chan
   // data-URI buffer.
   const bool hasBuffers = j.contains("buffers") && j["buffers"].is_array() && !j["buffers"].empty();
   const bool intoChunk = doc.binary && (!hasBuffers || !j["buffers"][0].contains("uri"));
-  std::vector<uint8_t> bin = intoChunk ? doc.bin : std::vector<uint8_t>();
+  std::vector<uint8_t> bin;
+  if (intoChunk) {  // room for the new data reserved, not touched: appending copies nothing again
+    bin.reserve(2 * doc.bin.size() + 65536);
+    bin = doc.bin;
+  }
   if (!hasBuffers) j["buffers"] = json::array();
   const bool newBuffer = !intoChunk || !hasBuffers;
   if (newBuffer) j["buffers"].push_back(json::object());

@@ -109,23 +109,24 @@ std::vector<uint8_t> serialize(const nlohmann::ordered_json& json, const std::ve
     const std::string text = json.dump(2) + "\n";
     return {text.begin(), text.end()};
   }
-  std::vector<uint8_t> text;
-  const std::string s = json.dump();
-  text.assign(s.begin(), s.end());
-  pad4(text, ' ');
-  std::vector<uint8_t> data = bin;
-  pad4(data, 0);
-  const size_t total = 12 + 8 + text.size() + (data.empty() ? 0 : 8 + data.size());
+  // Each chunk padded to 4 bytes (glTF 2.0, section 4.4), written once into a buffer of the
+  // file's size: a copy of a large BIN chunk is a page fault per 4 KiB touched.
+  const std::string text = json.dump();
+  auto padded = [](size_t n) { return (n + 3) / 4 * 4; };
+  const size_t total = 12 + 8 + padded(text.size()) + (bin.empty() ? 0 : 8 + padded(bin.size()));
+  out.reserve(total);
   appendU32(out, 0x46546C67);
   appendU32(out, 2);
   appendU32(out, static_cast<uint32_t>(total));
-  appendU32(out, static_cast<uint32_t>(text.size()));
+  appendU32(out, static_cast<uint32_t>(padded(text.size())));
   appendU32(out, 0x4E4F534A);
   out.insert(out.end(), text.begin(), text.end());
-  if (!data.empty()) {
-    appendU32(out, static_cast<uint32_t>(data.size()));
+  pad4(out, ' ');
+  if (!bin.empty()) {
+    appendU32(out, static_cast<uint32_t>(padded(bin.size())));
     appendU32(out, 0x004E4942);
-    out.insert(out.end(), data.begin(), data.end());
+    out.insert(out.end(), bin.begin(), bin.end());
+    pad4(out, 0);
   }
   return out;
 }
