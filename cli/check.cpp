@@ -9,7 +9,6 @@
 #include "batch.h"
 #include "commands.h"
 #include "common.h"
-#include "untangle/collision/backends.h"
 #include "untangle/core/detect.h"
 #include "untangle/io/files.h"
 #include "untangle/io/report.h"
@@ -39,13 +38,12 @@ int run(const CheckArgs& args) {
   std::shared_ptr<const CollisionSetup> setup;  // on --threads: what `--policy learn` runs on
   tbb::task_arena(threadCount(args.batch.threads)).execute([&] { setup = makeSetup(args.file, c, asset.animations, args.collision); });
   if (!setup) return kBadInput;
-  const std::string& backend = args.collision.backend;  // the threads make theirs (detectInParallel)
   const Clip* clip = animation >= 0 ? &asset.animations[static_cast<size_t>(animation)] : nullptr;
   auto times = checkTimes(args.file, clip, args.fps, args.substeps, args.from, args.to);
   if (!times) return fail(times.error());
 
   std::cout << args.file << ": " << (clip ? "animation " + std::to_string(animation) + (clip->name.empty() ? "" : " '" + clip->name + "'") : std::string("rest pose"))
-            << ", " << times->size() << " samples at " << args.fps << " fps x " << args.substeps << ", backend " << backend
+            << ", " << times->size() << " samples at " << args.fps << " fps x " << args.substeps << ", backend " << args.collision.backend
             << ", skin " << setup->skin() << " m, " << setup->checkedPairs().size() << " limb pairs checked\n";
   const SampleDetection detection = detectInParallel(c, clip, *times, args.collision.backend, setup, args.batch.threads);
   if (!detection.fault.empty()) return fail(args.file + ": " + (clip ? "animations[" + std::to_string(animation) + "]: " : "") + detection.fault);
@@ -71,7 +69,7 @@ int run(const CheckArgs& args) {
     std::cout << "  " << pairName(p.pair) << ": " << timeText((*times)[static_cast<size_t>(p.first)]) << "-"
               << timeText((*times)[static_cast<size_t>(p.last)]) << " s (" << p.length() << " samples)\n";
   if (!args.output.empty()) {
-    const io::DetectionInfo info{backend, args.fps, args.substeps, setup->skin(), args.collision.ignore, args.collision.policy};
+    const io::DetectionInfo info{args.collision.backend, args.fps, args.substeps, setup->skin(), args.collision.ignore, args.collision.policy};
     if (auto s = io::writeTextFile(args.output, io::checkReport(args.file, c, clip, info, *times, detection.perSample), inputs); !s)
       return fail(s.error());
   }

@@ -697,7 +697,8 @@ ParallelChunks onTwoThreads(std::shared_ptr<const CollisionSetup> setup, std::at
   };
 }
 
-// The same plan, to the bit: keys, sub-keyframes, collisions after.
+// The same plan, to the bit: keys, sub-keyframes, collisions after, and each correction's search
+// (the member it moved, the candidates it tried).
 void expectSamePlan(const PlanResult& one, const PlanResult& two) {
   ASSERT_EQ(one.clip.tracks.size(), two.clip.tracks.size());
   for (size_t k = 0; k < one.clip.tracks.size(); ++k) {
@@ -710,7 +711,15 @@ void expectSamePlan(const PlanResult& one, const PlanResult& two) {
   }
   EXPECT_EQ(one.subkeyTimes, two.subkeyTimes);
   EXPECT_EQ(one.after, two.after);
-  EXPECT_EQ(one.corrections.size(), two.corrections.size());
+  ASSERT_EQ(one.corrections.size(), two.corrections.size());
+  for (size_t k = 0; k < one.corrections.size(); ++k) {
+    const Correction &a = one.corrections[k], &b = two.corrections[k];
+    EXPECT_EQ(a.time, b.time);
+    EXPECT_EQ(a.success, b.success);
+    EXPECT_EQ(a.member, b.member);
+    EXPECT_EQ(a.startLimb, b.startLimb);
+    EXPECT_EQ(a.candidatesTried, b.candidatesTried) << "correction " << k;
+  }
 }
 
 // `clip` with every joint that carries a limb keyed at each of its key times (an untracked one at
@@ -872,6 +881,35 @@ TEST(Planner, ChecksOnThreadsGiveTheSamePlan) {
       expectSamePlan(one, two);
       EXPECT_GT(calls.load(), 0) << "the checks ran through `parallel`";
     }
+  }
+}
+
+// Fig. 2's budgets (PlannerOptions::maxCandidates, spanCandidates) count each turn tried up to the first free one,
+// as trying them one by one does, however many are checked at once (firstFreeTurn): each
+// correction's count for budgets that run out at different points of a limb's turns, pinned to
+// what the one-by-one search gave (recorded at commit 505e13e), and the same plan on two threads.
+TEST(Planner, TheSearchBudgetCountsEachTurnUpToTheFirstFree) {
+  const Character humanoid = makeHumanoid(34);
+  const HumanoidScenario lotus = humanoidScenario("lotus");
+  const Clip clip = scenarioClip(humanoid, lotus);
+  const auto setup = CollisionSetup::create(humanoid, {});
+  auto mesh = makeMeshBackend(setup);
+  // The budget, then each correction's candidates tried with it.
+  const std::vector<std::pair<int, std::vector<int>>> expected = {
+      {1, {12, 8, 12, 8, 0}},    {2, {18, 12, 18, 12, 0}}, {3, {24, 18, 28, 16, 0}}, {5, {36, 26, 40, 12, 0}}, {8, {54, 39, 60, 18, 0}},
+      {13, {84, 61, 66, 28, 0}}, {21, {88, 35, 5}},        {34, {33}},               {55, {33}}};
+  for (const auto& [budget, tried] : expected) {
+    SCOPED_TRACE("budget " + std::to_string(budget));
+    PlannerOptions o;
+    o.fps = lotus.fps;
+    o.maxCandidates = o.spanCandidates = budget;
+    const PlanResult one = plan(humanoid, clip, *mesh, o);
+    std::vector<int> counts;
+    for (const Correction& k : one.corrections) counts.push_back(k.candidatesTried);
+    EXPECT_EQ(counts, tried);
+    std::atomic<int> calls{0};
+    o.parallel = onTwoThreads(setup, calls);
+    expectSamePlan(one, plan(humanoid, clip, *mesh, o));
   }
 }
 

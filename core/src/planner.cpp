@@ -257,10 +257,11 @@ class Planner {
   // Calls work(i, backend) for i = 0, 1, ... while it returns true, on backend_ in order; with
   // o_.parallel and more than one item, on its threads, each taking the next item when free
   // (items are taken in order, so every item before the one that returned false was taken),
-  // each call on a backend no other running call uses. aroundIsFree and keepIfNoWorse check
-  // their samples so, and polish() scores and checks its moves.
+  // each call on a backend no other running call uses (on the planner's own thread, that may be
+  // backend_ itself). aroundIsFree and keepIfNoWorse check their samples so, firstFreeTurn its
+  // turns, and polish() scores and checks its moves.
   // work(i, backend, scratch) gets a pose and world transforms of its own to sample into, kept
-  // from one item to the next on the same call.
+  // from one item to the next on the same call; each call starts with an empty pose.
   struct Scratch {
     Pose pose;
     std::vector<Mat4> world;
@@ -588,9 +589,10 @@ bool Planner::move(Search& search, const std::vector<int>& member, int fixed, in
 }
 
 // The index in `turns` of the first one with which `limb` is free, each turning its joint from the
-// rotations `saved` (turns.size() if none), leaving pose_ at that turn, applied. On o_.parallel's
-// threads a few turns at once (onThreads): the same index, since every turn before the first free
-// one found was checked.
+// rotations `saved`, leaving pose_ at that turn, applied. When none is (turns.size()), pose_ and
+// backend_ hold some pose: the caller sets and applies one before it uses backend_ again. On
+// o_.parallel's threads a few turns at once (onThreads): the same index, since every turn before
+// the first free one found was checked.
 size_t Planner::firstFreeTurn(const Search& search, const std::vector<Quat>& saved, int limb, std::span<const std::pair<int, Quat>> turns) {
   auto turn = [&](Pose& p, size_t i) {
     p.rotations = saved;

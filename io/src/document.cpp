@@ -531,10 +531,17 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
     if (line.empty() || !seen.insert(line).second) continue;
     doc->warnings.push_back(doc->file + ": glTF parser: " + parserLine(line));
   }
-  // The BIN chunk kept in content's own pages, moved to its front: no copy of its size to touch.
-  content.erase(content.begin(), content.begin() + static_cast<std::ptrdiff_t>(bin.first));
-  content.resize(bin.second);
-  doc->bin = std::move(content);
+  // The BIN chunk kept in content's own pages, moved to its front: no copy of its size to touch
+  // (a first touch of a page costs 10-25 us under some hypervisors). Copied when what comes
+  // before it (the JSON) is larger, so that the document does not keep that room.
+  const auto from = content.begin() + static_cast<std::ptrdiff_t>(bin.first);
+  if (bin.first > bin.second) {
+    doc->bin.assign(from, from + static_cast<std::ptrdiff_t>(bin.second));
+  } else {
+    content.erase(content.begin(), from);
+    content.resize(bin.second);
+    doc->bin = std::move(content);
+  }
   return doc;
 }
 

@@ -157,8 +157,8 @@ Result<OutputFile> saveFile(const Asset& asset, std::span<const ClipChange> chan
   const bool hasBuffers = j.contains("buffers") && j["buffers"].is_array() && !j["buffers"].empty();
   const bool intoChunk = doc.binary && (!hasBuffers || !j["buffers"][0].contains("uri"));
   std::vector<uint8_t> bin;
-  if (intoChunk) {  // room for the new data reserved, not touched: appending copies nothing again
-    bin.reserve(2 * doc.bin.size() + 65536);
+  if (intoChunk) {  // room for a clip's new keys reserved: appending them rarely copies the chunk again
+    bin.reserve(doc.bin.size() + (1 << 20));
     bin = doc.bin;
   }
   if (!hasBuffers) j["buffers"] = json::array();

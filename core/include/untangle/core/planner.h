@@ -81,11 +81,12 @@ struct PlannerOptions {
   /// it is called from the threads that plan, one call at a time.
   std::function<void(const PlanProgress&)> progress;
   /// When set, plan() plans the clip's independent stretches through it: on several threads,
-  /// each with a backend of its own (core/detect.h). A clip splits where every
-  /// joint the planner may turn has a track with a key at the same time (keys on the whole
-  /// character); one that leaves such a joint untracked is one stretch. Within a stretch, the
-  /// checks over many samples run through it too (a candidate's samples around its frame, those
-  /// around an edited key, the polish's moves). The plan is the same with or without it.
+  /// each with a backend of its own (core/detect.h), of the same kind as plan()'s `backend`. A
+  /// clip splits where every joint the planner may turn has a track with a key at the same time
+  /// (keys on the whole character); one that leaves such a joint untracked is one stretch. The
+  /// clip's first detection runs through it, and within a stretch the checks over many samples or
+  /// candidates (a limb's candidate turns at a frame, a candidate's samples around its frame,
+  /// those around an edited key, the polish's moves). The plan is the same with or without it.
   ParallelChunks parallel;
 };
 
