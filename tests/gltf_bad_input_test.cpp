@@ -98,7 +98,7 @@ TEST_F(BadInput, EachFaultIsNamedAndDeclined) {
   mutate("rigid.glb", "nan.glb", [&](json& j, std::vector<uint8_t>& bin) { poke(bin, offsetOf(j, position) + 4, std::numeric_limits<float>::quiet_NaN()); });
   cases.push_back({"nan.glb", accessor(position), "not finite"});
   mutate("rigid.glb", "inf-key.glb", [&](json& j, std::vector<uint8_t>& bin) { poke(bin, offsetOf(j, output) + 16, std::numeric_limits<float>::infinity()); });
-  cases.push_back({"inf-key.glb", accessor(output), "not finite"});
+  cases.push_back({"inf-key.glb", accessor(output), "not finite (rotation output of animations[0]"});
   mutate("rigid.glb", "times.glb", [&](json& j, std::vector<uint8_t>& bin) { poke(bin, offsetOf(j, input) + 8, 0.25f); });
   cases.push_back({"times.glb", accessor(input), "not increasing"});
   mutate("rigid.glb", "two-parents.glb", [&](json& j, std::vector<uint8_t>&) { j["nodes"][2]["children"].push_back(5); });

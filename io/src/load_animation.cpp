@@ -44,7 +44,9 @@ Result<Track> readTrack(const Document& doc, int animation, int channel, std::ve
   if (!mode) return mode.error();
   track.interpolation = *mode;
 
-  auto input = readAccessor(doc, s.input, {{TINYGLTF_TYPE_SCALAR}, {TINYGLTF_COMPONENT_TYPE_FLOAT}, true, "animation input"});
+  // An accessor's fault names the sampler that reads it, and so the animation.
+  const std::string inputUse = "animation input of " + samplerName;
+  auto input = readAccessor(doc, s.input, {{TINYGLTF_TYPE_SCALAR}, {TINYGLTF_COMPONENT_TYPE_FLOAT}, true, inputUse.c_str()});
   if (!input) return input.error();
   track.times = std::move(input->values);
   if (track.times.empty()) return doc.error(object("accessors", s.input), "animation input has no keys (" + samplerName + ")");
@@ -67,10 +69,12 @@ Result<Track> readTrack(const Document& doc, int animation, int channel, std::ve
     case TrackPath::Scale: expect.types = {TINYGLTF_TYPE_VEC3}; expect.use = "scale output"; expect.limit = kMaxScale; break;
     case TrackPath::Translation: expect.types = {TINYGLTF_TYPE_VEC3}; expect.use = "translation output"; expect.limit = kMaxCoordinate; break;
   }
+  const std::string outputUse = std::string(expect.use) + " of " + samplerName;
+  expect.use = outputUse.c_str();
   auto output = readAccessor(doc, s.output, expect);
   if (!output) return output.error();
   if (const auto& acc = m.accessors[static_cast<size_t>(s.output)]; acc.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT && !acc.normalized)
-    return doc.error(object("accessors", s.output), std::string("integer ") + expect.use + " must be normalized (" + samplerName + ")");
+    return doc.error(object("accessors", s.output), "integer " + outputUse + " must be normalized");
   const size_t keys = track.times.size(), perKey = cubic ? 3 : 1;
   track.components = track.path == TrackPath::Weights ? morphTargetCount(m, c.target_node) : output->components;
   const size_t c3 = static_cast<size_t>(track.components);
