@@ -554,6 +554,9 @@ TEST_F(BadInput, WhatTheSpecificationForbidsIsDeclined) {
   glb("rigid.glb", "huge-position.glb", accessor(position), "above the limit 1e+09 for POSITION", [&](json& j, std::vector<uint8_t>& bin) {
     poke(bin, offsetOf(j, position) + 4, 3e38f);
   });
+  // A buffer of byteLength 0 beside a BIN chunk: tinygltf threw from inside (exit 134).
+  glb("rigid.glb", "empty-buffer.glb", "buffers[0]", "byteLength is 0 (glTF requires at least 1)",
+      [&](json& j, std::vector<uint8_t>&) { j["buffers"][0]["byteLength"] = 0; });
   glb("rigid.glb", "huge-scale.glb", accessor(output), "above the limit 1e+06 for scale output", [&](json& j, std::vector<uint8_t>& bin) {
     j["animations"][0]["channels"][0]["target"]["path"] = "scale";
     j["accessors"][static_cast<size_t>(output)]["type"] = "VEC3";
@@ -572,7 +575,7 @@ TEST_F(BadInput, WhatTheSpecificationForbidsIsDeclined) {
     EXPECT_TRUE(declined(dir / c.name, c.object, c.fault));
   }
   // The command line: exit 2 and the message (no crash).
-  for (const char* name : {"huge-position.glb", "huge-scale.glb"}) {
+  for (const char* name : {"huge-position.glb", "huge-scale.glb", "empty-buffer.glb"}) {
     const auto r = test::untangle("check '" + (dir / name).string() + "'");
     EXPECT_EQ(r.exitCode, 2) << name << ": " << r.err;
   }

@@ -345,9 +345,13 @@ Status checkBeforeParsing(Document& doc, UriScope& scope) {
   // Buffers are loaded whole, external ones maybe the same file many times over: bounded in all.
   if (j.contains("buffers") && j["buffers"].is_array()) {
     uint64_t total = 0;
-    for (const auto& b : j["buffers"])
-      if (b.is_object() && b.contains("byteLength") && b["byteLength"].is_number_unsigned())
-        total += std::min<uint64_t>(b["byteLength"].get<uint64_t>(), kMaxBufferBytes + 1);
+    for (size_t i = 0; i < j["buffers"].size(); ++i) {
+      const auto& b = j["buffers"][i];
+      if (!b.is_object() || !b.contains("byteLength") || !b["byteLength"].is_number_unsigned()) continue;
+      // The schema's minimum: tinygltf indexed an empty buffer and threw (an abort) on one.
+      if (b["byteLength"].get<uint64_t>() == 0) return doc.error(object("buffers", static_cast<int>(i)), "byteLength is 0 (glTF requires at least 1)");
+      total += std::min<uint64_t>(b["byteLength"].get<uint64_t>(), kMaxBufferBytes + 1);
+    }
     if (total > kMaxBufferBytes)
       return doc.error("buffers", "their byteLengths add up to more than " + std::to_string(kMaxBufferBytes) +
                                       " bytes, the most read here");
@@ -513,11 +517,13 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
   parser.SetFsCallbacks({scopedFileExists, scopedExpandFilePath, scopedReadWholeFile, noWriting, &scope});
   std::string err, warn;
   const std::string base = path.parent_path().string();
-  const bool parsed =
-      doc->binary ? parser.LoadBinaryFromMemory(&doc->model, &err, &warn, bytes->data(),
-                                                static_cast<unsigned>(bytes->size()), base)
-                  : parser.LoadASCIIFromString(&doc->model, &err, &warn, json.data(),
-                                               static_cast<unsigned>(json.size()), base);
+  bool parsed = false;
+  try {  // a fault the checks above do not foresee must not abort the command
+    parsed = doc->binary ? parser.LoadBinaryFromMemory(&doc->model, &err, &warn, bytes->data(), static_cast<unsigned>(bytes->size()), base)
+                         : parser.LoadASCIIFromString(&doc->model, &err, &warn, json.data(), static_cast<unsigned>(json.size()), base);
+  } catch (const std::exception& e) {
+    return doc->error("glTF", std::string("rejected by the glTF parser (it failed with: ") + e.what() + ")");
+  }
   if (!parsed) {
     std::string first = err.substr(0, err.find('\n'));
     return doc->error("glTF", first.empty() ? "rejected by the glTF parser" : parserLine(first));
@@ -535,7 +541,7 @@ Result<std::shared_ptr<Document>> readDocument(std::vector<uint8_t> content, con
   // (a first touch of a page costs 10-25 us under some hypervisors). Copied when what comes
   // before it (the JSON) is larger, so that the document does not keep that room.
   const auto from = content.begin() + static_cast<std::ptrdiff_t>(bin.first);
-  if (bin.first > bin.second) {
+  if (bin.first >= bin.second) {  // no BIN chunk ({0, 0}): nothing kept
     doc->bin.assign(from, from + static_cast<std::ptrdiff_t>(bin.second));
   } else {
     content.erase(content.begin(), from);
