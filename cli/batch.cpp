@@ -48,7 +48,7 @@ class Progress {
     if (warnings.empty()) return;
     std::lock_guard lock(mutex_);
     if (enabled_ && terminal_ && drawn_) std::fprintf(stderr, "\r\033[K");
-    for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", printable(w).c_str());
     if (enabled_ && terminal_ && drawn_) draw(last_);
     std::fflush(stderr);
   }
@@ -72,7 +72,7 @@ class Progress {
       draw(last_);
     } else {
       std::fprintf(stderr, "[%zu/%zu%s] %s %s: %s\n", done_, total_, loadsLeft_ ? "+" : "", printable(r.file).c_str(), r.clip.c_str(),
-                   r.exitCode == kBadInput ? "error" : r.result.c_str());
+                   r.exitCode == kBadInput ? "error" : printable(r.result).c_str());
     }
     std::fflush(stderr);
   }
@@ -437,7 +437,7 @@ void printTable(std::ostream& out, std::span<const BatchResult> results, const T
   out << "  result\n";
   for (size_t r = 0; r < results.size(); ++r) {
     for (size_t c = 0; c < table.size(); ++c) cell(c, table[c].cells[r]);
-    out << "  " << results[r].result << "\n";
+    out << "  " << printable(results[r].result) << "\n";
   }
   size_t ok = 0, problem = 0, bad = 0;
   std::vector<std::string> files;

@@ -197,7 +197,7 @@ int run(const BenchArgs& args) {
   if (!setup) return kBadInput;
   auto poses = makePoses(args, asset, animation);
   if (!poses) return fail(poses.error());
-  std::cout << args.file << ": " << c.triangleCount() << " triangles"
+  std::cout << printable(args.file) << ": " << c.triangleCount() << " triangles"
             << (args.subdivide > 0 ? " (Loop-subdivided " + std::to_string(args.subdivide) + (args.subdivide > 1 ? " times)" : " time)") : "")
             << ", " << setup->limbs().size() << " limbs; " << poses->source << "\n";
   std::vector<Row> rows;

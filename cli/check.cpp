@@ -42,7 +42,7 @@ int run(const CheckArgs& args) {
   auto times = checkTimes(args.file, clip, args.fps, args.substeps, args.from, args.to);
   if (!times) return fail(times.error());
 
-  std::cout << args.file << ": " << (clip ? "animation " + std::to_string(animation) + (clip->name.empty() ? "" : " '" + clip->name + "'") : std::string("rest pose"))
+  std::cout << printable(args.file) << ": " << (clip ? "animation " + std::to_string(animation) + (clip->name.empty() ? "" : " '" + clip->name + "'") : std::string("rest pose"))
             << ", " << times->size() << " samples at " << args.fps << " fps x " << args.substeps << ", backend " << args.collision.backend
             << ", skin " << setup->skin() << " m, " << setup->checkedPairs().size() << " limb pairs checked\n";
   const SampleDetection detection = detectInParallel(c, clip, *times, args.collision.backend, setup, args.batch.threads);

@@ -16,8 +16,10 @@
 
 namespace untangle::cli {
 
+// Messages and warnings quote paths and names as given: shown with their control characters as
+// `?` (printable), so a file name cannot drive the terminal.
 int fail(const std::string& message) {
-  std::cerr << "untangle: " << message << "\n";
+  std::cerr << "untangle: " << printable(message) << "\n";
   return kBadInput;
 }
 int fail(const io::Error& error) { return fail(error.message); }
@@ -54,7 +56,7 @@ std::optional<std::pair<io::Asset, int>> loadInput(const std::string& file, cons
     fail(index.error());
     return std::nullopt;
   }
-  for (const std::string& w : asset->warnings) std::cerr << "warning: " << w << "\n";
+  for (const std::string& w : asset->warnings) std::cerr << "warning: " << printable(w) << "\n";
   return std::pair{std::move(*asset), *index};
 }
 

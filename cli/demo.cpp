@@ -50,7 +50,7 @@ int run(const std::string& out, const std::string& docs) {
     std::printf("%-24s %8lld %13zu %8lld %8.1f  %s\n", scenario.name.c_str(), summary.before, summary.subkeys, summary.after,
                 summary.planMs, scenario.solvable ? (ok ? "solved" : "NOT SOLVED") : (ok ? "needs a key (reported)" : "UNEXPECTED"));
   }
-  std::cout << "collisions counted over every sample (4 substeps per frame); files, reports and sheets in " << out << "/\n";
+  std::cout << "collisions counted over every sample (4 substeps per frame); files, reports and sheets in " << printable(out) << "/\n";
   if (!docs.empty()) {  // the README's picture, written as every output is (io/files.h)
     auto png = io::readFile(std::filesystem::path(out) / "lotus.png");
     if (!png) return fail(png.error());

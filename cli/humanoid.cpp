@@ -43,7 +43,7 @@ void addHumanoid(CLI::App& app, int& exitCode) {
       exitCode = fail(status.error());
       return;
     }
-    std::cout << options->out << ": " << (options->skinned ? "skinned" : "rigid") << " humanoid, "
+    std::cout << printable(options->out) << ": " << (options->skinned ? "skinned" : "rigid") << " humanoid, "
               << figure.triangleCount() << " triangles (resolution " << segments + segments % 2 << ")\n";
   });
 }

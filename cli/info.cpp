@@ -110,7 +110,7 @@ int run(const std::string& file, const std::string& animation, const InputArgs& 
     if (names[static_cast<size_t>(i)].empty())
       names[static_cast<size_t>(i)] = s.node(i).name.empty() ? "#" + std::to_string(c.sourceIndex[static_cast<size_t>(i)]) : s.node(i).name;
 
-  std::cout << file << "\n";
+  std::cout << printable(file) << "\n";
   std::cout << "nodes (" << s.nodeCount() << "), as nodes[index] name <- parent:\n";
   for (int i = 0; i < s.nodeCount(); ++i) {
     const int p = s.parent(i);

@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "common.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"untangle: finds where a glTF character's limbs pass through each other and adds the\n"
@@ -28,7 +29,7 @@ int main(int argc, char** argv) {
       commands += (commands.empty() ? "" : ", ") + sub->get_name();
     }
     if (!known) {
-      std::cerr << "untangle: unknown command '" << argv[1] << "' (commands: " << commands << "; see untangle --help)\n";
+      std::cerr << "untangle: unknown command '" << untangle::cli::printable(argv[1]) << "' (commands: " << commands << "; see untangle --help)\n";
       return untangle::cli::kBadInput;
     }
   }

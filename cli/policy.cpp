@@ -124,7 +124,7 @@ int run(PolicyArgs& args) {
   std::map<PolicyReason, int> counts;
   for (const PolicyPair& p : policy.disabled) ++counts[p.reason];
   const int randomPoses = args.options.samples - policy.randomFaults;
-  std::cout << args.file << ": " << setup->limbs().size() << " limbs, " << policy.checkedByDefault << " pairs checked by default; "
+  std::cout << printable(args.file) << ": " << setup->limbs().size() << " limbs, " << policy.checkedByDefault << " pairs checked by default; "
             << randomPoses << " random poses (amplitude " << args.options.amplitude << " rad, seed " << args.options.seed << ")";
   if (args.options.clips)
     std::cout << ", " << policy.keyPoses << " key poses in " << asset.animations.size() << " clips"
@@ -164,7 +164,7 @@ int run(PolicyArgs& args) {
   }
   if (!args.output.empty()) {
     if (auto s = io::writeTextFile(args.output, io::policyJson(policyFile(policy, args.file, c)), inputs); !s) return fail(s.error());
-    std::cout << "wrote " << args.output << "\n";
+    std::cout << "wrote " << printable(args.output) << "\n";
   }
   return kOk;
 }

@@ -118,7 +118,7 @@ int run(const RepairArgs& args) {
   for (const BatchResult& r : run.results)
     for (const std::string& note : r.notes) std::cout << printable(r.file) << " " << r.clip << ": " << note << "\n";
   std::cout << "wrote " << *files << (*files == 1 ? " file" : " files")
-            << (args.report.empty() ? std::string() : ", the report to " + args.report)
+            << (args.report.empty() ? std::string() : ", the report to " + printable(args.report))
             << (*files < args.inputs.size() ? " (a file with nothing repaired is not written)" : "") << "\n";
   return worstExitCode(run.results);
 }

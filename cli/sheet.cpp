@@ -60,7 +60,7 @@ int run(const SheetArgs& args) {
   options.view = args.view;
   const Image image = renderSheet(*setup, *backend, rows, options);
   if (auto s = writePng(args.out, image, inputs); !s) return fail(s.error());
-  std::cout << args.out << ": " << image.width << " x " << image.height << " px, " << sheetLayout(clip, options).times.size()
+  std::cout << printable(args.out) << ": " << image.width << " x " << image.height << " px, " << sheetLayout(clip, options).times.size()
             << " frames" << (rows.size() > 1 ? ", plain above, solved below" : "") << ", colliding limbs red (backend "
             << backend->name() << ")\n";
   return kOk;

@@ -80,7 +80,7 @@ void warnIfOutsideUris(const io::Asset& asset, const std::filesystem::path& out)
   for (size_t i = 1; i < sources.size() && !ec; ++i) {
     const auto relative = std::filesystem::absolute(sources[i], ec).lexically_normal().lexically_relative(folder);
     if (!ec && !relative.empty() && *relative.begin() == "..") {
-      std::cerr << "note: " << out.string() << " reads " << relative.generic_string()
+      std::cerr << "note: " << printable(out.string()) << " reads " << printable(relative.generic_string())
                 << " outside its folder; untangle reads it back with --allow-outside-uris\n";
       return;
     }
@@ -89,7 +89,7 @@ void warnIfOutsideUris(const io::Asset& asset, const std::filesystem::path& out)
 
 void printSummary(const SolveArgs& args, const Skeleton& skeleton, const Clip& clip, const PlanResult& result, std::string_view backend,
                   double totalMs, double planMs) {
-  std::cout << args.input << ": " << result.times.size() << " samples (" << args.fps << " fps x " << args.substeps << "), backend "
+  std::cout << printable(args.input) << ": " << result.times.size() << " samples (" << args.fps << " fps x " << args.substeps << "), backend "
             << backend << "\n";
   std::cout << "  collisions before: " << collisionCount(result.before) << "\n";
   std::cout << "  sub-keyframes: " << result.subkeyTimes.size();
@@ -111,7 +111,7 @@ void printSummary(const SolveArgs& args, const Skeleton& skeleton, const Clip& c
               << (result.subkeyLimitReached && result.subkeyLimit < 10000 ? " (--max-subkeys raises it)" : "") << " (see the report)\n";
   }
   std::printf("  time: %.1f ms (planning %.1f ms)\n  wrote", totalMs, planMs);
-  for (const auto& p : outputPaths(args)) std::cout << " " << p.string();
+  for (const auto& p : outputPaths(args)) std::cout << " " << printable(p.string());
   std::cout << "\n";
 }
 
@@ -265,8 +265,8 @@ int solveBatch(const SolveArgs& args) {
   for (size_t f = 0; f < run.inputs.size(); ++f)
     if (run.inputs[f].asset && std::filesystem::exists(outputs->perInput[f])) warnIfOutsideUris(*run.inputs[f].asset, outputs->perInput[f]);
   printTable(std::cout, run.results, {});
-  std::cout << "wrote " << *files << (*files == 1 ? " file" : " files") << " into " << args.output
-            << (args.report.empty() ? std::string() : ", the report to " + args.report) << "\n";
+  std::cout << "wrote " << *files << (*files == 1 ? " file" : " files") << " into " << printable(args.output)
+            << (args.report.empty() ? std::string() : ", the report to " + printable(args.report)) << "\n";
   return worstExitCode(run.results);
 }
 

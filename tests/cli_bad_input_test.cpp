@@ -175,6 +175,34 @@ TEST(CliBadInput, ANonUtf8PathStillGetsItsReport) {
   EXPECT_TRUE(json::accept(test::readText(dir / "c.json")));
 }
 
+// A path holding terminal control sequences (here ESC [31m, "red from here on") is shown with them
+// as `?`, on stdout and stderr, by every command that names it; the files keep their names.
+TEST(CliBadInput, PathsWithControlCharactersCannotDriveTheTerminal) {
+  test::TempDir dir;
+  const std::string red = "\x1b[31m";
+  const fs::path in = dir / ("in" + red + ".glb"), out = dir / ("out" + red + ".glb"), missing = dir / ("gone" + red + ".glb");
+  fs::copy_file(scenarios(), in);
+  const std::vector<std::string> commands = {
+      "check " + q(in) + " --animation lotus",
+      "check " + q(in) + " " + q(in) + " --animation lotus",
+      "solve " + q(in) + " --animation lotus -o " + q(out) + " --report " + q(dir / ("r" + red + ".json")),
+      "solve " + q(in) + " " + q(in) + " --animation lotus -o " + q(dir / ("folder" + red)),
+      "check " + q(missing),
+      "info " + q(in),
+      "sheet " + q(in) + " --animation lotus -o " + q(dir / ("s" + red + ".png")),
+      "'no" + red + "pe'",
+  };
+  for (const std::string& command : commands) {
+    SCOPED_TRACE(command);
+    const test::RunResult r = test::untangle(command);
+    EXPECT_EQ(r.out.find('\x1b'), std::string::npos) << r.out;
+    EXPECT_EQ(r.err.find('\x1b'), std::string::npos) << r.err;
+    EXPECT_NE((r.out + r.err).find("?[31m"), std::string::npos) << "the path is still named";
+  }
+  EXPECT_TRUE(fs::exists(out));
+  EXPECT_TRUE(fs::exists(dir / ("s" + red + ".png")));
+}
+
 TEST(CliBadInput, AFailedCorrectionWithoutAFrameNamesThePeriodAndTheReason) {
   test::TempDir dir;
   const test::RunResult r = test::untangle("solve " + q(scenarios()) + " --animation no-frame-between --fps 10 -o " + q(dir / "out.glb") +
