@@ -100,6 +100,19 @@ struct PlannerBasis {
 
 constexpr size_t kDetectGrain = 8;  // a detection's samples per chunk on PlannerOptions::parallel's threads
 
+// The detection at `times` in `clip`: in runs of consecutive samples on `parallel`'s threads when
+// set (each backend refits its skinned limbs once per run it takes, not per sample), else on
+// `backend`. The same answer either way.
+SampleDetection detectOn(const Character& c, const Clip& clip, std::span<const double> times, CollisionBackend& backend,
+                         const ParallelChunks& parallel) {
+  return parallel ? detectSamples(c, &clip, times, parallel, kDetectGrain) : detectSamples(c, &clip, times, backend);
+}
+
+// Lowers `a` to `v` if v is smaller, whatever other threads store meanwhile (an atomic minimum).
+void lowerTo(std::atomic<size_t>& a, size_t v) {
+  for (size_t f = a; v < f && !a.compare_exchange_weak(f, v);) {}
+}
+
 class Planner {
  public:
   Planner(const Character& c, const PlannerBasis& basis, CollisionBackend& backend, const PlannerOptions& o)
@@ -160,7 +173,7 @@ class Planner {
   std::string redetect(std::vector<std::vector<LimbPair>>& now, double t, const std::vector<int>& joints) {
     const auto [offset, end] = samplesAround(t, joints);
     const std::span<const double> around = std::span<const double>(times_).subspan(offset, end - offset);
-    SampleDetection d = o_.parallel ? detectSamples(c_, &clip_, around, o_.parallel, kDetectGrain) : detectSamples(c_, &clip_, around, backend_);
+    SampleDetection d = detectOn(c_, clip_, around, backend_, o_.parallel);
     for (size_t i = 0; i < d.perSample.size(); ++i) now[offset + i] = std::move(d.perSample[i]);
     if (!d.fault.empty()) now.resize(offset + d.perSample.size());
     return d.fault;
@@ -613,7 +626,7 @@ size_t Planner::firstFreeTurn(const Search& search, const std::vector<Quat>& sav
     computeWorld(s_, x.pose, x.world);
     b.setPose(x.world, x.pose);
     if (collidesOn(b, search, limb)) return true;
-    for (size_t seen = first; i < seen && !first.compare_exchange_weak(seen, i);) {}
+    lowerTo(first, i);
     return false;
   });
   if (first < turns.size()) {
@@ -1129,10 +1142,6 @@ class Planner::MoveChecks {
     }
     return x;
   }
-  static void lowerTo(std::atomic<size_t>& a, size_t v) {
-    for (size_t f = a; v < f && !a.compare_exchange_weak(f, v);) {}
-  }
-
   Planner& p_;
   SetKeys setKeys_;
   Apply apply_;
@@ -1817,10 +1826,7 @@ PlanResult plan(const Character& character, const Clip& clip, CollisionBackend& 
   PlanResult result;
   result.times = sampleTimes(clip.startTime(), clip.endTime(), options.fps, options.substeps);
   const std::span<const double> times = result.times;
-  // In runs of consecutive samples on the threads, when given: each backend refits its skinned
-  // limbs once per run it takes, not per sample.
-  const SampleDetection detected =
-      options.parallel ? detectSamples(character, &clip, times, options.parallel, kDetectGrain) : detectSamples(character, &clip, times, backend);
+  const SampleDetection detected = detectOn(character, clip, times, backend, options.parallel);
   result.before = detected.perSample;
   result.clip = clip;
   const int spans = std::max(0, static_cast<int>(clip.keyTimes().size()) - 1);
